@@ -1,0 +1,1 @@
+"""The ``verticalization`` command line."""

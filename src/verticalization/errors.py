@@ -1,0 +1,25 @@
+"""The package's exceptions.
+
+Each carries a message that says what was expected, what was found and what to
+do.  The command line turns them into one line on stderr and exit status 2.
+"""
+
+from __future__ import annotations
+
+__all__ = ["VerticalizationError", "ConfigError", "IntegrationError", "TrajectoryError"]
+
+
+class VerticalizationError(Exception):
+    """Base class of every error the package raises on purpose."""
+
+
+class ConfigError(VerticalizationError, ValueError):
+    """A parameter, option or input value is invalid."""
+
+
+class IntegrationError(VerticalizationError, RuntimeError):
+    """The time integration could not continue (step collapse, NaN, ...)."""
+
+
+class TrajectoryError(VerticalizationError, OSError):
+    """A trajectory file is missing, corrupt, or of an unknown schema."""

@@ -1,0 +1,345 @@
+"""Parameters of the agent-based model, in physical units (µm, s, pN).
+
+Units: lengths in µm, times in s, forces in pN, so that energies are pN µm,
+moduli and pressures pN/µm² (= Pa), adhesion energies pN/µm and viscosities
+pN s/µm² (= Pa s).  The ``code-compat`` preset is the exception: it is written
+in the reduced units of the paper's published program (R = E0 = <alpha> = 1).
+
+:class:`ModelParams` holds the *primary* values a user sets.  Everything the
+paper derives is computed, never typed in (Supplementary "Choice of
+parameters"):
+
+* cell stiffness ``E0 = Y / (2 - 2 nu^2)``;
+* adhesion energy ``Sigma0`` from the rest penetration ``delta0`` by inverting
+  ``delta0 = (1/R) (R^2 Sigma0 / (4 E0))^(2/3)``, i.e.
+  ``Sigma0 = 4 E0 (R delta0)^(3/2) / R^2``;
+* the mean growth rate from the doubling time,
+  ``t_double = (1/alpha) log((10 R + 6 l0) / (4 R + 3 l0))``;
+* the division length ``2 l0 + 2 R``;
+* the noise amplitudes ``1e-8 E0 R^2`` (force) and ``1e-8 E0 R^3``
+  (generalized force on the director), Methods "Simulation of agent-based
+  model".
+
+Parameters are validated on creation: a bad value raises
+:class:`~verticalization.errors.ConfigError` naming the parameter, the value,
+what is allowed and the unit.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import json
+import math
+from dataclasses import dataclass, field, fields
+from typing import Any
+
+from .errors import ConfigError
+
+__all__ = [
+    "ModelParams",
+    "PRESETS",
+    "preset",
+    "stiffness_from_young",
+    "adhesion_from_penetration",
+    "penetration_from_adhesion",
+    "growth_rate_from_doubling_time",
+]
+
+CONTACT_LAWS = ("smooth", "exact")
+
+
+def stiffness_from_young(youngs_modulus: float, poisson_ratio: float) -> float:
+    """Hertz contact stiffness ``E0 = Y / (2 - 2 nu^2)`` [Pa]."""
+    return youngs_modulus / (2.0 - 2.0 * poisson_ratio**2)
+
+
+def adhesion_from_penetration(delta0: float, radius: float, stiffness: float) -> float:
+    """``Sigma0`` [pN/µm] giving the rest penetration ``delta0`` [µm].
+
+    Inverts ``delta0 = (1/R) (R^2 Sigma0 / (4 E0))^(2/3)`` (Supplementary
+    "Cell-to-surface interactions").
+    """
+    return 4.0 * stiffness * (radius * delta0) ** 1.5 / radius**2
+
+
+def penetration_from_adhesion(sigma0: float, radius: float, stiffness: float) -> float:
+    """Rest penetration ``delta0 = (1/R) (R^2 Sigma0 / (4 E0))^(2/3)`` [µm]."""
+    return (radius**2 * sigma0 / (4.0 * stiffness)) ** (2.0 / 3.0) / radius
+
+
+def growth_rate_from_doubling_time(doubling_time: float, radius: float, l0: float) -> float:
+    """Mean growth rate ``alpha = log((10R + 6 l0)/(4R + 3 l0)) / t_double`` [1/s]."""
+    return math.log((10.0 * radius + 6.0 * l0) / (4.0 * radius + 3.0 * l0)) / doubling_time
+
+
+def _doc(text: str, default: Any = dataclasses.MISSING) -> Any:
+    return field(default=default, metadata={"doc": text})
+
+
+@dataclass(frozen=True)
+class ModelParams:
+    """Primary parameters of the agent-based model.
+
+    Optional fields left as ``None`` take the paper's derived value (see the
+    module docstring).  Instances are immutable; use :meth:`replace` to
+    change values and :meth:`from_dict` to build one from a mapping.
+    """
+
+    # --- cell geometry and growth -------------------------------------------------
+    radius: float = _doc("spherocylinder radius R [µm]", 0.8)
+    l0: float = _doc("birth cylinder length l0 [µm]", 1.0)
+    founder_length: float | None = _doc("founder cylinder length [µm]; None: l0", None)
+    doubling_time: float = _doc("mean doubling time [s]", 35.0 * 60.0)
+    growth_rate: float | None = _doc(
+        "mean volume growth rate <alpha> [1/s]; None: from doubling_time", None
+    )
+    growth_noise: float = _doc("standard deviation of alpha relative to <alpha> [-]", 0.2)
+    # --- elasticity and adhesion --------------------------------------------------
+    youngs_modulus: float = _doc("Young's modulus Y [Pa]", 450.0)
+    poisson_ratio: float = _doc("Poisson ratio nu [-]", 0.49)
+    stiffness: float | None = _doc("cell stiffness E0 [Pa]; None: Y/(2-2nu^2)", None)
+    surface_stiffness_cyl: float | None = _doc(
+        "modulus of the cylindrical surface-contact term [Pa]; None: E0", None
+    )
+    surface_stiffness_sph: float | None = _doc(
+        "modulus of the spherical surface-contact term [Pa]; None: E0", None
+    )
+    rest_penetration: float = _doc("rest penetration delta0 / R setting Sigma0 [-]", 0.04)
+    adhesion_cyl: float | None = _doc(
+        "adhesion energy of the cylindrical term Sigma0 [pN/µm]; None: from rest_penetration",
+        None,
+    )
+    adhesion_sph: float | None = _doc(
+        "adhesion energy of the spherical term [pN/µm]; None: equal to adhesion_cyl", None
+    )
+    # --- drag ---------------------------------------------------------------------
+    eta0: float = _doc("ambient viscosity eta0 [Pa s]", 2000.0)
+    eta1: float = _doc("surface drag coefficient eta1 [Pa s]", 2.0e5)
+    # --- model variant --------------------------------------------------------------
+    quasi_3d: bool = _doc("remove cells that lose surface contact (quasi-3D model)", True)
+    contact_law: str = _doc("cell-cell contact: 'smooth' (default) or 'exact' (paper)", "smooth")
+    smooth_angle: float = _doc(
+        "smooth contact: relative angle [rad] below which near-parallel pairs are blended", 0.1
+    )
+    adhesion_cutoff: float = _doc(
+        "adhesion regularisation depth eps / R below which the delta^(1/2) law is "
+        "replaced by a C1 polynomial (0: the paper's exact law)",
+        1.0e-3,
+    )
+    noise: float = _doc("noise amplitude relative to E0 R^2 (force) and E0 R^3 (torque)", 1.0e-8)
+    # --- integrator -----------------------------------------------------------------
+    atol: float = _doc("absolute error tolerance per step [µm]", 1.0e-6)
+    rtol: float = _doc("relative error tolerance per step [-]", 0.0)
+    dt_initial: float = _doc("first trial step [s]", 1.0)
+    dt_max: float = _doc("largest step [s]", 60.0)
+    dt_min: float = _doc("smallest step before the run is declared stuck [s]", 1.0e-9)
+    skin: float = _doc("neighbour-list skin / R [-]", 0.3)
+
+    # ------------------------------------------------------------------------------
+    def __post_init__(self) -> None:
+        positive = (
+            "radius", "l0", "doubling_time", "youngs_modulus", "eta0", "eta1", "atol",
+            "dt_initial", "dt_max", "dt_min", "skin",
+        )
+        for name in positive:
+            _check_number(name, getattr(self, name), lo=0.0, lo_open=True)
+        for name in ("founder_length", "growth_rate", "stiffness", "surface_stiffness_cyl",
+                     "surface_stiffness_sph", "adhesion_cyl"):
+            value = getattr(self, name)
+            if value is not None:
+                _check_number(name, value, lo=0.0, lo_open=True)
+        if self.adhesion_sph is not None:
+            _check_number("adhesion_sph", self.adhesion_sph, lo=0.0)
+        _check_number("growth_noise", self.growth_noise, lo=0.0, hi=1.0)
+        _check_number("poisson_ratio", self.poisson_ratio, lo=-1.0, hi=0.5, lo_open=True)
+        _check_number("rest_penetration", self.rest_penetration, lo=0.0, hi=1.0, lo_open=True,
+                      hi_open=True)
+        _check_number("rtol", self.rtol, lo=0.0, hi=0.1)
+        _check_number("noise", self.noise, lo=0.0, hi=1.0)
+        _check_number("smooth_angle", self.smooth_angle, lo=0.0, hi=1.0, lo_open=True)
+        _check_number("adhesion_cutoff", self.adhesion_cutoff, lo=0.0, hi=0.1)
+        if self.atol > 0.1 * self.radius:
+            raise ConfigError(
+                f"atol={self.atol!r} µm is too loose: allowed 0 < atol <= 0.1 R = "
+                f"{0.1 * self.radius:g} µm"
+            )
+        if self.dt_min >= self.dt_max:
+            raise ConfigError(
+                f"dt_min={self.dt_min!r} s must be smaller than dt_max={self.dt_max!r} s"
+            )
+        if self.contact_law not in CONTACT_LAWS:
+            raise ConfigError(
+                f"contact_law={self.contact_law!r} is not known: allowed {', '.join(CONTACT_LAWS)}"
+            )
+        if not isinstance(self.quasi_3d, bool):
+            raise ConfigError(f"quasi_3d={self.quasi_3d!r} must be true or false")
+
+    # --- derived quantities ---------------------------------------------------------
+    @property
+    def E0(self) -> float:
+        """Cell stiffness E0 [Pa]."""
+        if self.stiffness is not None:
+            return self.stiffness
+        return stiffness_from_young(self.youngs_modulus, self.poisson_ratio)
+
+    @property
+    def E_cyl(self) -> float:
+        """Modulus of the cylindrical surface term [Pa]."""
+        return self.E0 if self.surface_stiffness_cyl is None else self.surface_stiffness_cyl
+
+    @property
+    def E_sph(self) -> float:
+        """Modulus of the spherical surface term [Pa]."""
+        return self.E0 if self.surface_stiffness_sph is None else self.surface_stiffness_sph
+
+    @property
+    def sigma_cyl(self) -> float:
+        """Adhesion energy per area of the cylindrical term Sigma0 [pN/µm]."""
+        if self.adhesion_cyl is not None:
+            return self.adhesion_cyl
+        return adhesion_from_penetration(self.rest_penetration * self.radius, self.radius,
+                                         self.E_cyl)
+
+    @property
+    def sigma_sph(self) -> float:
+        """Adhesion energy per area of the spherical term [pN/µm]."""
+        return self.sigma_cyl if self.adhesion_sph is None else self.adhesion_sph
+
+    @property
+    def delta0(self) -> float:
+        """Rest penetration of a free horizontal cell [µm]."""
+        return penetration_from_adhesion(self.sigma_cyl, self.radius, self.E_cyl)
+
+    @property
+    def division_length(self) -> float:
+        """Cylinder length at division, 2 l0 + 2 R [µm]."""
+        return 2.0 * self.l0 + 2.0 * self.radius
+
+    @property
+    def founder_l(self) -> float:
+        """Founder cylinder length [µm]."""
+        return self.l0 if self.founder_length is None else self.founder_length
+
+    @property
+    def mean_growth_rate(self) -> float:
+        """Mean growth rate <alpha> [1/s]."""
+        if self.growth_rate is not None:
+            return self.growth_rate
+        return growth_rate_from_doubling_time(self.doubling_time, self.radius, self.l0)
+
+    @property
+    def noise_force(self) -> float:
+        """Standard deviation of the noise on the centre force [pN]."""
+        return self.noise * self.E0 * self.radius**2
+
+    @property
+    def noise_torque(self) -> float:
+        """Standard deviation of the noise on the director force [pN µm]."""
+        return self.noise * self.E0 * self.radius**3
+
+    def derived(self) -> dict[str, float]:
+        """The derived quantities, by name, in the units of their docstrings."""
+        names = ("E0", "E_cyl", "E_sph", "sigma_cyl", "sigma_sph", "delta0",
+                 "division_length", "founder_l", "mean_growth_rate", "noise_force",
+                 "noise_torque")
+        return {name: float(getattr(self, name)) for name in names}
+
+    # --- construction ---------------------------------------------------------------
+    def replace(self, **changes: Any) -> "ModelParams":
+        """A copy with ``changes`` applied (validated, unknown names rejected)."""
+        return type(self).from_dict({**self.to_dict(), **changes})
+
+    def to_dict(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
+
+    def to_json(self) -> str:
+        return json.dumps(self.to_dict(), sort_keys=True)
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> "ModelParams":
+        """Build from a mapping; unknown keys raise with the nearest valid name."""
+        valid = [f.name for f in fields(cls)]
+        for key in data:
+            if key not in valid:
+                near = difflib.get_close_matches(key, valid, n=1)
+                hint = f"; did you mean {near[0]!r}?" if near else ""
+                raise ConfigError(f"unknown parameter {key!r}{hint}")
+        return cls(**data)
+
+    @classmethod
+    def field_docs(cls) -> dict[str, str]:
+        return {f.name: f.metadata.get("doc", "") for f in fields(cls)}
+
+
+def _check_number(name: str, value: Any, lo: float | None = None, hi: float | None = None,
+                  lo_open: bool = False, hi_open: bool = False) -> None:
+    unit = ModelParams.field_docs().get(name, "") if name in ModelParams.__dataclass_fields__ \
+        else ""
+    unit = unit[unit.rfind("[") :] if "[" in unit else ""
+    lo_s = "" if lo is None else f"{lo:g} {'<' if lo_open else '<='} "
+    hi_s = "" if hi is None else f" {'<' if hi_open else '<='} {hi:g}"
+    allowed = f"allowed {lo_s}{name}{hi_s} {unit}".rstrip()
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ConfigError(f"{name}={value!r} is not a number: {allowed}")
+    if not math.isfinite(value):
+        raise ConfigError(f"{name}={value!r} is not finite: {allowed}")
+    if lo is not None and (value < lo or (lo_open and value == lo)):
+        raise ConfigError(f"{name}={value!r} is out of range: {allowed}")
+    if hi is not None and (value > hi or (hi_open and value == hi)):
+        raise ConfigError(f"{name}={value!r} is out of range: {allowed}")
+
+
+def _paper(**kw: Any) -> ModelParams:
+    return ModelParams(**kw)
+
+
+def _paper_3d(**kw: Any) -> ModelParams:
+    return ModelParams(**{"eta0": 20.0, "quasi_3d": False, **kw})
+
+
+def _code_compat(**kw: Any) -> ModelParams:
+    # Reduced units of the published C++ program: R = E0 = <alpha> = 1.
+    division = kw.pop("division_length", 4.5)
+    base = dict(
+        radius=1.0,
+        stiffness=1.0,
+        surface_stiffness_cyl=1.0,
+        surface_stiffness_sph=100.0,
+        adhesion_cyl=0.1,
+        adhesion_sph=0.1,
+        eta1=0.1,
+        eta0=0.001,
+        growth_rate=1.0,
+        growth_noise=0.2,
+        founder_length=2.0,
+        l0=(division - 2.0) / 2.0,
+        atol=1.0e-6,
+        dt_initial=1.0e-3,
+        dt_max=0.05,
+    )
+    base.update(kw)
+    return ModelParams(**base)
+
+
+PRESETS = {"paper": _paper, "paper-3d": _paper_3d, "code-compat": _code_compat}
+
+
+def preset(name: str, **overrides: Any) -> ModelParams:
+    """The named preset (``paper``, ``paper-3d``, ``code-compat``) with overrides.
+
+    ``code-compat`` also takes ``division_length`` (cylinder length at division
+    in units of R, default 4.5); the birth length is then (division_length-2)/2.
+    """
+    if name not in PRESETS:
+        near = difflib.get_close_matches(name, PRESETS, n=1)
+        hint = f"; did you mean {near[0]!r}?" if near else ""
+        raise ConfigError(f"preset={name!r} is not known{hint}: allowed {', '.join(PRESETS)}")
+    valid = set(ModelParams.__dataclass_fields__) | ({"division_length"} if name == "code-compat"
+                                                      else set())
+    for key in overrides:
+        if key not in valid:
+            near = difflib.get_close_matches(key, sorted(valid), n=1)
+            hint = f"; did you mean {near[0]!r}?" if near else ""
+            raise ConfigError(f"unknown parameter {key!r}{hint}")
+    return PRESETS[name](**overrides)
