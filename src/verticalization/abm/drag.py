@@ -1,0 +1,83 @@
+"""Friction of one cell and the constrained mobility solve.
+
+Supplementary "Viscosity": the dissipation function of cell i is
+
+    P_i = 1/2 ∫_{-l/2}^{l/2} ( η0 |v(s)|² + (η1 a(s) / R) |v(s) - (v(s)·ẑ) ẑ|² ) ds,
+    v(s) = ṙ + s ṅ,
+
+with a(s) the contact-area density of the surface contact.  With the moments
+A_k = ∫ s^k a(s) ds and the in-plane projector P = I - ẑẑ, ∂P_i/∂(ṙ, ṅ) = Z (ṙ, ṅ)
+with the symmetric 6×6 friction matrix
+
+    Z_rr = η0 l I        + (η1 A0 / R) P
+    Z_rn =                 (η1 A1 / R) P
+    Z_nn = η0 l³/12 I    + (η1 A2 / R) P .
+
+The equations of motion (Supplementary "Equations of motion") are
+Z q̇ = F + λ (0, n) with the Lagrange multiplier λ enforcing n·ṅ = 0.  Because
+P is diagonal, Z splits into one 2×2 block per in-plane axis (the same block
+for x and y) and two scalars for z, so the solve is closed-form:
+
+    u = Z⁻¹ F,   w = Z⁻¹ (0, n),   λ = -(n·u_n)/(n·w_n),   q̇ = u + λ w .
+
+The result satisfies n·ṅ = 0 exactly (up to rounding) for any positive A0,
+A2 with A0 A2 >= A1² (Cauchy-Schwarz for a(s) >= 0).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .._jit import kernel
+
+__all__ = ["constrained_velocity", "friction_matrix"]
+
+
+@kernel
+def constrained_velocity(n, F_r, F_n, l, eta0, eta1_over_R, A0, A1, A2, v_r, v_n):
+    """Velocities (ṙ, ṅ) of one cell under generalized forces (F_r, F_n).
+
+    Parameters
+    ----------
+    n : (3,) unit director.
+    F_r, F_n : (3,) generalized forces -dE/dr [pN] and -dE/dn [pN µm].
+    l : cylinder length [µm]; eta0 : ambient viscosity [pN s/µm²];
+    eta1_over_R : η1 / R [pN s/µm³]; A0, A1, A2 : contact-area moments
+    [µm², µm³, µm⁴].
+    v_r, v_n : (3,) outputs, ṙ [µm/s] and ṅ [1/s].
+    """
+    a = eta0 * l + eta1_over_R * A0
+    b = eta1_over_R * A1
+    c = eta0 * l * l * l / 12.0 + eta1_over_R * A2
+    inv_det = 1.0 / (a * c - b * b)
+    zr = 1.0 / (eta0 * l)
+    zn = 12.0 / (eta0 * l * l * l)
+    # n·u_n and n·w_n
+    nu = 0.0
+    nw = 0.0
+    for k in range(2):
+        nu += n[k] * (a * F_n[k] - b * F_r[k]) * inv_det
+        nw += n[k] * n[k] * a * inv_det
+    nu += n[2] * F_n[2] * zn
+    nw += n[2] * n[2] * zn
+    lam = -nu / nw
+    for k in range(2):
+        fr = F_r[k]
+        fn = F_n[k] + lam * n[k]
+        v_r[k] = (c * fr - b * fn) * inv_det
+        v_n[k] = (a * fn - b * fr) * inv_det
+    v_r[2] = F_r[2] * zr
+    v_n[2] = (F_n[2] + lam * n[2]) * zn
+
+
+def friction_matrix(l: float, eta0: float, eta1_over_R: float, A0: float, A1: float,
+                    A2: float) -> np.ndarray:
+    """The dense 6×6 friction matrix Z of the module docstring (reference, numpy)."""
+    P = np.diag([1.0, 1.0, 0.0])
+    eye = np.eye(3)
+    Z = np.zeros((6, 6))
+    Z[:3, :3] = eta0 * l * eye + eta1_over_R * A0 * P
+    Z[:3, 3:] = eta1_over_R * A1 * P
+    Z[3:, :3] = eta1_over_R * A1 * P
+    Z[3:, 3:] = eta0 * l**3 / 12.0 * eye + eta1_over_R * A2 * P
+    return Z

@@ -1,0 +1,129 @@
+"""Verlet pair list with a skin, built through a cell list: O(N) per step.
+
+Two cells can touch only when the distance between their centre-line segments
+is below 2R.  The list holds every pair closer than 2R + skin when it is
+built.  The distance between two segments changes by at most the largest
+displacement of any of their four end points (each point of a segment is a
+convex combination of its ends), so the list stays complete while every end
+point has moved less than skin/2 since the build; :func:`max_end_displacement`
+measures that and the integrator rebuilds when it exceeds ``0.45 skin``
+(a margin for the Runge-Kutta stages, which sample states near the step).
+
+The build bins centres in a uniform 3D grid of bin edge
+``w = max(l) + 2R + skin``: the centres of two cells whose segments are closer
+than ``2R + skin`` are closer than ``l_i/2 + l_j/2 + 2R + skin <= w``, so only the
+27 surrounding bins need to be searched, for any cell length.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .._jit import kernel
+from .geometry import segment_closest
+
+__all__ = ["build_pairs", "max_end_displacement"]
+
+
+@kernel
+def build_pairs(pos, dirn, length, n, R, skin, pairs):
+    """Fill ``pairs`` (P, 2) int32 with the close pairs i < j; return their count.
+
+    Returns ``-count`` when ``pairs`` is too small to hold them (the caller
+    grows the buffer and calls again).
+    """
+    if n < 2:
+        return 0
+    cutoff = 2.0 * R + skin
+    lmax = 0.0
+    lo = np.empty(3)
+    hi = np.empty(3)
+    for k in range(3):
+        lo[k] = pos[0, k]
+        hi[k] = pos[0, k]
+    for i in range(n):
+        if length[i] > lmax:
+            lmax = length[i]
+        for k in range(3):
+            if pos[i, k] < lo[k]:
+                lo[k] = pos[i, k]
+            if pos[i, k] > hi[k]:
+                hi[k] = pos[i, k]
+    w = lmax + cutoff
+    # Keep the grid O(N): widen bins if the cloud is very sparse.
+    while True:
+        nb0 = int((hi[0] - lo[0]) / w) + 1
+        nb1 = int((hi[1] - lo[1]) / w) + 1
+        nb2 = int((hi[2] - lo[2]) / w) + 1
+        if nb0 * nb1 * nb2 <= 8 * n + 64:
+            break
+        w *= 1.5
+    nbins = nb0 * nb1 * nb2
+    head = np.full(nbins, -1, dtype=np.int64)
+    nxt = np.empty(n, dtype=np.int64)
+    cell_bin = np.empty((n, 3), dtype=np.int64)
+    for i in range(n):
+        b0 = min(int((pos[i, 0] - lo[0]) / w), nb0 - 1)
+        b1 = min(int((pos[i, 1] - lo[1]) / w), nb1 - 1)
+        b2 = min(int((pos[i, 2] - lo[2]) / w), nb2 - 1)
+        cell_bin[i, 0] = b0
+        cell_bin[i, 1] = b1
+        cell_bin[i, 2] = b2
+        b = (b0 * nb1 + b1) * nb2 + b2
+        nxt[i] = head[b]
+        head[b] = i
+    count = 0
+    cap = pairs.shape[0]
+    for i in range(n):
+        hi_ = 0.5 * length[i]
+        for d0 in range(-1, 2):
+            c0 = cell_bin[i, 0] + d0
+            if c0 < 0 or c0 >= nb0:
+                continue
+            for d1 in range(-1, 2):
+                c1 = cell_bin[i, 1] + d1
+                if c1 < 0 or c1 >= nb1:
+                    continue
+                for d2 in range(-1, 2):
+                    c2 = cell_bin[i, 2] + d2
+                    if c2 < 0 or c2 >= nb2:
+                        continue
+                    j = head[(c0 * nb1 + c1) * nb2 + c2]
+                    while j >= 0:
+                        if j > i:
+                            hj = 0.5 * length[j]
+                            dx = pos[j, 0] - pos[i, 0]
+                            dy = pos[j, 1] - pos[i, 1]
+                            dz = pos[j, 2] - pos[i, 2]
+                            reach = hi_ + hj + cutoff
+                            if dx * dx + dy * dy + dz * dz < reach * reach:
+                                s, t = segment_closest(pos[i], dirn[i], hi_, pos[j], dirn[j], hj)
+                                ex = dx + t * dirn[j, 0] - s * dirn[i, 0]
+                                ey = dy + t * dirn[j, 1] - s * dirn[i, 1]
+                                ez = dz + t * dirn[j, 2] - s * dirn[i, 2]
+                                if ex * ex + ey * ey + ez * ez < cutoff * cutoff:
+                                    if count < cap:
+                                        pairs[count, 0] = i
+                                        pairs[count, 1] = j
+                                    count += 1
+                        j = nxt[j]
+    if count > cap:
+        return -count
+    return count
+
+
+@kernel
+def max_end_displacement(pos, dirn, length, ref_pos, ref_dir, ref_len, n):
+    """Largest displacement of a cell end point since the reference state [µm]."""
+    worst = 0.0
+    for i in range(n):
+        h = 0.5 * length[i]
+        h0 = 0.5 * ref_len[i]
+        for sign in (-1.0, 1.0):
+            d2 = 0.0
+            for k in range(3):
+                e = (pos[i, k] + sign * h * dirn[i, k]) - (ref_pos[i, k] + sign * h0 * ref_dir[i, k])
+                d2 += e * e
+            if d2 > worst:
+                worst = d2
+    return np.sqrt(worst)

@@ -1,0 +1,352 @@
+"""The one stateful driver of the agent-based model.
+
+:class:`Simulation` owns the cell arrays, the integrator state, the random
+generator and the event tables, and runs the compiled loop of
+:mod:`.integrator`.  ``run()`` does, in order::
+
+    for each frame time t_k (every frame_interval up to t_end):
+        advance(t_k)                 # compiled: steps, divisions, removals, events
+            on NEED_CAPACITY: double the cell arrays, continue
+            on NEED_PAIRS:    grow the pair buffer, continue
+            on FLUSH_EVENTS:  move the event rows to the tables / file, continue
+            on ERR_*:         raise IntegrationError (time, cell, quantity)
+        write the frame (cells + contact diagnostics) and flush the file
+        write a checkpoint when one is due
+
+Initial condition (Methods): one cell of cylinder length ``founder_l``,
+horizontal along x, at the rest penetration delta0 of a free cell, with a
+growth rate drawn from N(<alpha>, (0.2 <alpha>)²) (redrawn if not positive).
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time as _time
+from typing import Any
+
+import numpy as np
+
+from ..errors import ConfigError, IntegrationError
+from ..params import ModelParams
+from . import integrator as ig
+from .forces import pack_params
+from .neighbours import build_pairs
+from .rng import seed_state
+
+__all__ = ["Simulation"]
+
+EVENT_COLUMNS = {
+    "divisions": (("time", 0, 1), ("parent", 1, 1), ("child_a", 2, 1), ("child_b", 3, 1),
+                  ("position", 4, 3), ("director", 7, 3)),
+    "removals": (("time", 0, 1), ("id", 1, 1), ("position", 2, 3), ("director", 5, 3),
+                 ("length", 8, 1)),
+    "reorientations": (("id", 0, 1), ("time", 1, 1), ("position", 2, 3), ("length", 5, 1),
+                       ("force_inplane_sum", 6, 1), ("pressure", 7, 1), ("torque", 8, 1),
+                       ("nz", 9, 1), ("time_vertical", 10, 1)),
+}
+_INT_COLUMNS = {"parent", "child_a", "child_b", "id"}
+_WIDTH = {"divisions": ig.EV_DIV, "removals": ig.EV_REM, "reorientations": ig.EV_REO}
+
+
+def _rows_to_table(kind: str, rows: np.ndarray) -> dict[str, np.ndarray]:
+    out = {}
+    for name, col, width in EVENT_COLUMNS[kind]:
+        block = rows[:, col:col + width]
+        if width == 1:
+            block = block[:, 0]
+        if name in _INT_COLUMNS:
+            block = block.astype(np.int64)
+        out[name] = np.ascontiguousarray(block)
+    return out
+
+
+class Simulation:
+    """A growing biofilm of the agent-based model.
+
+    Parameters
+    ----------
+    params : ModelParams
+        The model (see :func:`verticalization.preset`).
+    seed : int
+        Seed of the generator of growth rates and noise.
+    capacity : int
+        Initial size of the cell arrays (grown automatically).
+    """
+
+    def __init__(self, params: ModelParams, seed: int = 0, capacity: int = 64) -> None:
+        if not isinstance(params, ModelParams):
+            raise ConfigError(f"params must be a ModelParams, got {type(params).__name__}")
+        if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+            raise ConfigError(f"seed={seed!r} is not allowed: use an integer >= 0")
+        self.params = params
+        self.seed = int(seed)
+        self.prm = pack_params(params)
+        self.rng = seed_state(self.seed)
+        self.ist = np.zeros(ig.N_ISTATE, dtype=np.int64)
+        self.rst = np.zeros(ig.N_RSTATE)
+        self.rst[ig.R_DT] = params.dt_initial
+        self._alloc(max(int(capacity), 8))
+        self.pairs = np.zeros((256, 2), dtype=np.int32)
+        self.events: dict[str, list[np.ndarray]] = {k: [] for k in EVENT_COLUMNS}
+        self.wall_time = 0.0
+        R = params.radius
+        alpha = ig.draw_growth_rate(self.rng, self.prm[ig.P_ALPHA], self.prm[ig.P_ALPHA_SD])
+        self.pos[0] = (0.0, 0.0, R - params.delta0)
+        self.dirn[0] = (1.0, 0.0, 0.0)
+        ig.init_cell(0, 0, -1, 0.0, params.founder_l, alpha, self.cf, self.ci, self.length, R,
+                     params.division_length)
+        self.ist[ig.S_N] = 1
+        self.ist[ig.S_NEXT_ID] = 1
+        self.ist[ig.S_REBUILD] = 1
+
+    # --- storage ------------------------------------------------------------------------
+    def _alloc(self, cap: int) -> None:
+        old = getattr(self, "pos", None)
+        n = int(self.ist[ig.S_N]) if old is not None else 0
+        new = {
+            "pos": np.zeros((cap, 3)), "dirn": np.zeros((cap, 3)), "length": np.zeros(cap),
+            "cf": np.zeros((cap, ig.N_CF)), "ci": np.zeros((cap, ig.N_CI), dtype=np.int64),
+            "ref_pos": np.zeros((cap, 3)), "ref_dir": np.zeros((cap, 3)),
+            "ref_len": np.zeros(cap), "noise": np.zeros((cap, 6)), "diag": np.zeros((cap, 8)),
+        }
+        for name, arr in new.items():
+            if old is not None:
+                arr[:n] = getattr(self, name)[:n]
+            setattr(self, name, arr)
+        self.work = np.zeros((10, cap, 8))
+        ev = 2 * cap + 64
+        self.ev_div = np.zeros((ev, ig.EV_DIV))
+        self.ev_rem = np.zeros((ev, ig.EV_REM))
+        self.ev_reo = np.zeros((ev, ig.EV_REO))
+        if old is not None:
+            # Pending rows were flushed before any reallocation.
+            assert self.ist[ig.S_NDIV] == self.ist[ig.S_NREM] == self.ist[ig.S_NREO] == 0
+
+    # --- read-only views ----------------------------------------------------------------
+    @property
+    def time(self) -> float:
+        """Simulated time [s]."""
+        return float(self.rst[ig.R_T])
+
+    @property
+    def n_cells(self) -> int:
+        return int(self.ist[ig.S_N])
+
+    @property
+    def stats(self) -> dict[str, float]:
+        """Accepted and rejected steps, force evaluations, list rebuilds, wall time."""
+        return {
+            "steps": int(self.ist[ig.S_STEPS]), "rejected": int(self.ist[ig.S_REJECTED]),
+            "force_evaluations": int(self.ist[ig.S_EVALS]),
+            "rebuilds": int(self.ist[ig.S_REBUILDS]), "dt": float(self.rst[ig.R_DT]),
+            "wall_time": self.wall_time,
+        }
+
+    def cells(self) -> dict[str, np.ndarray]:
+        """The per-cell fields of docs/architecture.md at the current state."""
+        n = self.n_cells
+        diag = np.zeros((max(n, 1), 8))
+        pairs, npairs = self._current_pairs()
+        ig.evaluate(self.pos, self.dirn, self.length, n, pairs, npairs, self.prm, diag)
+        diag = diag[:n]
+        nz = self.dirn[:n, 2]
+        return {
+            "id": self.ci[:n, ig.I_ID].copy(),
+            "parent": self.ci[:n, ig.I_PARENT].copy(),
+            "position": self.pos[:n].copy(),
+            "director": self.dirn[:n].copy(),
+            "length": self.length[:n].copy(),
+            "growth_rate": self.cf[:n, ig.C_ALPHA].copy(),
+            "birth_time": self.cf[:n, ig.C_BIRTH].copy(),
+            "force_inplane_sum": diag[:, 0].copy(),
+            "contact_force": diag[:, 1:4].copy(),
+            "contact_torque": np.abs(diag[:, 6]) * np.sqrt(np.clip(1.0 - nz**2, 0.0, None)),
+            "n_contacts": diag[:, 7].astype(np.int32),
+        }
+
+    def _current_pairs(self) -> tuple[np.ndarray, int]:
+        if self.ist[ig.S_REBUILD] == 0:
+            return self.pairs, int(self.ist[ig.S_NPAIRS])
+        buf = np.zeros((max(256, 8 * self.n_cells), 2), dtype=np.int32)
+        while True:
+            count = build_pairs(self.pos, self.dirn, self.length, self.n_cells,
+                                self.params.radius, self.prm[ig.P_SKIN], buf)
+            if count >= 0:
+                return buf, count
+            buf = np.zeros((2 * -count, 2), dtype=np.int32)
+
+    def event_table(self, kind: str) -> dict[str, np.ndarray]:
+        """All events of ``kind`` so far (divisions, removals, reorientations)."""
+        if kind not in EVENT_COLUMNS:
+            raise ConfigError(f"event kind {kind!r} is not known: allowed "
+                              f"{', '.join(EVENT_COLUMNS)}")
+        rows = self.events[kind]
+        block = np.concatenate(rows) if rows else np.zeros((0, _WIDTH[kind]))
+        return _rows_to_table(kind, block)
+
+    # --- running ------------------------------------------------------------------------
+    def advance_to(self, t_end: float, writer: Any = None) -> None:
+        """Integrate to ``t_end`` [s], handling every request of the compiled loop."""
+        if not math.isfinite(t_end):
+            raise ConfigError(f"t_end={t_end!r} is not finite")
+        start = _time.perf_counter()
+        try:
+            while True:
+                status = ig.advance(
+                    float(t_end), self.pos, self.dirn, self.length, self.cf, self.ci,
+                    self.ref_pos, self.ref_dir, self.ref_len, self.pairs, self.ist, self.rst,
+                    self.prm, self.rng, self.noise, self.work, self.diag, self.ev_div,
+                    self.ev_rem, self.ev_reo)
+                if status == ig.DONE:
+                    self._flush_events(writer)
+                    return
+                if status == ig.NEED_CAPACITY:
+                    self._flush_events(writer)
+                    self._alloc(2 * self.pos.shape[0])
+                elif status == ig.NEED_PAIRS:
+                    need = int(self.ist[ig.S_NPAIRS])
+                    self.pairs = np.zeros((int(1.5 * need) + 64, 2), dtype=np.int32)
+                    self.ist[ig.S_NPAIRS] = 0
+                elif status == ig.FLUSH_EVENTS:
+                    self._flush_events(writer)
+                else:
+                    self._flush_events(writer)
+                    raise self._integration_error(status)
+        finally:
+            self.wall_time += _time.perf_counter() - start
+
+    def _integration_error(self, status: int) -> IntegrationError:
+        t = self.time
+        if status == ig.ERR_NAN:
+            i = int(self.ist[ig.S_ERR_CELL])
+            what = "position" if self.ist[ig.S_ERR_WHAT] == ig.WHAT_POSITION else "director"
+            cid = int(self.ci[i, ig.I_ID])
+            return IntegrationError(
+                f"non-finite {what} of cell id {cid} at t={t:.6g} s ({self.n_cells} cells); "
+                f"the step fell below dt_min={self.params.dt_min:g} s")
+        return IntegrationError(
+            f"step size collapsed below dt_min={self.params.dt_min:g} s at t={t:.6g} s "
+            f"({self.n_cells} cells, error ratio {self.rst[ig.R_ERR]:.3g}); loosen atol="
+            f"{self.params.atol:g} µm or use contact_law='smooth'")
+
+    def _flush_events(self, writer: Any) -> None:
+        for kind, counter, buf in (("divisions", ig.S_NDIV, self.ev_div),
+                                   ("removals", ig.S_NREM, self.ev_rem),
+                                   ("reorientations", ig.S_NREO, self.ev_reo)):
+            count = int(self.ist[counter])
+            if count == 0:
+                continue
+            rows = buf[:count].copy()
+            self.events[kind].append(rows)
+            if writer is not None:
+                writer.append_events(kind, _rows_to_table(kind, rows))
+            self.ist[counter] = 0
+
+    def run(self, t_end: float, frame_interval: float | None = None, writer: Any = None,
+            progress: bool | None = None, checkpoint_every: int = 1) -> "Simulation":
+        """Run to ``t_end`` [s], writing a frame every ``frame_interval`` [s].
+
+        ``writer`` is a :class:`verticalization.io.TrajectoryWriter` or None.
+        ``progress``: a live bar on a terminal, one status line per frame
+        otherwise; None chooses by whether stderr is a terminal.  A checkpoint
+        is written every ``checkpoint_every`` frames.
+        """
+        if not t_end > self.time:
+            raise ConfigError(f"t_end={t_end!r} s must exceed the current time {self.time:g} s")
+        if frame_interval is None:
+            frame_interval = t_end - self.time
+        if not frame_interval > 0:
+            raise ConfigError(f"frame_interval={frame_interval!r} s must be > 0")
+        times = list(np.arange(self.time + frame_interval, t_end, frame_interval))
+        if not times or t_end - times[-1] > 1e-9 * frame_interval:
+            times.append(t_end)
+        report = _Progress(self, t_end, progress)
+        if writer is not None and self.time == 0.0 and self.ist[ig.S_STEPS] == 0:
+            writer.write_frame(self.time, self.cells())
+        for k, t in enumerate(times):
+            self.advance_to(float(t), writer)
+            if writer is not None:
+                writer.write_frame(self.time, self.cells())
+                if checkpoint_every and (k + 1) % checkpoint_every == 0:
+                    writer.write_checkpoint(self.time, *self.checkpoint())
+            report.update()
+        report.close()
+        return self
+
+    # --- checkpoints --------------------------------------------------------------------
+    _STATE_ARRAYS = ("pos", "dirn", "length", "cf", "ci", "ref_pos", "ref_dir", "ref_len",
+                     "noise")
+
+    def checkpoint(self) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+        """Arrays and attributes that resume this run bit for bit."""
+        n = self.n_cells
+        arrays = {name: getattr(self, name)[:n].copy() for name in self._STATE_ARRAYS}
+        arrays["pairs"] = self.pairs[: int(self.ist[ig.S_NPAIRS])].copy()
+        arrays["ist"] = self.ist.copy()
+        arrays["rst"] = self.rst.copy()
+        arrays["rng"] = self.rng.copy()
+        attrs = {"seed": self.seed, "params": self.params.to_json()}
+        return arrays, attrs
+
+    @classmethod
+    def from_checkpoint(cls, params: ModelParams, seed: int, arrays: dict[str, np.ndarray]
+                        ) -> "Simulation":
+        """Rebuild a simulation from :meth:`checkpoint`'s arrays."""
+        sim = cls(params, seed)
+        n = int(arrays["ist"][ig.S_N])
+        sim.ist[:] = 0
+        sim._alloc(max(2 * n, 64))
+        for name in cls._STATE_ARRAYS:
+            getattr(sim, name)[:n] = arrays[name]
+        sim.pairs = np.zeros((max(256, 2 * len(arrays["pairs"])), 2), dtype=np.int32)
+        sim.pairs[: len(arrays["pairs"])] = arrays["pairs"]
+        sim.ist[:] = arrays["ist"]
+        sim.rst[:] = arrays["rst"]
+        sim.rng[:] = arrays["rng"]
+        return sim
+
+
+class _Progress:
+    """A tqdm bar on a terminal, a plain status line per update elsewhere."""
+
+    def __init__(self, sim: Simulation, t_end: float, enabled: bool | None) -> None:
+        self.sim = sim
+        self.t_end = t_end
+        self.t0 = sim.time
+        self.wall0 = _time.perf_counter()
+        self.steps0 = sim.stats["steps"]
+        tty = sys.stderr.isatty()
+        self.enabled = tty if enabled is None else enabled
+        self.bar = None
+        if self.enabled and tty:
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=round((t_end - sim.time) / 60.0, 3), unit="min",
+                            desc="simulated", file=sys.stderr, leave=True,
+                            bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.1f}/{total:.1f} min "
+                                       "[{elapsed}<{remaining}]{postfix}")
+
+    def _figures(self) -> tuple[float, float]:
+        wall = _time.perf_counter() - self.wall0
+        steps = self.sim.stats["steps"] - self.steps0
+        return wall, steps / wall if wall > 0 else 0.0
+
+    def update(self) -> None:
+        if not self.enabled:
+            return
+        wall, rate = self._figures()
+        sim = self.sim
+        if self.bar is not None:
+            self.bar.n = round((sim.time - self.t0) / 60.0, 3)
+            self.bar.set_postfix_str(f"{sim.n_cells} cells, {rate:.0f} steps/s")
+            return
+        done = (sim.time - self.t0) / max(self.t_end - self.t0, 1e-300)
+        eta = wall * (1.0 - done) / done if done > 0 else float("nan")
+        print(f"t = {sim.time / 60.0:8.2f} min  cells = {sim.n_cells:6d}  "
+              f"steps/s = {rate:8.1f}  wall = {wall:8.1f} s  eta = {eta:8.1f} s",
+              file=sys.stderr, flush=True)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
