@@ -1,0 +1,157 @@
+"""Closest points of two line segments (the centre lines of two spherocylinders).
+
+The cell-cell overlap of the Supplementary "Cell-to-cell repulsion" is ``2R`` minus
+the smallest distance between the centre lines of the two cylinders.  A centre
+line is the segment ``p + s d``, ``|s| <= h`` (``h = l/2``, the half cylinder
+length; ``h = 0`` is a sphere).  This module finds the parameters ``(s, t)`` of
+the closest points.
+
+Method
+------
+With ``w0 = p1 - p2`` the squared distance
+
+    f(s, t) = |w0 + s d1 - t d2|^2
+            = |w0|^2 + a s^2 + g t^2 - 2 b s t + 2 c s - 2 e t,
+    a = d1.d1,  g = d2.d2,  b = d1.d2,  c = d1.w0,  e = d2.w0,
+
+is a convex quadratic on the rectangle ``[-h1, h1] x [-h2, h2]``.  Its minimum is
+
+1. the stationary point of the two infinite lines, if that point lies in the
+   rectangle (it exists when ``det = a g - b^2 = |d1 x d2|^2 > 0``);
+2. otherwise on the boundary, i.e. the least of the four edge minima; on an edge
+   ``s = +-h1`` the one-dimensional minimum is ``t = clamp((e + b s) / g)``, on
+   ``t = +-h2`` it is ``s = clamp((b t - c) / a)``.
+
+This is exact for every configuration (parallel, antiparallel, collinear,
+crossing, zero length): a minimiser in the interior of the rectangle would be a
+stationary point, and for parallel lines the (non-unique) minimum is always
+also attained on the boundary.  Two precautions keep nearly parallel pairs
+accurate: ``det`` is computed as ``|d1 x d2|^2`` (no cancellation in
+``1 - cos^2``), and the stationary point is evaluated with the equivalent
+cross-product forms ``s = (d1 x d2).(d2 x w0) / det``,
+``t = (d1 x d2).(d1 x w0) / det`` (Lagrange's identity).  Candidates are
+compared by the squared length of the actual difference vector, not by the
+expanded quadratic.
+
+When the minimiser is not unique (parallel segments whose axial projections
+overlap) the kernel returns one of the minimisers; which one can change under
+round-off.  That is the kink of the paper's contact law discussed in
+:mod:`.contact`.
+
+All functions are numba kernels on float64 arrays of shape (3,), unvalidated.
+``d1``, ``d2`` need not be unit vectors (the engine differentiates in the
+unconstrained director), but a zero vector is treated as a point (``s = 0``).
+"""
+
+from __future__ import annotations
+
+import math
+
+from verticalization._jit import kernel
+
+__all__ = ["segment_closest", "segment_distance", "point_segment_closest"]
+
+
+@kernel
+def _clamp(x, lo, hi):
+    if x < lo:
+        return lo
+    if x > hi:
+        return hi
+    return x
+
+
+@kernel
+def point_segment_closest(q, p, d, h):
+    """Parameter ``s`` in ``[-h, h]`` of the point of ``p + s d`` closest to ``q``.
+
+    Parameters: ``q``, ``p``, ``d`` float64 (3,); ``h >= 0``.  Returns ``s`` (float).
+    """
+    a = d[0] * d[0] + d[1] * d[1] + d[2] * d[2]
+    if a <= 0.0 or h <= 0.0:
+        return 0.0
+    proj = (q[0] - p[0]) * d[0] + (q[1] - p[1]) * d[1] + (q[2] - p[2]) * d[2]
+    return _clamp(proj / a, -h, h)
+
+
+@kernel
+def segment_closest(p1, d1, h1, p2, d2, h2):
+    """Parameters ``(s, t)`` of the closest points ``p1 + s d1`` and ``p2 + t d2``.
+
+    Parameters
+    ----------
+    p1, d1 : float64 (3,)
+        Centre [µm] and direction of the first segment (``d1`` usually a unit
+        vector; any non-zero vector is allowed).
+    h1 : float
+        Half length [µm] in units of ``|d1|``: the segment is ``|s| <= h1``.
+        ``h1 = 0`` is a point.
+    p2, d2, h2 :
+        The same for the second segment.
+
+    Returns
+    -------
+    (s, t) : floats with ``|s| <= h1``, ``|t| <= h2`` minimising
+        ``|p1 + s d1 - p2 - t d2|``.  Exact (up to round-off) in every
+        configuration; see the module docstring for the method.
+    """
+    wx = p1[0] - p2[0]
+    wy = p1[1] - p2[1]
+    wz = p1[2] - p2[2]
+    ax, ay, az = d1[0], d1[1], d1[2]
+    bx, by, bz = d2[0], d2[1], d2[2]
+    a = ax * ax + ay * ay + az * az
+    g = bx * bx + by * by + bz * bz
+    if a <= 0.0:
+        h1 = 0.0
+    if g <= 0.0:
+        h2 = 0.0
+    b = ax * bx + ay * by + az * bz
+    c = ax * wx + ay * wy + az * wz
+    e = bx * wx + by * wy + bz * wz
+
+    # 1. stationary point of the infinite lines, if it lies in the rectangle
+    mx = ay * bz - az * by
+    my = az * bx - ax * bz
+    mz = ax * by - ay * bx
+    det = mx * mx + my * my + mz * mz
+    if det > 0.0:
+        # (d1 x d2).(d2 x w0) and (d1 x d2).(d1 x w0)
+        ns = mx * (by * wz - bz * wy) + my * (bz * wx - bx * wz) + mz * (bx * wy - by * wx)
+        nt = mx * (ay * wz - az * wy) + my * (az * wx - ax * wz) + mz * (ax * wy - ay * wx)
+        s = ns / det
+        t = nt / det
+        if abs(s) <= h1 and abs(t) <= h2:
+            return s, t
+
+    # 2. the least of the four edge minima
+    best = math.inf
+    bs = 0.0
+    bt = 0.0
+    for k in range(4):
+        if k < 2:
+            s = h1 if k == 0 else -h1
+            t = _clamp((e + b * s) / g, -h2, h2) if g > 0.0 else 0.0
+        else:
+            t = h2 if k == 2 else -h2
+            s = _clamp((b * t - c) / a, -h1, h1) if a > 0.0 else 0.0
+        vx = wx + s * ax - t * bx
+        vy = wy + s * ay - t * by
+        vz = wz + s * az - t * bz
+        f = vx * vx + vy * vy + vz * vz
+        if f < best:
+            best = f
+            bs = s
+            bt = t
+    return bs, bt
+
+
+@kernel
+def segment_distance(p1, d1, h1, p2, d2, h2):
+    """Smallest distance [µm] between the segments ``p1 + s d1`` (``|s| <= h1``) and
+    ``p2 + t d2`` (``|t| <= h2``); arguments as in :func:`segment_closest`."""
+    s, t = segment_closest(p1, d1, h1, p2, d2, h2)
+    vx = p1[0] + s * d1[0] - p2[0] - t * d2[0]
+    vy = p1[1] + s * d1[1] - p2[1] - t * d2[1]
+    vz = p1[2] + s * d1[2] - p2[2] - t * d2[2]
+    return math.sqrt(vx * vx + vy * vy + vz * vz)
