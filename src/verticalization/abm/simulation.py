@@ -100,6 +100,46 @@ class Simulation:
         self.ist[ig.S_NEXT_ID] = 1
         self.ist[ig.S_REBUILD] = 1
 
+    @classmethod
+    def from_cells(cls, params: ModelParams, position, director, length, seed: int = 0,
+                   growth_rate=None) -> "Simulation":
+        """A simulation starting from given cells instead of one founder.
+
+        ``position`` (N, 3) [µm], ``director`` (N, 3) (normalised here),
+        ``length`` (N,) [µm] below the division length, ``growth_rate`` (N,)
+        [1/s] (default: drawn as at birth).  Ids are 0..N-1, parents -1.
+        """
+        pos = np.asarray(position, dtype=float).reshape(-1, 3)
+        dirn = np.asarray(director, dtype=float).reshape(-1, 3)
+        ln = np.asarray(length, dtype=float).reshape(-1)
+        n = len(pos)
+        if n == 0 or dirn.shape != pos.shape or ln.shape != (n,):
+            raise ConfigError(f"position {pos.shape}, director {dirn.shape} and length "
+                              f"{ln.shape} must be (N, 3), (N, 3) and (N,) with N >= 1")
+        norms = np.linalg.norm(dirn, axis=1)
+        if not np.all(np.isfinite(pos)) or not np.all(norms > 0) or not np.all(np.isfinite(ln)):
+            raise ConfigError("position, director and length must be finite, directors non-zero")
+        if np.any(ln <= 0) or np.any(ln >= params.division_length):
+            raise ConfigError(f"length must lie in (0, {params.division_length:g}) µm, the "
+                              f"division length; got {ln.min():g} .. {ln.max():g}")
+        sim = cls(params, seed, capacity=2 * n + 8)
+        R = params.radius
+        for i in range(n):
+            if growth_rate is None:
+                alpha = ig.draw_growth_rate(sim.rng, sim.prm[ig.P_ALPHA], sim.prm[ig.P_ALPHA_SD])
+            else:
+                alpha = float(np.asarray(growth_rate, dtype=float).reshape(-1)[i])
+                if not alpha > 0:
+                    raise ConfigError(f"growth_rate[{i}]={alpha!r} must be > 0 [1/s]")
+            ig.init_cell(i, i, -1, 0.0, ln[i], alpha, sim.cf, sim.ci, sim.length, R,
+                         params.division_length)
+        sim.pos[:n] = pos
+        sim.dirn[:n] = dirn / norms[:, None]
+        sim.ist[ig.S_N] = n
+        sim.ist[ig.S_NEXT_ID] = n
+        sim.ist[ig.S_REBUILD] = 1
+        return sim
+
     # --- storage ------------------------------------------------------------------------
     def _alloc(self, cap: int) -> None:
         old = getattr(self, "pos", None)
