@@ -1,0 +1,279 @@
+"""Cell-cell Hertz contact: the paper's point-contact law and a smooth near-parallel law.
+
+Paper law (``law = 0``; Supplementary "Cell-to-cell repulsion")
+------------------------------------------------------------------
+Two spherocylinders of radius ``R`` with centre lines ``r_i + s n_i``,
+``|s| <= h_i = l_i / 2``, interact with
+
+    E = E0 R^(1/2) delta^(5/2),   delta = 2R - d_p,   (0 when delta <= 0),
+
+where ``d_p`` is the smallest distance between the two centre-line segments
+(:func:`.geometry.segment_closest`, parameters ``s*``, ``t*``).  By the envelope
+theorem (the bounds on ``s``, ``t`` do not depend on the coordinates) the
+gradient of ``d_p`` is that of the point-to-point distance at fixed ``s*``, ``t*``:
+with ``u = (r_i + s* n_i - r_j - t* n_j) / d_p`` and the repulsion magnitude
+``f = -dE/dd = (5/2) E0 R^(1/2) delta^(3/2)`` [pN],
+
+    F_ri = f u,   F_ni = s* f u,   F_rj = -f u,   F_nj = -t* f u.
+
+``F_n = -dE/dn`` is the gradient in the three components of ``n`` taken as an
+unconstrained vector (the constraint is the mobility solve's business).
+
+The kink.  When the axial projections of two nearly parallel segments overlap,
+``f(s, t) = |...|^2`` has a nearly flat valley and its minimiser sits at one end of
+the overlap or the other depending on the sign of the relative angle.  ``d_p`` is
+continuous but its director gradient jumps at exactly parallel by
+``(overlap length) x f``: the torque flips sign, and an adaptive explicit
+integrator's step collapses when neighbours touch side by side.
+
+Smooth law (``law = 1``)
+------------------------
+One energy of the same Hertz form, ``E = E0 R^(1/2) (2R - d)^(5/2)``, with a
+blended distance
+
+    d = w d_p + (1 - w) d_m,
+
+1. Angle weight.  ``x = sin^2(phi) = |n_i x n_j|^2 / (|n_i|^2 |n_j|^2)`` (phi the
+   angle between the two lines, in [0, pi/2]; invariant under ``n -> -n``, smooth
+   in the unnormalised directors) and, with ``x_c = sin^2(phi_c)``, ``tau = x/x_c``,
+
+       w = tau (2 - tau)  for tau < 1,   w = 1  for tau >= 1.
+
+   ``w`` is C^1 in ``x`` (``w'(1) = 0``), 0 at parallel, and exactly 1 for
+   ``phi >= phi_c``: there ``d = d_p`` and the law *is* the paper's, bit for bit.
+
+2. Mid-overlap distance.  Flip ``n_j`` so that the pair is aligned,
+   ``sigma = sign(n_i . n_j)``, and pair the points that sweep the two segments
+   in opposite directions at proportional rates:
+
+       P_i(lam) = r_i + lam h_i n_i,   P_j(lam) = r_j - lam h_j sigma n_j,
+       P_i - P_j = w0 + lam u,   w0 = r_i - r_j,   u = h_i n_i + sigma h_j n_j,
+
+       d_m = min_{|lam| <= 1} |w0 + lam u|,   lam* = clamp(-(w0 . u) / |u|^2, -1, 1).
+
+   This is the distance between the centre lines at the middle of their axial
+   overlap measured along the length-weighted mean axis ``u/|u|``: the
+   unclamped ``lam*`` puts the two points at the axial coordinate
+   ``(H_j c_i + H_i c_j) / (H_i + H_j)`` (``c`` the projected centres, ``H`` the
+   projected half lengths), which always lies inside the axial overlap and is
+   its midpoint for equal lengths.  Unlike the midpoint ``(max lo + min hi)/2``
+   it has no kink where the ends of the overlap switch.  When the projections
+   do not overlap, ``|lam*|`` is clamped to 1 and ``P_i``, ``P_j`` are the two facing
+   ends, the paper's closest points for (nearly) collinear end-to-end pairs: the
+   no-overlap case needs no separate weight and is continuous by construction.
+   ``d_m`` is a one-dimensional convex minimum with a unique minimiser, hence C^1
+   (envelope theorem again), and it is a point contact at
+   ``s_m = lam* h_i``, ``t_m = -sigma lam* h_j``.  It is invariant under
+   ``n_i -> -n_i`` (``sigma``, ``u`` and ``lam*`` change sign, the points do not)
+   and since it minimises over a subset of the paper's rectangle, ``d_m >= d_p``.
+   ``sigma`` jumps at ``phi = 90 deg``, where ``w = 1`` (``phi_c < pi/2``).
+
+Gradient (with ``u_p``, ``u_m`` the unit vectors of the two point contacts)::
+
+    dd/dr_i =  w u_p + (1 - w) u_m                                   = -dd/dr_j
+    dd/dn_i =  w s* u_p + (1 - w) s_m u_m + (d_p - d_m) w'(x) dx/dn_i
+    dd/dn_j = -w t* u_p - (1 - w) t_m u_m + (d_p - d_m) w'(x) dx/dn_j
+    dx/dn_i = -(2 b / (|n_i|^2 |n_j|^2)) (n_j - (b / |n_i|^2) n_i),   b = n_i . n_j
+    (and i <-> j),    F = -dE/dq = f dd/dq.
+
+Properties (tested in ``tests/test_contact.py``):
+
+- forces are exactly minus the gradient of one energy, so the pair conserves
+  energy under a gradient flow and obeys Newton's third law; ``x`` is rotation
+  invariant, so ``n_i x dx/dn_i + n_j x dx/dn_j = 0`` and, with the two point
+  contacts, the total torque ``sum r x F_r + n x F_n`` vanishes;
+- C^1 everywhere away from ``d_p = 0``: the only jump of ``grad d_p`` (parallel
+  with overlap) is multiplied by ``w = 0``; ``d_m`` is C^1; the term
+  ``(d_p - d_m) grad w`` is continuous (``grad x = 0`` at parallel, and
+  ``d_p = d_m`` there when the segments overlap);
+- identical to the paper's law for ``phi >= phi_c``; ``0 <= d - d_p <= d_m - d_p``:
+  the smooth law never makes a contact stiffer.  For a "V"-shaped pair
+  ``d_m - d_p ~ phi a``, ``a`` the axial distance between the mid-overlap point
+  and the paper's contact point (half the overlap length for equal cells), and
+  ``(1 - w) phi`` peaks at ``(16 / (25 sqrt 5)) phi_c = 0.29 phi_c`` (at
+  ``phi = phi_c / sqrt 5``): the overlap ``delta`` is reduced by at most about
+  ``0.29 phi_c a`` (0.03 µm for ``phi_c = 0.1``, ``a = 1 µm``).  ``phi_c``
+  trades faithfulness (small) against the stiffness of the blend (the torque
+  varies on the angular scale ``phi_c``).
+
+Degenerate inputs: when a contact distance is exactly 0 (centre lines cross),
+its direction is taken along ``n_i x n_j`` (or any normal of ``n_i`` if they are
+parallel).  Kernels are unvalidated; ``phi_c`` must lie in ``(0, pi/2)``
+(``ModelParams.smooth_angle``; ``phi_c <= 0`` gives the paper's law).
+
+Units: lengths µm, ``E0`` pN/µm^2 (= Pa), energy pN µm, ``F_r`` pN, ``F_n`` pN µm.
+"""
+
+from __future__ import annotations
+
+import math
+
+from verticalization._jit import kernel
+from verticalization.abm.geometry import segment_closest
+
+__all__ = ["LAW_EXACT", "LAW_SMOOTH", "pair_contact", "contact_distance"]
+
+LAW_EXACT = 0
+LAW_SMOOTH = 1
+
+
+@kernel
+def _unit_or_normal(vx, vy, vz, norm, ni, nj):
+    """``v / norm``, or a fixed unit normal of the pair when ``norm == 0``."""
+    if norm > 0.0:
+        return vx / norm, vy / norm, vz / norm
+    mx = ni[1] * nj[2] - ni[2] * nj[1]
+    my = ni[2] * nj[0] - ni[0] * nj[2]
+    mz = ni[0] * nj[1] - ni[1] * nj[0]
+    mm = math.sqrt(mx * mx + my * my + mz * mz)
+    if mm > 0.0:
+        return mx / mm, my / mm, mz / mm
+    # parallel: cross n_i with the coordinate axis least aligned with it
+    ax, ay, az = abs(ni[0]), abs(ni[1]), abs(ni[2])
+    if ax <= ay and ax <= az:
+        mx, my, mz = 0.0, ni[2], -ni[1]
+    elif ay <= az:
+        mx, my, mz = -ni[2], 0.0, ni[0]
+    else:
+        mx, my, mz = ni[1], -ni[0], 0.0
+    mm = math.sqrt(mx * mx + my * my + mz * mz)
+    if mm > 0.0:
+        return mx / mm, my / mm, mz / mm
+    return 1.0, 0.0, 0.0
+
+
+@kernel
+def _distance_and_gradient(ri, ni, hi, rj, nj, hj, law, phi_c, cutoff):
+    """Contact distance ``d`` of the chosen law and its gradient.
+
+    Returns ``(d, gri, gni, gnj)`` with ``gri = dd/dr_i`` (``dd/dr_j = -gri``),
+    ``gni = dd/dn_i``, ``gnj = dd/dn_j`` as 3-tuples.  When the paper's distance
+    is already ``>= cutoff`` only ``d`` is meaningful (gradients are zero).
+    """
+    zero = (0.0, 0.0, 0.0)
+    s, t = segment_closest(ri, ni, hi, rj, nj, hj)
+    vx = ri[0] + s * ni[0] - rj[0] - t * nj[0]
+    vy = ri[1] + s * ni[1] - rj[1] - t * nj[1]
+    vz = ri[2] + s * ni[2] - rj[2] - t * nj[2]
+    dp = math.sqrt(vx * vx + vy * vy + vz * vz)
+    if dp >= cutoff:
+        return dp, zero, zero, zero
+    upx, upy, upz = _unit_or_normal(vx, vy, vz, dp, ni, nj)
+
+    w = 1.0
+    dw_dx = 0.0
+    ni2 = 1.0
+    nj2 = 1.0
+    if law == 1 and phi_c > 0.0:
+        ni2 = ni[0] * ni[0] + ni[1] * ni[1] + ni[2] * ni[2]
+        nj2 = nj[0] * nj[0] + nj[1] * nj[1] + nj[2] * nj[2]
+        cx = ni[1] * nj[2] - ni[2] * nj[1]
+        cy = ni[2] * nj[0] - ni[0] * nj[2]
+        cz = ni[0] * nj[1] - ni[1] * nj[0]
+        x = (cx * cx + cy * cy + cz * cz) / (ni2 * nj2)
+        sc = math.sin(phi_c)
+        xc = sc * sc
+        if x < xc:
+            tau = x / xc
+            w = tau * (2.0 - tau)
+            dw_dx = 2.0 * (1.0 - tau) / xc
+    if w >= 1.0:
+        return (dp, (upx, upy, upz), (s * upx, s * upy, s * upz),
+                (-t * upx, -t * upy, -t * upz))
+
+    # mid-overlap point contact (lam* on the anti-diagonal of the (s, t) box)
+    b = ni[0] * nj[0] + ni[1] * nj[1] + ni[2] * nj[2]
+    sigma = 1.0 if b >= 0.0 else -1.0
+    ux = hi * ni[0] + sigma * hj * nj[0]
+    uy = hi * ni[1] + sigma * hj * nj[1]
+    uz = hi * ni[2] + sigma * hj * nj[2]
+    uu = ux * ux + uy * uy + uz * uz
+    w0x = ri[0] - rj[0]
+    w0y = ri[1] - rj[1]
+    w0z = ri[2] - rj[2]
+    lam = 0.0
+    if uu > 0.0:
+        lam = -(w0x * ux + w0y * uy + w0z * uz) / uu
+        lam = min(1.0, max(-1.0, lam))
+    sm = lam * hi
+    tm = -sigma * lam * hj
+    mx = w0x + lam * ux
+    my = w0y + lam * uy
+    mz = w0z + lam * uz
+    dm = math.sqrt(mx * mx + my * my + mz * mz)
+    umx, umy, umz = _unit_or_normal(mx, my, mz, dm, ni, nj)
+
+    d = w * dp + (1.0 - w) * dm
+    v = 1.0 - w
+    gri = (w * upx + v * umx, w * upy + v * umy, w * upz + v * umz)
+    # angle-weight term (d_p - d_m) w'(x) dx/dn
+    k = (dp - dm) * dw_dx * (-2.0 * b / (ni2 * nj2))
+    pi_ = b / ni2
+    pj_ = b / nj2
+    gni = (w * s * upx + v * sm * umx + k * (nj[0] - pi_ * ni[0]),
+           w * s * upy + v * sm * umy + k * (nj[1] - pi_ * ni[1]),
+           w * s * upz + v * sm * umz + k * (nj[2] - pi_ * ni[2]))
+    gnj = (-w * t * upx - v * tm * umx + k * (ni[0] - pj_ * nj[0]),
+           -w * t * upy - v * tm * umy + k * (ni[1] - pj_ * nj[1]),
+           -w * t * upz - v * tm * umz + k * (ni[2] - pj_ * nj[2]))
+    return d, gri, gni, gnj
+
+
+@kernel
+def contact_distance(ri, ni, li, rj, nj, lj, law, phi_c):
+    """Effective centre-line distance ``d`` [µm] of the chosen law (``2R - d`` is the
+    overlap ``delta``); ``law = 0`` gives the paper's minimum distance ``d_p``.
+    Arguments as in :func:`pair_contact`."""
+    d, gri, gni, gnj = _distance_and_gradient(ri, ni, 0.5 * li, rj, nj, 0.5 * lj, law,
+                                              phi_c, math.inf)
+    return d
+
+
+@kernel
+def pair_contact(ri, ni, li, rj, nj, lj, R, E0, law, phi_c, out):
+    """Hertz contact energy of one pair and its generalized forces.
+
+    Parameters
+    ----------
+    ri, ni : float64 (3,)
+        Centre [µm] and director (unit, or any non-zero vector: the energy is
+        defined for unconstrained ``n``) of cell i; ``li`` its cylinder length [µm].
+    rj, nj, lj :
+        The same for cell j.
+    R : float
+        Cell radius [µm].
+    E0 : float
+        Cell stiffness [pN/µm^2 = Pa].
+    law : int
+        0: the paper's point contact (Supplementary "Cell-to-cell repulsion");
+        1: the smooth near-parallel law (module docstring).
+    phi_c : float
+        Blending angle [rad] of law 1, in (0, pi/2); ignored by law 0.
+    out : float64 (4, 3)
+        Overwritten with the rows ``F_ri = -dE/dr_i`` [pN], ``F_ni = -dE/dn_i``
+        [pN µm], ``F_rj``, ``F_nj``; all zero when the cells do not touch.
+
+    Returns
+    -------
+    E : float
+        ``E0 R^(1/2) delta^(5/2)`` [pN µm], ``delta = 2R - d`` (0 when ``delta <= 0``).
+    """
+    two_r = 2.0 * R
+    d, gri, gni, gnj = _distance_and_gradient(ri, ni, 0.5 * li, rj, nj, 0.5 * lj, law,
+                                              phi_c, two_r)
+    if d >= two_r:
+        for a in range(4):
+            for k in range(3):
+                out[a, k] = 0.0
+        return 0.0
+    delta = two_r - d
+    c = E0 * math.sqrt(R)
+    sd = math.sqrt(delta)
+    energy = c * delta * delta * sd
+    f = 2.5 * c * delta * sd          # -dE/dd, the repulsion magnitude [pN]
+    for k in range(3):
+        out[0, k] = f * gri[k]
+        out[1, k] = f * gni[k]
+        out[2, k] = -f * gri[k]
+        out[3, k] = f * gnj[k]
+    return energy
