@@ -1,0 +1,80 @@
+"""Names, shapes and dtypes of everything stored in a trajectory file.
+
+The per-cell fields and the event-table columns are the contract of
+``docs/architecture.md``; this module is their single machine-readable copy,
+used by the writer to validate and by the reader to build empty tables.
+The file layout itself is described in ``docs/trajectory.md``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = [
+    "SCHEMA",
+    "SCHEMA_VERSION",
+    "VTKHDF_VERSION",
+    "FRAME_FIELDS",
+    "EVENT_COLUMNS",
+    "EVENT_KINDS",
+    "POLY_TOPOLOGIES",
+]
+
+#: Value of the root attribute ``schema`` that marks a verticalization trajectory.
+SCHEMA = "verticalization.trajectory"
+#: Version of the layout below; readers refuse files with a newer version.
+SCHEMA_VERSION = 1
+#: VTKHDF version written to ``/VTKHDF/Version`` (2.2: temporal PolyData, and
+#: groups beside ``/VTKHDF`` officially ignored by VTK).
+VTKHDF_VERSION = (2, 2)
+
+# name -> (trailing shape, dtype).  Shapes are per cell / per event row.
+FRAME_FIELDS: dict[str, tuple[tuple[int, ...], np.dtype]] = {
+    "id": ((), np.dtype(np.int64)),
+    "parent": ((), np.dtype(np.int64)),
+    "position": ((3,), np.dtype(np.float64)),
+    "director": ((3,), np.dtype(np.float64)),
+    "length": ((), np.dtype(np.float64)),
+    "growth_rate": ((), np.dtype(np.float64)),
+    "birth_time": ((), np.dtype(np.float64)),
+    "force_inplane_sum": ((), np.dtype(np.float64)),
+    "contact_force": ((3,), np.dtype(np.float64)),
+    "contact_torque": ((), np.dtype(np.float64)),
+    "n_contacts": ((), np.dtype(np.int32)),
+}
+
+_F8, _I8 = np.dtype(np.float64), np.dtype(np.int64)
+
+EVENT_COLUMNS: dict[str, dict[str, tuple[tuple[int, ...], np.dtype]]] = {
+    "divisions": {
+        "time": ((), _F8),
+        "parent": ((), _I8),
+        "child_a": ((), _I8),
+        "child_b": ((), _I8),
+        "position": ((3,), _F8),
+        "director": ((3,), _F8),
+    },
+    "removals": {
+        "time": ((), _F8),
+        "id": ((), _I8),
+        "position": ((3,), _F8),
+        "director": ((3,), _F8),
+        "length": ((), _F8),
+    },
+    "reorientations": {
+        "id": ((), _I8),
+        "time": ((), _F8),
+        "position": ((3,), _F8),
+        "length": ((), _F8),
+        "force_inplane_sum": ((), _F8),
+        "pressure": ((), _F8),
+        "torque": ((), _F8),
+        "nz": ((), _F8),
+        "time_vertical": ((), _F8),
+    },
+}
+
+EVENT_KINDS = tuple(EVENT_COLUMNS)
+
+#: The four PolyData cell categories of VTKHDF, in the order of ``Steps/CellOffsets``.
+POLY_TOPOLOGIES = ("Vertices", "Lines", "Polygons", "Strips")
