@@ -1,0 +1,372 @@
+"""Cell-to-surface elasticity and adhesion of one spherocylinder, in closed form.
+
+Supplementary "Cell-to-surface interactions": the surface is the plane z = 0.
+A cell with centre height ``z``, director z-component ``nz``, cylinder length
+``l`` and radius ``R`` has, along its centre line s in [-l/2, l/2] (the paper's
+"±s/2" limits are a typo for ±l/2), the penetration
+
+    delta(s) = R - (z + s nz),            counted where positive,
+
+and, with cos^2 theta = 1 - nz^2 and sin^2 theta = nz^2 treated as these
+polynomials in nz (so that d/dnz is the gradient in the director's z
+component, as the engine's generalized force -dE/dn requires),
+
+    E_el = R^(1/2) ∫ [E_cyl R^(-1/2) (1 - nz^2) delta^2 + E_sph (4/3) nz^2 delta^(3/2)] ds
+    E_ad = -∫ [S_cyl R^(1/2) (1 - nz^2) delta^(1/2) + S_sph pi R nz^2 Θ(delta)] ds.
+
+The paper has one modulus E0 and one adhesion energy Sigma0; here the
+cylindrical and spherical terms have their own (DESIGN.md), equal by default.
+Units: µm, pN, Pa = pN/µm^2, adhesion energies pN/µm, energies pN µm.  The
+geometric contact-area density (it also sets the surface drag eta1 a(s)/R of
+the dissipation function, Supplementary "Viscosity") is
+
+    a(s) = R^(1/2) (1 - nz^2) delta^(1/2) + pi R nz^2 Θ(delta).
+
+How the integrals are done (derivation in docs/surface.md)
+----------------------------------------------------------
+delta is linear in s, so every integral is elementary; there is no
+quadrature.  The energy is even in nz (s -> -s), so the kernels work with
+u = |nz| and restore the sign of the odd quantities (dE/dnz, A1).  [-l/2, l/2]
+is cut where delta crosses 0 and eps; on each piece [s1, s2] (centre sm,
+half-width w, centre penetration dm, rho = u w / dm in [0, 1]) the moments of
+a power law are
+
+    ∫ s^k delta^p ds = dm^p w ∑_i C(k, i) sm^(k-i) w^i K_i^p(rho),
+    K_i^p(rho) = ∫_{-1}^{1} tau^i (1 - rho tau)^p dtau,   i = 0, 1, 2.
+
+K is summed as its binomial series for rho < 1/4 (exact for integer p, where
+the series ends) and from its antiderivative otherwise, so no digits are lost
+to the cancellation [F(delta_max) - F(delta_min)] / |nz| that the naive closed
+form suffers as nz -> 0: nz = 0, 1e-12 and 1 are all evaluated to a few ulp.
+
+Regularisation (``eps`` [µm], 0 = the paper's exact law)
+--------------------------------------------------------
+With the exact law, the adhesion force density ~ delta^(-1/2) diverges at the
+contact edge (a horizontal cell feels an unbounded force as it detaches) and
+the Heaviside term makes the force jump by S_sph pi R |nz| where the lifted
+end leaves the surface (full/partial-contact boundary); both collapse an
+explicit adaptive integrator's step (DESIGN.md, "Known numerical
+difficulties").  For eps > 0 and x = delta/eps < 1 we use
+
+    delta^(1/2) -> eps^(1/2) g(x),  g(x) = (5 x^2 - 3 x^3) / 2,
+    Θ(delta)    -> h(x),            h(x) = 3 x^2 - 2 x^3,
+
+g and h match value and slope both at x = 1 (sqrt(x): 1 and 1/2; Θ: 1 and 0)
+and at x = 0 (the zero outside contact), so the energy is C^1 in (z, nz)
+everywhere and the forces are continuous, with a slope bounded by
+~ S_cyl R^(1/2) l eps^(-3/2) whatever nz.  (The choice g = (3x - x^2)/2,
+with slope 3/2 at x = 0, would leave a force jump of 1.5 S_cyl (R/eps)^(1/2) l
+at the detachment of a horizontal cell, and for nearly horizontal cells a
+force slope growing like 1/|nz|.)  g <= sqrt(x) and h <= 1 on [0, 1]: the
+cell loses at most (5/24) S_cyl R^(1/2) eps^(3/2) of adhesion energy per unit
+length.  The rest point delta0 = 0.04 R of the paper lies far above
+eps = 1e-3 R, where nothing changes.  The elastic terms need no
+regularisation: their force densities 2 delta and (3/2) delta^(1/2) vanish at
+the contact edge, so their integrated forces are continuous.
+"""
+
+from __future__ import annotations
+
+import math
+
+from .._jit import kernel
+
+__all__ = [
+    "contact_moments",
+    "horizontal_curvature",
+    "surface_all",
+    "surface_energy",
+    "surface_energy_grad",
+]
+
+_RHO_SERIES = 0.25  # below: binomial series of K; above: antiderivative (loses < 1.3 digits)
+_SERIES_TOL = 1.0e-17
+_SERIES_MAX = 200
+_INF = math.inf
+
+
+@kernel
+def _kfun(p, rho):
+    """``(K_0, K_1, K_2)`` with ``K_i = ∫_{-1}^{1} tau^i (1 - rho tau)^p dtau``, 0 <= rho <= 1.
+
+    Series ``K_i = ∑_{n + i even} C(p, n) (-rho)^n 2 / (n + i + 1)`` for
+    rho < 1/4 or a non-negative integer p (finite sum: exact); otherwise,
+    with y = 1 - rho tau, ``K_i = rho^(-i-1) ∫_{1-rho}^{1+rho} (1 - y)^i y^p dy``.
+    """
+    if rho < _RHO_SERIES or (p >= 0.0 and p == math.floor(p)):
+        k0 = 0.0
+        k1 = 0.0
+        k2 = 0.0
+        c = 1.0  # C(p, n)
+        r = 1.0  # (-rho)^n
+        for n in range(_SERIES_MAX):
+            t = 2.0 * c * r
+            if n % 2 == 0:
+                k0 += t / (n + 1.0)
+                k2 += t / (n + 3.0)
+            else:
+                k1 += t / (n + 2.0)
+            c = c * (p - n) / (n + 1.0)
+            r = -r * rho
+            # the next term, relative to K_1 ~ |p| rho (K_0, K_2 ~ 1)
+            if abs(c * r) <= _SERIES_TOL * rho:
+                break
+        return k0, k1, k2
+    a = 1.0 + rho
+    b = 1.0 - rho
+    a1 = a**(p + 1.0)
+    b1 = b**(p + 1.0)
+    a2 = a1 * a
+    b2 = b1 * b
+    f1 = (a1 - b1) / (p + 1.0)
+    f2 = (a2 - b2) / (p + 2.0)
+    f3 = (a2 * a - b2 * b) / (p + 3.0)
+    return f1 / rho, (f1 - f2) / (rho * rho), (f1 - 2.0 * f2 + f3) / (rho * rho * rho)
+
+
+@kernel
+def _piece(d0, u, h, lo, hi):
+    """The part of s in [-h, h] where lo <= delta(s) = d0 - s u <= hi (u >= 0).
+
+    Returns ``(sm, w, dm, rho)``: centre, half-width, delta(sm) and
+    u w / dm; ``w = 0`` when the part is empty.  A cut (d0 - level)/u is only
+    formed when the level lies strictly between delta(h) and delta(-h), so it
+    is finite and inside (-h, h) even for tiny u.
+    """
+    top = d0 + h * u  # delta(-h), the largest
+    bot = d0 - h * u  # delta(h), the smallest
+    if h <= 0.0 or top <= lo or bot >= hi:
+        return 0.0, 0.0, 0.0, 0.0
+    s1 = -h if top <= hi else (d0 - hi) / u
+    s2 = h if bot >= lo else (d0 - lo) / u
+    w = 0.5 * (s2 - s1)
+    sm = 0.5 * (s1 + s2)
+    dm = d0 - sm * u
+    if w <= 0.0 or dm <= 0.0:
+        return 0.0, 0.0, 0.0, 0.0
+    rho = min(u * w / dm, 1.0)
+    return sm, w, dm, rho
+
+
+@kernel
+def _moments(sm, w, dm, rho, p):
+    """``(∫ delta^p ds, ∫ s delta^p ds, ∫ s^2 delta^p ds)`` over one piece."""
+    k0, k1, k2 = _kfun(p, rho)
+    t0 = dm**p * w
+    t1 = t0 * w * k1
+    t2 = t0 * w * w * k2
+    t0 = t0 * k0
+    return t0, sm * t0 + t1, sm * sm * t0 + 2.0 * sm * t1 + t2
+
+
+@kernel
+def _elastic(d0, u, h, grad):
+    """Moments of the elastic densities (one piece, delta > 0).
+
+    Returns ``(∫delta^2, ∫delta^(3/2), ∫delta, ∫s delta, ∫delta^(1/2), ∫s delta^(1/2))``;
+    the last four (for the gradient) only when ``grad``.
+    """
+    sm, w, dm, rho = _piece(d0, u, h, 0.0, _INF)
+    if w <= 0.0:
+        return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    e2 = _moments(sm, w, dm, rho, 2.0)[0]
+    e32 = _moments(sm, w, dm, rho, 1.5)[0]
+    if not grad:
+        return e2, e32, 0.0, 0.0, 0.0, 0.0
+    e1_0, e1_1, _ = _moments(sm, w, dm, rho, 1.0)
+    e12_0, e12_1, _ = _moments(sm, w, dm, rho, 0.5)
+    return e2, e32, e1_0, e1_1, e12_0, e12_1
+
+
+@kernel
+def _adhesion(d0, u, h, eps, grad):
+    """Moments of the regularised adhesion densities G ~ delta^(1/2) and H ~ Θ(delta).
+
+    Returns ``(G0, G1, G2, H0, H1, H2, Gp0, Gp1, Hq0, Hq1)`` with
+    ``Gk = ∫ s^k G ds``, ``Hk = ∫ s^k H ds``, ``Gpk = ∫ s^k G'(delta) ds`` and
+    ``Hqk = u^2 ∫ s^k H'(delta) ds`` (finite also for eps = 0, where H' is a
+    Dirac delta at the contact edge s* = d0/u: Hq0 = u, Hq1 = d0).  The
+    derivative moments are computed only when ``grad``.
+    """
+    G0 = G1 = G2 = H0 = H1 = H2 = 0.0
+    Gp0 = Gp1 = Hq0 = Hq1 = 0.0
+    # power-law part, delta >= eps
+    sm, w, dm, rho = _piece(d0, u, h, eps, _INF)
+    if w > 0.0:
+        G0, G1, G2 = _moments(sm, w, dm, rho, 0.5)
+        H0, H1, H2 = _moments(sm, w, dm, rho, 0.0)
+        if grad:
+            Gp0, Gp1, _ = _moments(sm, w, dm, rho, -0.5)
+            Gp0 *= 0.5
+            Gp1 *= 0.5
+    if eps > 0.0:
+        # polynomial part 0 < x = delta/eps < 1: moments of x^j, exact
+        sm, w, dm, rho = _piece(d0, u, h, 0.0, eps)
+        if w > 0.0:
+            x = dm / eps
+            x1 = _moments(sm, w, x, rho, 1.0)
+            x2 = _moments(sm, w, x, rho, 2.0)
+            x3 = _moments(sm, w, x, rho, 3.0)
+            re = math.sqrt(eps)
+            G0 += re * (2.5 * x2[0] - 1.5 * x3[0])
+            G1 += re * (2.5 * x2[1] - 1.5 * x3[1])
+            G2 += re * (2.5 * x2[2] - 1.5 * x3[2])
+            H0 += 3.0 * x2[0] - 2.0 * x3[0]
+            H1 += 3.0 * x2[1] - 2.0 * x3[1]
+            H2 += 3.0 * x2[2] - 2.0 * x3[2]
+            if grad:
+                Gp0 += (5.0 * x1[0] - 4.5 * x2[0]) / re
+                Gp1 += (5.0 * x1[1] - 4.5 * x2[1]) / re
+                Hq0 = u * u * 6.0 * (x1[0] - x2[0]) / eps
+                Hq1 = u * u * 6.0 * (x1[1] - x2[1]) / eps
+    elif grad and u > 0.0 and d0 - h * u < 0.0 < d0 + h * u:
+        Hq0 = u
+        Hq1 = d0
+    return G0, G1, G2, H0, H1, H2, Gp0, Gp1, Hq0, Hq1
+
+
+@kernel
+def surface_energy(z, nz, l, R, E_cyl, E_sph, S_cyl, S_sph, eps):
+    """Cell-surface energy E_el + E_ad [pN µm] of one cell (see the module docstring).
+
+    z: centre height [µm]; nz: director z-component [-]; l: cylinder length
+    [µm]; R: radius [µm]; E_cyl, E_sph: moduli of the cylindrical and
+    spherical terms [Pa]; S_cyl, S_sph: adhesion energies [pN/µm]; eps:
+    regularisation depth [µm] (0: the paper's law).
+    """
+    u = abs(nz)
+    d0 = R - z
+    h = 0.5 * l
+    if d0 + h * u <= 0.0 or h <= 0.0:
+        return 0.0
+    c = 1.0 - u * u
+    q = u * u
+    rR = math.sqrt(R)
+    e2, e32, _, _, _, _ = _elastic(d0, u, h, False)
+    G0, _, _, H0, _, _, _, _, _, _ = _adhesion(d0, u, h, eps, False)
+    return (c * (E_cyl * e2 - S_cyl * rR * G0)
+            + q * ((4.0 / 3.0) * E_sph * rR * e32 - S_sph * math.pi * R * H0))
+
+
+@kernel
+def surface_energy_grad(z, nz, l, R, E_cyl, E_sph, S_cyl, S_sph, eps):
+    """Energy and gradient ``(E, dE/dz, dE/dnz)`` of the cell-surface interaction.
+
+    Arguments as :func:`surface_energy`.  The generalized forces on the cell
+    are ``F_r = (0, 0, -dE/dz)`` [pN] and ``F_n = (0, 0, -dE/dnz)`` [pN µm]
+    (gradient in n_z with cos^2 theta = 1 - nz^2).  With d0 = R - z,
+    c = 1 - nz^2, q = nz^2 and d delta/dz = -1, d delta/dnz = -s:
+
+        dE/dz   = -c [2 E_cyl ∫delta - S_cyl R^(1/2) ∫G'] - q [2 E_sph R^(1/2) ∫delta^(1/2)
+                  - S_sph pi R ∫H']
+        dE/dnz  = -2 nz [cylindrical bracket of E] + 2 nz [spherical bracket of E]
+                  - c [2 E_cyl ∫s delta - S_cyl R^(1/2) ∫s G'] - q [2 E_sph R^(1/2)
+                  ∫s delta^(1/2) - S_sph pi R ∫s H']
+
+    with G, H the (regularised) delta^(1/2) and Θ.  For eps = 0 in partial
+    contact ∫ s^k H' ds = s*^k / |nz| at the contact edge s* = (R - z)/|nz|: the
+    force jumps there, as in the paper.
+    """
+    u = abs(nz)
+    d0 = R - z
+    h = 0.5 * l
+    if d0 + h * u <= 0.0 or h <= 0.0:
+        return 0.0, 0.0, 0.0
+    c = 1.0 - u * u
+    q = u * u
+    rR = math.sqrt(R)
+    sR = math.pi * R * S_sph
+    e2, e32, e1_0, e1_1, e12_0, e12_1 = _elastic(d0, u, h, True)
+    G0, _, _, H0, _, _, Gp0, Gp1, Hq0, Hq1 = _adhesion(d0, u, h, eps, True)
+    cyl = E_cyl * e2 - S_cyl * rR * G0
+    sph = (4.0 / 3.0) * E_sph * rR * e32 - sR * H0
+    dd0 = c * (2.0 * E_cyl * e1_0 - S_cyl * rR * Gp0) + q * 2.0 * E_sph * rR * e12_0 - sR * Hq0
+    du = (2.0 * u * (sph - cyl) - c * (2.0 * E_cyl * e1_1 - S_cyl * rR * Gp1)
+          - q * 2.0 * E_sph * rR * e12_1 + sR * Hq1)
+    return c * cyl + q * sph, -dd0, math.copysign(1.0, nz) * du
+
+
+@kernel
+def contact_moments(z, nz, l, R, eps):
+    """Moments ``(A0, A1, A2) = ∫ s^k a(s) ds`` [µm^2, µm^3, µm^4] of the contact-area density.
+
+    a(s) = R^(1/2) (1 - nz^2) delta^(1/2) + pi R nz^2 Θ(delta) (Supplementary
+    "Cell-to-surface interactions"), with the same regularisation as the
+    energy for eps > 0; it weights the surface drag eta1 a(s)/R in the
+    dissipation function (Supplementary "Viscosity").  A0 = A_i is the
+    contact area; A0, A2 are even and A1 odd in nz.
+    """
+    u = abs(nz)
+    d0 = R - z
+    h = 0.5 * l
+    if d0 + h * u <= 0.0 or h <= 0.0:
+        return 0.0, 0.0, 0.0
+    c = 1.0 - u * u
+    q = u * u
+    rR = math.sqrt(R)
+    pR = math.pi * R
+    G0, G1, G2, H0, H1, H2, _, _, _, _ = _adhesion(d0, u, h, eps, False)
+    A1 = c * rR * G1 + q * pR * H1
+    return c * rR * G0 + q * pR * H0, -A1 if nz < 0.0 else A1, c * rR * G2 + q * pR * H2
+
+
+@kernel
+def surface_all(z, nz, l, R, E_cyl, E_sph, S_cyl, S_sph, eps):
+    """``(E, dE/dz, dE/dnz, A0, A1, A2)``: :func:`surface_energy_grad` and
+    :func:`contact_moments` in one pass (the adhesion integrals are shared)."""
+    u = abs(nz)
+    d0 = R - z
+    h = 0.5 * l
+    if d0 + h * u <= 0.0 or h <= 0.0:
+        return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    c = 1.0 - u * u
+    q = u * u
+    rR = math.sqrt(R)
+    pR = math.pi * R
+    sR = pR * S_sph
+    e2, e32, e1_0, e1_1, e12_0, e12_1 = _elastic(d0, u, h, True)
+    G0, G1, G2, H0, H1, H2, Gp0, Gp1, Hq0, Hq1 = _adhesion(d0, u, h, eps, True)
+    cyl = E_cyl * e2 - S_cyl * rR * G0
+    sph = (4.0 / 3.0) * E_sph * rR * e32 - sR * H0
+    dd0 = c * (2.0 * E_cyl * e1_0 - S_cyl * rR * Gp0) + q * 2.0 * E_sph * rR * e12_0 - sR * Hq0
+    du = (2.0 * u * (sph - cyl) - c * (2.0 * E_cyl * e1_1 - S_cyl * rR * Gp1)
+          - q * 2.0 * E_sph * rR * e12_1 + sR * Hq1)
+    A1 = c * rR * G1 + q * pR * H1
+    return (c * cyl + q * sph, -dd0, math.copysign(1.0, nz) * du,
+            c * rR * G0 + q * pR * H0, -A1 if nz < 0.0 else A1, c * rR * G2 + q * pR * H2)
+
+
+@kernel
+def horizontal_curvature(z, l, R, E_cyl, E_sph, S_cyl, S_sph, eps):
+    """``d^2E/dnz^2`` at nz = 0 [pN µm], closed form, for the single-cell theory.
+
+    For small nz every segment stays in contact (d0 = R - z > 0) and
+    ∫ f(d0 - s nz) ds = l f(d0) + f''(d0) l^3 nz^2 / 24 + O(nz^4), so
+
+        d^2E/dnz^2 = 2 l [-(E_cyl d0^2 - S_cyl R^(1/2) G(d0)) + E_cyl l^2/12
+                          - S_cyl R^(1/2) G''(d0) l^2/24 + (4/3) E_sph R^(1/2) d0^(3/2)
+                          - S_sph pi R H(d0)],
+
+    G, H the regularised delta^(1/2), Θ (G'' = -d0^(-3/2)/4 above eps).  At
+    the rest point d0 = delta0 (S_cyl R^(1/2) = 4 E_cyl delta0^(3/2), delta0 > eps)
+    the bracket is 3 E_cyl delta0^2 + E_cyl l^2/8 + (4/3) E_sph R^(1/2) delta0^(3/2)
+    - pi R S_sph: the horizontal cell is stable only for l > l_c (0.825 R with
+    the paper's single modulus and delta0 = 0.04 R).  Zero when d0 <= 0.
+    """
+    d0 = R - z
+    if d0 <= 0.0:
+        return 0.0
+    rR = math.sqrt(R)
+    if d0 >= eps:
+        G = math.sqrt(d0)
+        G2 = -0.25 / (d0 * G)
+        H = 1.0
+    else:
+        x = d0 / eps
+        G = math.sqrt(eps) * x * x * (2.5 - 1.5 * x)
+        G2 = (5.0 - 9.0 * x) / (eps * math.sqrt(eps))
+        H = x * x * (3.0 - 2.0 * x)
+    br = (-(E_cyl * d0 * d0 - S_cyl * rR * G) + E_cyl * l * l / 12.0
+          - S_cyl * rR * G2 * l * l / 24.0 + (4.0 / 3.0) * E_sph * rR * d0 * math.sqrt(d0)
+          - S_sph * math.pi * R * H)
+    return 2.0 * l * br
