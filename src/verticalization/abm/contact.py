@@ -148,9 +148,18 @@ def _distance_and_gradient(ri, ni, hi, rj, nj, hj, law, phi_c, cutoff):
 
     Returns ``(d, gri, gni, gnj)`` with ``gri = dd/dr_i`` (``dd/dr_j = -gri``),
     ``gni = dd/dn_i``, ``gnj = dd/dn_j`` as 3-tuples.  When the paper's distance
-    is already ``>= cutoff`` only ``d`` is meaningful (gradients are zero).
+    is ``>= cutoff`` the gradients are zero and ``d`` is only known to be
+    ``>= cutoff`` (``cutoff = inf`` always gives the exact ``d``).
     """
     zero = (0.0, 0.0, 0.0)
+    # cheap bounding-sphere rejection (neighbour lists hand over pairs within a skin)
+    w0x = ri[0] - rj[0]
+    w0y = ri[1] - rj[1]
+    w0z = ri[2] - rj[2]
+    reach = (hi * math.sqrt(ni[0] * ni[0] + ni[1] * ni[1] + ni[2] * ni[2])
+             + hj * math.sqrt(nj[0] * nj[0] + nj[1] * nj[1] + nj[2] * nj[2]) + cutoff)
+    if w0x * w0x + w0y * w0y + w0z * w0z > reach * reach:
+        return cutoff, zero, zero, zero
     s, t = segment_closest(ri, ni, hi, rj, nj, hj)
     vx = ri[0] + s * ni[0] - rj[0] - t * nj[0]
     vy = ri[1] + s * ni[1] - rj[1] - t * nj[1]
@@ -188,9 +197,6 @@ def _distance_and_gradient(ri, ni, hi, rj, nj, hj, law, phi_c, cutoff):
     uy = hi * ni[1] + sigma * hj * nj[1]
     uz = hi * ni[2] + sigma * hj * nj[2]
     uu = ux * ux + uy * uy + uz * uz
-    w0x = ri[0] - rj[0]
-    w0y = ri[1] - rj[1]
-    w0z = ri[2] - rj[2]
     lam = 0.0
     if uu > 0.0:
         lam = -(w0x * ux + w0y * uy + w0z * uz) / uu
