@@ -19,7 +19,7 @@ from scipy.optimize import brentq
 
 from verticalization import preset
 from verticalization.abm.surface import (
-    _kfun,
+    _khalf,
     contact_moments,
     horizontal_curvature,
     surface_all,
@@ -412,12 +412,29 @@ def test_horizontal_limit_is_precise(eps):
             assert B2 == pytest.approx(A2, rel=1e-11)
 
 
-def test_k_series_and_closed_form_meet():
-    """K_i^p(rho) is continuous where the kernel switches from series to antiderivative."""
-    for p in (-0.5, 0.5, 1.5):
-        below = np.array(_kfun(p, np.nextafter(0.25, 0.0)))
-        above = np.array(_kfun(p, 0.25))
-        assert np.allclose(below, above, rtol=1e-13, atol=0.0)
-    assert _kfun(0.5, 0.0) == (2.0, 0.0, 2.0 / 3.0)
-    # rho = 1 (contact edge at an end): K_0^p = 2^(p+1)/(p+1)
-    assert _kfun(-0.5, 1.0)[0] == pytest.approx(2.0 * math.sqrt(2.0), rel=1e-15)
+def test_k_functions():
+    """K_i^p(rho) = ∫ tau^i (1 - rho tau)^p dtau: against quadrature, and continuous where
+    the kernel switches from series to antiderivative."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", IntegrationWarning)
+        for rho in (0.0, 1e-9, 0.1, 0.2499, 0.25, 0.6, 1.0):
+            k = _khalf(rho)
+            for a, p in enumerate((-0.5, 0.5, 1.5)):
+                for i in range(3):
+                    if i == 1 and rho < 0.1:  # quadrature of an odd integrand cancels
+                        ref = -2.0 * p * rho / 3.0 * (1.0 + (p - 1.0) * (p - 2.0) * rho**2 / 10.0)
+                        assert k[3 * a + i] == pytest.approx(ref, rel=1e-14, abs=0.0)
+                        continue
+                    if rho == 1.0:  # ∫_0^2 (1 - y)^i y^p dy: quadrature is poor at y^(-1/2)
+                        ref = sum(math.comb(i, m) * (-1) ** m * 2.0 ** (p + m + 1) / (p + m + 1)
+                                  for m in range(i + 1))
+                    else:
+                        ref = quad(lambda t: t**i * (1.0 - rho * t) ** p, -1.0, 1.0,
+                                   epsabs=0.0, epsrel=1e-13, limit=200)[0]
+                    scale = 2.0 if i != 1 else rho
+                    assert abs(k[3 * a + i] - ref) <= 2e-14 * scale, (rho, p, i)
+    below = np.array(_khalf(np.nextafter(0.25, 0.0)))
+    above = np.array(_khalf(0.25))
+    assert np.allclose(below, above, rtol=1e-13, atol=0.0)
+    assert _khalf(0.0)[3:6] == (2.0, 0.0, 2.0 / 3.0)
+    assert _khalf(1.0)[0] == pytest.approx(2.0 * math.sqrt(2.0), rel=1e-15)  # 2^(p+1)/(p+1)

@@ -79,49 +79,85 @@ __all__ = [
     "surface_energy_grad",
 ]
 
-_RHO_SERIES = 0.25  # below: binomial series of K; above: antiderivative (loses < 1.3 digits)
+_RHO_SERIES = 0.25  # below: binomial series of K; above: antiderivative (loses < 1.5 digits)
 _SERIES_TOL = 1.0e-17
 _SERIES_MAX = 200
 _INF = math.inf
 
 
 @kernel
-def _kfun(p, rho):
-    """``(K_0, K_1, K_2)`` with ``K_i = ∫_{-1}^{1} tau^i (1 - rho tau)^p dtau``, 0 <= rho <= 1.
+def _khalf(rho):
+    """``K_i^p(rho) = ∫_{-1}^{1} tau^i (1 - rho tau)^p dtau`` for p = -1/2, 1/2, 3/2, i = 0, 1, 2.
 
-    Series ``K_i = ∑_{n + i even} C(p, n) (-rho)^n 2 / (n + i + 1)`` for
-    rho < 1/4 or a non-negative integer p (finite sum: exact); otherwise,
-    with y = 1 - rho tau, ``K_i = rho^(-i-1) ∫_{1-rho}^{1+rho} (1 - y)^i y^p dy``.
+    Nine values, p-major, 0 <= rho <= 1.  For rho < 1/4: the binomial series
+    ``K_i^(-1/2) = ∑_{n + i even} C(-1/2, n) (-rho)^n 2 / (n + i + 1)`` to i = 4,
+    then ``K_i^(p+1) = K_i^p - rho K_(i+1)^p`` (from (1 - rho tau)^(p+1) =
+    (1 - rho tau)^p (1 - rho tau)), which is free of cancellation here.  Otherwise,
+    with y = 1 - rho tau, ``K_i^p = rho^(-i-1) ∫_{1-rho}^{1+rho} (1 - y)^i y^p dy``
+    from antiderivatives (powers by square roots; no pow).
     """
-    if rho < _RHO_SERIES or (p >= 0.0 and p == math.floor(p)):
+    if rho < _RHO_SERIES:
         k0 = 0.0
         k1 = 0.0
         k2 = 0.0
-        c = 1.0  # C(p, n)
+        k3 = 0.0
+        k4 = 0.0
+        c = 1.0  # C(-1/2, n)
         r = 1.0  # (-rho)^n
         for n in range(_SERIES_MAX):
             t = 2.0 * c * r
             if n % 2 == 0:
                 k0 += t / (n + 1.0)
                 k2 += t / (n + 3.0)
+                k4 += t / (n + 5.0)
             else:
                 k1 += t / (n + 2.0)
-            c = c * (p - n) / (n + 1.0)
+                k3 += t / (n + 4.0)
+            c = c * (-0.5 - n) / (n + 1.0)
             r = -r * rho
-            # the next term, relative to K_1 ~ |p| rho (K_0, K_2 ~ 1)
+            # the next term, relative to the odd K ~ rho (the even ones are ~ 1)
             if abs(c * r) <= _SERIES_TOL * rho:
                 break
-        return k0, k1, k2
+        m0 = k0 - rho * k1
+        m1 = k1 - rho * k2
+        m2 = k2 - rho * k3
+        m3 = k3 - rho * k4
+        return k0, k1, k2, m0, m1, m2, m0 - rho * m1, m1 - rho * m2, m2 - rho * m3
     a = 1.0 + rho
     b = 1.0 - rho
-    a1 = a**(p + 1.0)
-    b1 = b**(p + 1.0)
-    a2 = a1 * a
-    b2 = b1 * b
-    f1 = (a1 - b1) / (p + 1.0)
-    f2 = (a2 - b2) / (p + 2.0)
-    f3 = (a2 * a - b2 * b) / (p + 3.0)
-    return f1 / rho, (f1 - f2) / (rho * rho), (f1 - 2.0 * f2 + f3) / (rho * rho * rho)
+    a1 = math.sqrt(a)
+    b1 = math.sqrt(b)
+    a3 = a1 * a
+    b3 = b1 * b
+    a5 = a3 * a
+    b5 = b3 * b
+    a7 = a5 * a
+    b7 = b5 * b
+    # f_j = (a^(j/2) - b^(j/2)) / (j/2)
+    f1 = 2.0 * (a1 - b1)
+    f3 = (a3 - b3) / 1.5
+    f5 = (a5 - b5) / 2.5
+    f7 = (a7 - b7) / 3.5
+    f9 = (a7 * a - b7 * b) / 4.5
+    r1 = 1.0 / rho
+    r2 = r1 * r1
+    r3 = r2 * r1
+    return (f1 * r1, (f1 - f3) * r2, (f1 - 2.0 * f3 + f5) * r3,
+            f3 * r1, (f3 - f5) * r2, (f3 - 2.0 * f5 + f7) * r3,
+            f5 * r1, (f5 - f7) * r2, (f5 - 2.0 * f7 + f9) * r3)
+
+
+@kernel
+def _kint(j, rho):
+    """``(K_0, K_1, K_2)`` for the integer powers p = j = 0..3 (finite sums, all one sign)."""
+    r2 = rho * rho
+    if j == 0:
+        return 2.0, 0.0, 2.0 / 3.0
+    if j == 1:
+        return 2.0, -2.0 * rho / 3.0, 2.0 / 3.0
+    if j == 2:
+        return 2.0 + 2.0 * r2 / 3.0, -4.0 * rho / 3.0, 2.0 / 3.0 + 0.4 * r2
+    return 2.0 + 2.0 * r2, -2.0 * rho * (1.0 + 0.2 * r2), 2.0 / 3.0 + 1.2 * r2
 
 
 @kernel
@@ -149,10 +185,10 @@ def _piece(d0, u, h, lo, hi):
 
 
 @kernel
-def _moments(sm, w, dm, rho, p):
-    """``(∫ delta^p ds, ∫ s delta^p ds, ∫ s^2 delta^p ds)`` over one piece."""
-    k0, k1, k2 = _kfun(p, rho)
-    t0 = dm**p * w
+def _mom(sm, w, f, k0, k1, k2):
+    """``∫ s^k delta^p ds``, k = 0, 1, 2, over one piece, from f = dm^p and K_i^p:
+    ``dm^p w ∑_i C(k, i) sm^(k-i) w^i K_i``."""
+    t0 = f * w
     t1 = t0 * w * k1
     t2 = t0 * w * w * k2
     t0 = t0 * k0
@@ -160,53 +196,60 @@ def _moments(sm, w, dm, rho, p):
 
 
 @kernel
-def _elastic(d0, u, h, grad):
-    """Moments of the elastic densities (one piece, delta > 0).
+def _integrals(d0, u, h, eps, grad):
+    """Every centre-line integral the kernels need, for u = |nz| >= 0.
 
-    Returns ``(∫delta^2, ∫delta^(3/2), ∫delta, ∫s delta, ∫delta^(1/2), ∫s delta^(1/2))``;
-    the last four (for the gradient) only when ``grad``.
+    Returns 16 values: elastic ``∫delta^2, ∫delta^(3/2), ∫delta, ∫s delta,
+    ∫delta^(1/2), ∫s delta^(1/2)`` (delta > 0); adhesion ``G0, G1, G2, H0, H1, H2``
+    (``∫ s^k G``, ``∫ s^k H`` with G, H the regularised delta^(1/2), Θ); and
+    ``Gp0, Gp1`` (``∫ s^k G'``), ``Hq0, Hq1`` (``u^2 ∫ s^k H'``, finite also
+    for eps = 0, where H' is a Dirac delta at the contact edge s* = d0/u:
+    Hq0 = u, Hq1 = d0).  ``∫delta, ∫s delta, Gp, Hq`` only when ``grad``.
+    The power-law piece of the adhesion (delta >= eps) coincides with the
+    elastic one when eps = 0 or in full contact deeper than eps; its
+    half-integer moments are then shared.
     """
+    e2 = e32 = e1_0 = e1_1 = e12_0 = e12_1 = 0.0
+    G0 = G1 = G2 = H0 = H1 = H2 = Gp0 = Gp1 = Hq0 = Hq1 = 0.0
     sm, w, dm, rho = _piece(d0, u, h, 0.0, _INF)
     if w <= 0.0:
-        return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
-    e2 = _moments(sm, w, dm, rho, 2.0)[0]
-    e32 = _moments(sm, w, dm, rho, 1.5)[0]
-    if not grad:
-        return e2, e32, 0.0, 0.0, 0.0, 0.0
-    e1_0, e1_1, _ = _moments(sm, w, dm, rho, 1.0)
-    e12_0, e12_1, _ = _moments(sm, w, dm, rho, 0.5)
-    return e2, e32, e1_0, e1_1, e12_0, e12_1
-
-
-@kernel
-def _adhesion(d0, u, h, eps, grad):
-    """Moments of the regularised adhesion densities G ~ delta^(1/2) and H ~ Θ(delta).
-
-    Returns ``(G0, G1, G2, H0, H1, H2, Gp0, Gp1, Hq0, Hq1)`` with
-    ``Gk = ∫ s^k G ds``, ``Hk = ∫ s^k H ds``, ``Gpk = ∫ s^k G'(delta) ds`` and
-    ``Hqk = u^2 ∫ s^k H'(delta) ds`` (finite also for eps = 0, where H' is a
-    Dirac delta at the contact edge s* = d0/u: Hq0 = u, Hq1 = d0).  The
-    derivative moments are computed only when ``grad``.
-    """
-    G0 = G1 = G2 = H0 = H1 = H2 = 0.0
-    Gp0 = Gp1 = Hq0 = Hq1 = 0.0
-    # power-law part, delta >= eps
-    sm, w, dm, rho = _piece(d0, u, h, eps, _INF)
+        return (e2, e32, e1_0, e1_1, e12_0, e12_1,
+                G0, G1, G2, H0, H1, H2, Gp0, Gp1, Hq0, Hq1)
+    k = _khalf(rho)
+    rd = math.sqrt(dm)
+    e32 = _mom(sm, w, dm * rd, k[6], k[7], k[8])[0]
+    e12_0, e12_1, e12_2 = _mom(sm, w, rd, k[3], k[4], k[5])
+    j0, j1, j2 = _kint(2, rho)
+    e2 = _mom(sm, w, dm * dm, j0, j1, j2)[0]
+    if grad:
+        j0, j1, j2 = _kint(1, rho)
+        e1_0, e1_1, _ = _mom(sm, w, dm, j0, j1, j2)
+    # power-law part of the adhesion, delta >= eps
+    if eps > 0.0 and d0 - h * u < eps:
+        sm, w, dm, rho = _piece(d0, u, h, eps, _INF)
+        if w > 0.0:
+            k = _khalf(rho)
+            rd = math.sqrt(dm)
+            G0, G1, G2 = _mom(sm, w, rd, k[3], k[4], k[5])
+    else:
+        G0, G1, G2 = e12_0, e12_1, e12_2
     if w > 0.0:
-        G0, G1, G2 = _moments(sm, w, dm, rho, 0.5)
-        H0, H1, H2 = _moments(sm, w, dm, rho, 0.0)
+        H0 = 2.0 * w
+        H1 = H0 * sm
+        H2 = H1 * sm + H0 * w * w / 3.0
         if grad:
-            Gp0, Gp1, _ = _moments(sm, w, dm, rho, -0.5)
-            Gp0 *= 0.5
-            Gp1 *= 0.5
+            Gp0, Gp1, _ = _mom(sm, w, 0.5 / rd, k[0], k[1], k[2])
     if eps > 0.0:
         # polynomial part 0 < x = delta/eps < 1: moments of x^j, exact
         sm, w, dm, rho = _piece(d0, u, h, 0.0, eps)
         if w > 0.0:
             x = dm / eps
-            x1 = _moments(sm, w, x, rho, 1.0)
-            x2 = _moments(sm, w, x, rho, 2.0)
-            x3 = _moments(sm, w, x, rho, 3.0)
+            j0, j1, j2 = _kint(1, rho)
+            x1 = _mom(sm, w, x, j0, j1, j2)
+            j0, j1, j2 = _kint(2, rho)
+            x2 = _mom(sm, w, x * x, j0, j1, j2)
+            j0, j1, j2 = _kint(3, rho)
+            x3 = _mom(sm, w, x * x * x, j0, j1, j2)
             re = math.sqrt(eps)
             G0 += re * (2.5 * x2[0] - 1.5 * x3[0])
             G1 += re * (2.5 * x2[1] - 1.5 * x3[1])
@@ -219,10 +262,11 @@ def _adhesion(d0, u, h, eps, grad):
                 Gp1 += (5.0 * x1[1] - 4.5 * x2[1]) / re
                 Hq0 = u * u * 6.0 * (x1[0] - x2[0]) / eps
                 Hq1 = u * u * 6.0 * (x1[1] - x2[1]) / eps
-    elif grad and u > 0.0 and d0 - h * u < 0.0 < d0 + h * u:
+    elif grad and u > 0.0 and d0 - h * u < 0.0:
         Hq0 = u
         Hq1 = d0
-    return G0, G1, G2, H0, H1, H2, Gp0, Gp1, Hq0, Hq1
+    return (e2, e32, e1_0, e1_1, e12_0, e12_1,
+            G0, G1, G2, H0, H1, H2, Gp0, Gp1, Hq0, Hq1)
 
 
 @kernel
@@ -242,8 +286,7 @@ def surface_energy(z, nz, l, R, E_cyl, E_sph, S_cyl, S_sph, eps):
     c = 1.0 - u * u
     q = u * u
     rR = math.sqrt(R)
-    e2, e32, _, _, _, _ = _elastic(d0, u, h, False)
-    G0, _, _, H0, _, _, _, _, _, _ = _adhesion(d0, u, h, eps, False)
+    e2, e32, _, _, _, _, G0, _, _, H0, _, _, _, _, _, _ = _integrals(d0, u, h, eps, False)
     return (c * (E_cyl * e2 - S_cyl * rR * G0)
             + q * ((4.0 / 3.0) * E_sph * rR * e32 - S_sph * math.pi * R * H0))
 
@@ -276,8 +319,8 @@ def surface_energy_grad(z, nz, l, R, E_cyl, E_sph, S_cyl, S_sph, eps):
     q = u * u
     rR = math.sqrt(R)
     sR = math.pi * R * S_sph
-    e2, e32, e1_0, e1_1, e12_0, e12_1 = _elastic(d0, u, h, True)
-    G0, _, _, H0, _, _, Gp0, Gp1, Hq0, Hq1 = _adhesion(d0, u, h, eps, True)
+    (e2, e32, e1_0, e1_1, e12_0, e12_1,
+     G0, _, _, H0, _, _, Gp0, Gp1, Hq0, Hq1) = _integrals(d0, u, h, eps, True)
     cyl = E_cyl * e2 - S_cyl * rR * G0
     sph = (4.0 / 3.0) * E_sph * rR * e32 - sR * H0
     dd0 = c * (2.0 * E_cyl * e1_0 - S_cyl * rR * Gp0) + q * 2.0 * E_sph * rR * e12_0 - sR * Hq0
@@ -305,7 +348,7 @@ def contact_moments(z, nz, l, R, eps):
     q = u * u
     rR = math.sqrt(R)
     pR = math.pi * R
-    G0, G1, G2, H0, H1, H2, _, _, _, _ = _adhesion(d0, u, h, eps, False)
+    _, _, _, _, _, _, G0, G1, G2, H0, H1, H2, _, _, _, _ = _integrals(d0, u, h, eps, False)
     A1 = c * rR * G1 + q * pR * H1
     return c * rR * G0 + q * pR * H0, -A1 if nz < 0.0 else A1, c * rR * G2 + q * pR * H2
 
@@ -324,8 +367,8 @@ def surface_all(z, nz, l, R, E_cyl, E_sph, S_cyl, S_sph, eps):
     rR = math.sqrt(R)
     pR = math.pi * R
     sR = pR * S_sph
-    e2, e32, e1_0, e1_1, e12_0, e12_1 = _elastic(d0, u, h, True)
-    G0, G1, G2, H0, H1, H2, Gp0, Gp1, Hq0, Hq1 = _adhesion(d0, u, h, eps, True)
+    (e2, e32, e1_0, e1_1, e12_0, e12_1,
+     G0, G1, G2, H0, H1, H2, Gp0, Gp1, Hq0, Hq1) = _integrals(d0, u, h, eps, True)
     cyl = E_cyl * e2 - S_cyl * rR * G0
     sph = (4.0 / 3.0) * E_sph * rR * e32 - sR * H0
     dd0 = c * (2.0 * E_cyl * e1_0 - S_cyl * rR * Gp0) + q * 2.0 * E_sph * rR * e12_0 - sR * Hq0
