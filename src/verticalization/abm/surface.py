@@ -34,10 +34,12 @@ a power law are
     ∫ s^k delta^p ds = dm^p w ∑_i C(k, i) sm^(k-i) w^i K_i^p(rho),
     K_i^p(rho) = ∫_{-1}^{1} tau^i (1 - rho tau)^p dtau,   i = 0, 1, 2.
 
-K is summed as its binomial series for rho < 1/4 (exact for integer p, where
-the series ends) and from its antiderivative otherwise, so no digits are lost
-to the cancellation [F(delta_max) - F(delta_min)] / |nz| that the naive closed
-form suffers as nz -> 0: nz = 0, 1e-12 and 1 are all evaluated to a few ulp.
+For the integer powers (0..3) K is a short sum of terms of one sign.  For
+p = -1/2, 1/2, 3/2 it is the binomial series of K^(-1/2) (to i = 4) followed by
+K_i^(p+1) = K_i^p - rho K_(i+1)^p when rho < 1/4, and the antiderivative
+otherwise (where it loses at most ~1.5 digits).  So no digits are lost to the
+cancellation [F(delta_max) - F(delta_min)] / |nz| that the naive closed form
+suffers as nz -> 0: nz = 0, 1e-12 and 1 are all evaluated to a few ulp.
 
 Regularisation (``eps`` [µm], 0 = the paper's exact law)
 --------------------------------------------------------
@@ -57,9 +59,10 @@ everywhere and the forces are continuous, with a slope bounded by
 ~ S_cyl R^(1/2) l eps^(-3/2) whatever nz.  (The choice g = (3x - x^2)/2,
 with slope 3/2 at x = 0, would leave a force jump of 1.5 S_cyl (R/eps)^(1/2) l
 at the detachment of a horizontal cell, and for nearly horizontal cells a
-force slope growing like 1/|nz|.)  g <= sqrt(x) and h <= 1 on [0, 1]: the
-cell loses at most (5/24) S_cyl R^(1/2) eps^(3/2) of adhesion energy per unit
-length.  The rest point delta0 = 0.04 R of the paper lies far above
+force slope growing like 1/|nz|.)  g <= sqrt(x) and h <= 1 on [0, 1]: a
+segment loses at most 0.37 S_cyl (R eps)^(1/2) of adhesion energy per unit
+length, and the adhesion force density peaks at (25/18) S_cyl (R/eps)^(1/2)
+(at x = 5/9) instead of diverging.  The rest point delta0 = 0.04 R of the paper lies far above
 eps = 1e-3 R, where nothing changes.  The elastic terms need no
 regularisation: their force densities 2 delta and (3/2) delta^(1/2) vanish at
 the contact edge, so their integrated forces are continuous.
@@ -92,7 +95,7 @@ def _khalf(rho):
     Nine values, p-major, 0 <= rho <= 1.  For rho < 1/4: the binomial series
     ``K_i^(-1/2) = ∑_{n + i even} C(-1/2, n) (-rho)^n 2 / (n + i + 1)`` to i = 4,
     then ``K_i^(p+1) = K_i^p - rho K_(i+1)^p`` (from (1 - rho tau)^(p+1) =
-    (1 - rho tau)^p (1 - rho tau)), which is free of cancellation here.  Otherwise,
+    (1 - rho tau)^p (1 - rho tau)), which loses at most a bit here.  Otherwise,
     with y = 1 - rho tau, ``K_i^p = rho^(-i-1) ∫_{1-rho}^{1+rho} (1 - y)^i y^p dy``
     from antiderivatives (powers by square roots; no pow).
     """
