@@ -6,9 +6,9 @@ Total energy (Supplementary "Equations of motion"):
 
 so that for each cell F_r = -∂E/∂r and F_n = -∂E/∂n.  The pair terms come
 from :func:`.contact.pair_contact` over the Verlet list, the surface terms
-from :func:`.surface.surface_energy_grad`; the fixed per-step noise is added,
+from :func:`.surface.surface_all`; the fixed per-step noise is added,
 and :func:`.drag.constrained_velocity` turns the forces into velocities with
-the surface-contact moments of :func:`.surface.contact_moments`.
+the surface-contact moments computed in the same pass.
 
 The model parameters travel as one float64 vector ``prm`` whose slots are the
 module constants below (built by :func:`pack_params`), so that the compiled
@@ -27,7 +27,7 @@ import numpy as np
 from .._jit import kernel
 from .contact import pair_contact
 from .drag import constrained_velocity
-from .surface import contact_moments, surface_energy_grad
+from .surface import surface_all
 
 __all__ = ["pack_params", "velocities", "N_PRM"]
 
@@ -122,10 +122,10 @@ def velocities(pos, dirn, length, n, pairs, npairs, prm, noise, v, diag, pair_bu
     vn = np.empty(3)
     for i in range(n):
         nz = dirn[i, 2]
-        es, dz, dnz = surface_energy_grad(pos[i, 2], nz, length[i], R, prm[P_ECYL],
-                                          prm[P_ESPH], prm[P_SCYL], prm[P_SSPH], prm[P_EPS])
+        es, dz, dnz, A0, A1, A2 = surface_all(pos[i, 2], nz, length[i], R, prm[P_ECYL],
+                                              prm[P_ESPH], prm[P_SCYL], prm[P_SSPH],
+                                              prm[P_EPS])
         energy += es
-        A0, A1, A2 = contact_moments(pos[i, 2], nz, length[i], R, prm[P_EPS])
         for k in range(3):
             Fr[k] = F[i, k] + noise[i, k]
             Fn[k] = F[i, 3 + k] + noise[i, 3 + k]
