@@ -61,6 +61,7 @@ __all__ = [
     "discrete_mode_matrices",
     "discrete_critical_loads",
     "discrete_ring_modes",
+    "ring_contraction",
     "single_cell_critical_load",
     "first_unstable_mode",
 ]
@@ -173,6 +174,20 @@ def discrete_ring_modes(n: int, l: float, R: float, k_z: float,
         F = np.where(mu > 1e-12 * mu.max(), 1.0 / np.where(mu > 0, mu, 1.0), np.inf)
     order = np.argsort(F)
     return F[order], V[:, order]
+
+
+def ring_contraction(h, theta, l: float, R: float) -> float:
+    """Exact contraction ``Delta x`` [µm] of a ring of cells (see module docstring).
+
+    ``h`` (n,) centre heights [µm], ``theta`` (n,) angles [rad]; neighbours ``j, j+1``
+    (cyclic) keep their facing centre-line end points ``2R`` apart.
+    """
+    h = np.asarray(h, dtype=float)
+    th = np.asarray(theta, dtype=float)
+    hn, tn = np.roll(h, -1), np.roll(th, -1)
+    dz = hn - h - 0.5 * l * (np.sin(th) + np.sin(tn))
+    return float(np.sum(0.5 * l * (2.0 - np.cos(th) - np.cos(tn))
+                        + 2.0 * R - np.sqrt(4.0 * R * R - dz * dz)))
 
 
 def single_cell_critical_load(l: float, R: float, b3: float) -> float:

@@ -34,12 +34,13 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import brentq
+from scipy.optimize import brentq, minimize_scalar
 
 from ..errors import ConfigError
 from .model_cell import ModelCell
 
-__all__ = ["Pistons", "CompressionResult", "compression_threshold", "stiffness_matrix"]
+__all__ = ["Pistons", "CompressionResult", "compression_threshold", "stiffness_matrix",
+           "tilted_branch", "verticalization_pressure"]
 
 _RULES = ("gauss", "uniform")
 
@@ -127,11 +128,12 @@ class Pistons:
     def work_hessian(self, step: float, delta0: float) -> np.ndarray:
         """Hessian of ``W_p / p`` at the rest state in ``(z, theta)`` [1, µm, µm²].
 
-        Second central differences with steps ``step * delta0`` and ``step * 2 delta0 / l``,
+        Second central differences with steps ``step * delta0`` and
+        ``step * 2 delta0 / max(l, 2R)`` (the caps set the angular scale of short cells),
         Richardson-extrapolated from ``h`` and ``h/2``.
         """
         z0 = self.z0
-        hz, ht = step * delta0, step * 2.0 * delta0 / self.l
+        hz, ht = step * delta0, step * 2.0 * delta0 / max(self.l, 2.0 * self.R)
         W = self.work
 
         def fd(k: float) -> np.ndarray:
@@ -176,16 +178,20 @@ class CompressionResult:
 
 def compression_threshold(cell: ModelCell, step: float = 1.0e-2, n_side: int = 24,
                           n_cap: int = 24, rule: str = "gauss",
-                          pistons: Pistons | None = None) -> CompressionResult:
+                          pistons: Pistons | None = None,
+                          piston_step: float = 0.2) -> CompressionResult:
     """Pressure [pN/µm] at which the first eigenvalue of the Hessian of ``E_cp`` crosses zero.
 
-    Hessians at the rest state ``(z0, 0)`` by Richardson-extrapolated differences (``step``,
-    see :meth:`ModelCell.hessian`), pistons from :meth:`Pistons.around`; the root of
+    Hessians at the rest state ``(z0, 0)`` by Richardson-extrapolated differences: of the
+    exact energy gradient with ``step`` (see :meth:`ModelCell.hessian`; error O(step⁴)) and of
+    the piston work with ``piston_step`` (second differences of values, so a larger step:
+    truncation O(step⁴) against round-off O(1/step²), best near 0.1-0.3); pistons from
+    :meth:`Pistons.around`; the root of
     ``lambda_min(H_s - p H_w)`` in ``p`` by Brent's method on a bracket grown from ``p = 0``.
     """
     pistons = pistons or Pistons.around(cell, n_side, n_cap, rule)
     H_s = cell.hessian(cell.z0, 0.0, step)
-    H_w = pistons.work_hessian(step, cell.delta0)
+    H_w = pistons.work_hessian(piston_step, cell.delta0)
     lam = lambda p: float(np.linalg.eigvalsh(H_s - p * H_w)[0])  # noqa: E731
     scale = abs(H_s[1, 1]) / max(H_w[1, 1], 1e-300) + 1e-300
     lo, hi = 0.0, scale
@@ -209,3 +215,70 @@ def stiffness_matrix(result: CompressionResult, p: float, l: float, eta0: float)
     """
     M = np.diag([1.0 / (eta0 * l), 12.0 / (eta0 * l**3)])
     return -M @ result.hessian(p)
+
+
+def _work_gradient(pistons: Pistons, z: float, theta: float, hz: float,
+                   ht: float) -> np.ndarray:
+    W = pistons.work
+    return np.array([(W(z + hz, theta) - W(z - hz, theta)) / (2.0 * hz),
+                     (W(z, theta + ht) - W(z, theta - ht)) / (2.0 * ht)])
+
+
+def tilted_branch(cell: ModelCell, thetas, n_pistons: int = 24) -> tuple[np.ndarray, np.ndarray]:
+    """Equilibria of ``E_cp`` off the horizontal: the pressure ``p(theta)`` and height ``z``.
+
+    Not in the paper.  For each angle ``theta`` [rad] > 0 solve ``dE_s/dz = p dW/dz`` and
+    ``dE_s/dtheta = p dW/dtheta`` for ``(z, p)``: the second gives ``p`` for given ``z``, the
+    first is then a root in ``z``.  As ``theta -> 0``, ``p -> p_t``; if ``p(theta)`` rises the
+    pitchfork at ``p_t`` is supercritical (the cell tilts to a new stable angle) and it
+    verticalizes only past the branch's first maximum, :func:`verticalization_pressure`.
+    Returns ``(p [pN/µm], z [µm])``, ``nan`` where no root is found.
+    """
+    pistons = Pistons.around(cell, n_pistons, n_pistons)
+    d0 = cell.delta0
+    hz, ht = 1e-6 * d0, 1e-6 * 2.0 * d0 / cell.l
+    ps, zs = [], []
+    z_prev = cell.z0
+    for th in np.atleast_1d(np.asarray(thetas, dtype=float)):
+        def p_of(z: float) -> float:
+            return cell.gradient(z, th)[1] / _work_gradient(pistons, z, th, hz, ht)[1]
+
+        def g(z: float) -> float:
+            return cell.gradient(z, th)[0] - p_of(z) * _work_gradient(pistons, z, th, hz, ht)[0]
+
+        root = math.nan
+        for width in (0.05, 0.2, 0.5, 1.0, 2.0):  # bracket around the previous height
+            lo, hi = z_prev - width * d0, z_prev + width * d0
+            if g(lo) * g(hi) < 0.0:
+                root = brentq(g, lo, hi, xtol=1e-13 * cell.R)
+                break
+        if math.isfinite(root):
+            z_prev = root
+            ps.append(p_of(root))
+        else:
+            ps.append(math.nan)
+        zs.append(root)
+    return np.array(ps), np.array(zs)
+
+
+def verticalization_pressure(cell: ModelCell, theta_max_factor: float = 3.0, n: int = 120,
+                             n_pistons: int = 24) -> tuple[float, float]:
+    """First maximum of the tilted branch, ``(p_v [pN/µm], theta_v [rad])``.
+
+    Scanned on ``n`` angles up to ``theta_max_factor`` times the detachment angle
+    ``2 delta0 / l``.  ``(nan, nan)`` if the branch has no maximum in the scan.
+    """
+    th = np.linspace(0.0, theta_max_factor * 2.0 * cell.delta0 / cell.l, n + 1)[1:]
+    p, _ = tilted_branch(cell, th, n_pistons)
+    ok = np.isfinite(p)
+    drops = np.nonzero(ok[:-1] & ok[1:] & (np.diff(p) < 0.0))[0]
+    if drops.size == 0:
+        return math.nan, math.nan
+    i = int(drops[0])
+    lo, hi = th[max(i - 1, 0)], th[i + 1]
+    res = minimize_scalar(lambda t: -tilted_branch(cell, [t], n_pistons)[0][0],
+                          bounds=(lo, hi), method="bounded",
+                          options={"xatol": 1e-6 * (hi - lo)})
+    if np.isfinite(res.fun) and -res.fun > p[i]:
+        return float(-res.fun), float(res.x)
+    return float(p[i]), float(th[i])
