@@ -207,3 +207,23 @@ def test_bad_inputs():
         Simulation(preset("paper"), seed=-1)
     with pytest.raises(ConfigError, match="length"):
         Simulation.from_cells(preset("paper"), [[0, 0, 1]], [[1, 0, 0]], [10.0])
+
+
+def test_nan_state_raises_integration_error_naming_cell_and_quantity():
+    from verticalization import IntegrationError
+
+    sim = Simulation(preset("paper"), seed=1)
+    sim.pos[0, 0] = np.nan
+    with pytest.raises(IntegrationError, match=r"non-finite position of cell id 0 at t=0"):
+        sim.advance_to(10.0)
+
+
+def test_step_collapse_raises_integration_error():
+    from verticalization import IntegrationError
+
+    # Two deeply overlapping cells with a tolerance no step can meet above dt_min.
+    p = preset("paper", atol=1e-12, dt_min=1e-3, dt_initial=1.0)
+    sim = Simulation.from_cells(p, [[0, 0, 0.77], [0.5, 0.2, 0.77]], [[1, 0, 0], [0, 1, 0]],
+                                [1.0, 1.0])
+    with pytest.raises(IntegrationError, match="step size collapsed below dt_min=0.001 s"):
+        sim.advance_to(100.0)
