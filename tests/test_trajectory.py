@@ -268,7 +268,8 @@ CHILD = textwrap.dedent(
 
     def frame(k):
         n = k % 5
-        return dict(id=np.arange(n) + 100 * k, parent=np.full(n, k), position=np.full((n, 3), k + 0.5),
+        return dict(id=np.arange(n) + 100 * k, parent=np.full(n, k),
+                    position=np.full((n, 3), k + 0.5),
                     director=np.tile([0.0, 0.0, 1.0], (n, 1)), length=np.full(n, 1.0 + k),
                     growth_rate=np.full(n, 1e-3), birth_time=np.full(n, float(k)),
                     force_inplane_sum=np.full(n, 2.0 * k), contact_force=np.full((n, 3), -k),

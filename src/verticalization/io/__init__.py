@@ -9,7 +9,8 @@ readable by h5py, MATLAB and ParaView (VTKHDF), is described in
 from __future__ import annotations
 
 from .layout import EVENT_COLUMNS, EVENT_KINDS, FRAME_FIELDS, SCHEMA, SCHEMA_VERSION
-from .trajectory import Trajectory, TrajectoryWriter, open_trajectory
+from .trajectory import Trajectory, open_trajectory
+from .writer import TrajectoryWriter
 
 #: ``verticalization.io.open(path)``: open a trajectory for reading.
 open = open_trajectory  # noqa: A001 - the module-level name is the public API

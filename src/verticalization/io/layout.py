@@ -3,7 +3,20 @@
 The per-cell fields and the event-table columns are the contract of
 ``docs/architecture.md``; this module is their single machine-readable copy,
 used by the writer to validate and by the reader to build empty tables.
-The file layout itself is described in ``docs/trajectory.md``.
+The file layout, in full in ``docs/trajectory.md``, is in short::
+
+    /                       attrs: schema, schema_version
+    /VTKHDF                 VTK's temporal PolyData (Version 2.2): ParaView opens it
+        Points              (sum N, 3)  cell centres, all frames concatenated
+        PointData/<field>   (sum N, ...) the other per-cell fields
+        NumberOfPoints      (n_frames,)  cells per frame
+        Vertices/...        one vertex per cell; Lines, Polygons, Strips empty
+        Steps/              the frame index: Values (time [s]), PointOffsets, ...
+    /verticalization        attrs: package version, creation time, parameters (JSON),
+                            derived values (JSON), seed, meta (JSON)
+        parameters, derived attrs only: the same values, one attribute each
+        events/<kind>/<col> divisions, removals, reorientations (attr n_rows)
+        checkpoint/slot_<k> the latest checkpoint (attr ``current`` names k)
 """
 
 from __future__ import annotations
