@@ -190,20 +190,24 @@ class SolverConfig:
     """Numerical choices of :class:`~verticalization.continuum.solver.ContinuumSolver`.
 
     ``dx`` and ``patch_width`` are lengths in the units of ``gamma``; ``dt`` and
-    ``t_end`` times in the units of ``1/alpha``.  ``dt=None`` picks
-    ``dt = 0.5 dx / (2 sqrt(alpha gamma))`` (the front crosses at most half a
-    cell per step at the largest steady speed), capped at ``0.1/max(alpha, beta)``.
+    ``t_end`` times in the units of ``1/alpha``.  Left as ``None`` they scale
+    with the model (:meth:`resolved`): ``dx = 0.025 L``, ``patch_width = L``
+    with ``L = sqrt(gamma/alpha)``, ``t_end = 20/alpha``, and
+    ``dt = 0.5 dx / (2 sqrt(alpha gamma))`` (the edge crosses at most a quarter
+    of a cell per step at the largest steady speed), capped at
+    ``0.1/max(alpha, beta)``.
     """
 
     geometry: str = _doc("'planar' (symmetric about x = 0) or 'radial' (axisymmetric)",
                          "planar")
-    dx: float = _doc("grid spacing [L]", 0.02)
+    dx: float | None = _doc("grid spacing [L]; None: 0.025 sqrt(gamma/alpha)", None)
     dt: float | None = _doc("time step [T]; None: chosen from dx", None)
-    t_end: float = _doc("final time [T]", 20.0)
+    t_end: float | None = _doc("final time [T]; None: 20/alpha", None)
     vertical_transport: bool = _doc("vertical cells move with the local velocity", False)
     edge: str = _doc("edge treatment: 'vof' (sub-cell front, default) or 'enthalpy'", "vof")
-    patch_width: float = _doc("half-width (planar) or radius (radial) of the founder patch [L]",
-                              1.0)
+    patch_width: float | None = _doc(
+        "half-width (planar) or radius (radial) of the founder patch [L]; None: "
+        "sqrt(gamma/alpha)", None)
     patch_density: float | None = _doc(
         "density of horizontal cells in the founder patch [1/L^2]; None: rho0", None)
     n_snapshots: int = _doc("number of stored profiles, evenly spaced in time [-]", 41)
@@ -216,21 +220,29 @@ class SolverConfig:
         if self.edge not in EDGE_TREATMENTS:
             raise ConfigError(
                 f"edge={self.edge!r} is not known: allowed {', '.join(EDGE_TREATMENTS)}")
-        _check(cls, "dx", self.dx, lo=0.0, lo_open=True)
-        if self.dt is not None:
-            _check(cls, "dt", self.dt, lo=0.0, lo_open=True)
-        _check(cls, "t_end", self.t_end, lo=0.0, lo_open=True)
-        _check(cls, "patch_width", self.patch_width, lo=0.0, lo_open=True)
-        if self.patch_density is not None:
-            _check(cls, "patch_density", self.patch_density, lo=0.0, lo_open=True)
+        for name in ("dx", "dt", "t_end", "patch_width", "patch_density"):
+            if getattr(self, name) is not None:
+                _check(cls, name, getattr(self, name), lo=0.0, lo_open=True)
         _check(cls, "n_snapshots", self.n_snapshots, lo=2, integer=True)
         if not isinstance(self.vertical_transport, bool):
             raise ConfigError(
                 f"vertical_transport={self.vertical_transport!r} must be true or false")
-        if self.patch_width < self.dx:
+        if self.patch_width is not None and self.dx is not None and self.patch_width < self.dx:
             raise ConfigError(
                 f"patch_width={self.patch_width!r} is smaller than dx={self.dx!r}: allowed "
                 "patch_width >= dx (the founder patch must cover at least one cell)")
+
+    def resolved(self, params: "ContinuumParams") -> "SolverConfig":
+        """A copy with every ``None`` length and time replaced by its scaled default."""
+        L = params.length_scale
+        dx = 0.025 * L if self.dx is None else self.dx
+        width = L if self.patch_width is None else self.patch_width
+        t_end = 20.0 / params.alpha if self.t_end is None else self.t_end
+        dt = self.dt
+        if dt is None:
+            c_max = 2.0 * math.sqrt(params.alpha * params.gamma)
+            dt = min(0.5 * dx / c_max, 0.1 / max(params.alpha, params.beta))
+        return self.replace(dx=dx, patch_width=width, t_end=t_end, dt=dt)
 
     def replace(self, **changes: Any) -> "SolverConfig":
         """A validated copy with ``changes`` applied (unknown names rejected)."""
@@ -258,7 +270,7 @@ CONTINUUM_PRESETS: dict[str, dict[str, float]] = {
     "fig11b-isobaric": dict(alpha=1.0, beta=2.5, xi=0.5, gamma=1.0, rho0=1.0, rho_t=1.5),
     "fig11b-nonisobaric": dict(alpha=1.0, beta=1.25, xi=0.5, gamma=1.0, rho0=1.0, rho_t=1.5),
     # µm and hours; gamma = lambda/eta = 360 pN/µm / 1e5 Pa s = 3.6e-3 µm²/s.
-    "paper": dict(alpha=1.4, beta=2.5, xi=round(_geometric_xi(), 3), gamma=3.6e-3 * 3600.0,
+    "paper": dict(alpha=1.4, beta=2.5, xi=round(_geometric_xi(), 3), gamma=12.96,
                   rho0=1.0, rho_t=1.5),
 }
 

@@ -129,17 +129,12 @@ class ContinuumSolver:
 
     def __init__(self, params: ContinuumParams, config: SolverConfig | None = None):
         self.params = params
-        self.config = config if config is not None else SolverConfig()
-        cfg, p = self.config, params
-        self.c_scale = maximum_wave_speed(p)
-        if cfg.dt is None:
-            dt = min(0.5 * cfg.dx / self.c_scale, 0.1 / max(p.alpha, p.beta))
-        else:
-            dt = cfg.dt
-        self.n_steps = max(1, int(math.ceil(cfg.t_end / dt - 1e-9)))
+        self.config = (config if config is not None else SolverConfig()).resolved(params)
+        cfg = self.config
+        self.c_scale = maximum_wave_speed(params)
+        self.n_steps = max(1, int(math.ceil(cfg.t_end / cfg.dt - 1e-9)))
         self.dt = cfg.t_end / self.n_steps
 
-    # --- one transport solve ------------------------------------------------------
     def _conductances(self, grid: Grid, u_old: np.ndarray, s: np.ndarray, n: int,
                       vof: bool) -> np.ndarray:
         """Face conductances ``K`` (n+1,) = gamma area / distance; zero at both ends.
