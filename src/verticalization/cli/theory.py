@@ -2,7 +2,8 @@
 
 ``theory thresholds --l 1.0`` prints the closed forms of the Supplement ("Models for cell
 instabilities") beside the numerics of the same energy (the engine's surface kernel);
-``theory plot --out thresholds.png`` draws p_t(l) and tau_t(l) as in Fig. 2a,b.
+``theory table`` prints the comparison for several lengths; ``theory plot --out
+thresholds.png`` draws p_t(l) and tau_t(l) as in Fig. 2a,b.
 Units: µm, pN; pressure pN/µm (per length of footprint perimeter), torque pN µm.
 """
 
@@ -69,6 +70,54 @@ def thresholds_cmd(l_um: float, preset_name: str, engine_cutoff: bool, as_json: 
     if res["unstable_without_load"]:
         click.echo(f"note: l < {res['critical_length_um']:.4g} µm: b3 < 0, the horizontal cell "
                    "is unstable without load (negative p_t: it would need tension)")
+
+
+@command.command("table")
+@click.option("--l-over-R", "ls", default="0.5,1,1.25,2,3,5", show_default=True,
+              help="comma-separated cylinder lengths in units of R")
+@_PRESET
+@_EPS
+@click.option("--vertical", is_flag=True, default=False,
+              help="add p_v, the pressure at which the tilted cell verticalizes (slower)")
+def table_cmd(ls: str, preset_name: str, engine_cutoff: bool, vertical: bool) -> None:
+    """Markdown table of p_t [pN/µm] and tau_t [pN µm], closed form vs numerical."""
+    from ..theory.model_cell import ModelCell
+    from ..theory.piston import verticalization_pressure
+    from ..theory.thresholds import thresholds
+
+    try:
+        xs = [float(x) for x in ls.split(",") if x.strip()]
+    except ValueError as exc:
+        raise ConfigError(f"--l-over-R {ls!r}: expected numbers separated by commas") from exc
+    if not xs or min(xs) <= 0:
+        raise ConfigError(f"--l-over-R {ls!r}: expected positive lengths")
+    params = _params(preset_name)
+    eps = None if engine_cutoff else 0.0
+    head = ("| l/R | l [µm] | p_t closed [pN/µm] | p_t numerical | rel. diff | "
+            "tau_t closed 2b3δ0/l [pN µm] | tau_t numerical (end leaves) | ratio | "
+            "tau_t fold | δ0E0l²/2 |")
+    if vertical:
+        head += " p_v [pN/µm] | p_v/p_t |"
+    click.echo(head)
+    click.echo("|" + "---|" * (head.count("|") - 1))
+    for x in xs:
+        r = thresholds(params, x * params.radius, eps=eps)
+        unstable = r["unstable_without_load"]
+        tau_num = "unstable unloaded" if unstable else f"{r['tau_t_numerical']:.4g}"
+        ratio = "-" if unstable else f"{r['tau_t_numerical'] / r['tau_t_closed_form']:.3g}"
+        fold = "-" if unstable else f"{r['tau_t_fold']:.4g}"
+        row = (f"| {x:g} | {r['l_um']:.3g} | {r['p_t_closed_form']:.6g} | "
+               f"{r['p_t_numerical']:.6g} | {r['p_t_rel_diff']:.1e} | "
+               f"{r['tau_t_closed_form']:.4g} | {tau_num} | {ratio} | "
+               f"{fold} | {r['tau_t_small_penetration']:.4g} |")
+        if vertical:
+            if r["unstable_without_load"]:
+                row += " - | - |"
+            else:
+                pv, _ = verticalization_pressure(
+                    ModelCell.from_params(params, l=x * params.radius, eps=eps))
+                row += f" {pv:.4g} | {pv / r['p_t_numerical']:.3g} |"
+        click.echo(row)
 
 
 @command.command("plot")
