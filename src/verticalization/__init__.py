@@ -20,6 +20,17 @@ try:
 except PackageNotFoundError:  # pragma: no cover - running from a source tree
     __version__ = "0.0.0+unknown"
 
+
+
+def __getattr__(name: str):
+    # verticalization.open(path) reads a trajectory; h5py loads on first use.
+    if name == "open":
+        from .io import open
+
+        return open
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
 __all__ = [
     "ConfigError",
     "IntegrationError",
