@@ -173,7 +173,7 @@ def _floats(text: str, name: str) -> list[float]:
 
 @command.command("phase-diagram")
 @click.option("--out", type=click.Path(dir_okay=False), required=True, help="figure to write")
-@click.option("--ratios", default="0.15,0.3,0.45,0.6,0.75,0.9,1.15,1.4", show_default=True,
+@click.option("--ratios", default="0.2,0.4,0.6,0.8,0.92,1.1,1.3,1.5", show_default=True,
               help="alpha/beta values")
 @click.option("--xis", default="0.1,0.3,0.5,0.7,0.9", show_default=True, help="xi values")
 @click.option("--t-end", type=float, default=None, help="run length [T] (default 30/alpha)")

@@ -34,7 +34,7 @@ class PhaseDiagram:
 
     def __init__(self, ratios=None, xis=None, config: SolverConfig | None = None):
         self.ratios = np.asarray(ratios if ratios is not None
-                                 else [0.15, 0.3, 0.45, 0.6, 0.75, 0.9, 1.15, 1.4], float)
+                                 else [0.2, 0.4, 0.6, 0.8, 0.92, 1.1, 1.3, 1.5], float)
         self.xis = np.asarray(xis if xis is not None else [0.1, 0.3, 0.5, 0.7, 0.9], float)
         if np.any(self.ratios <= 0):
             raise ConfigError("ratios (alpha/beta) must all be positive")
@@ -98,14 +98,14 @@ class PhaseDiagram:
             jj, ii = np.nonzero(wrong.T)
             ax.scatter(self.ratios[jj], self.xis[ii], marker="x", color="k", s=120, zorder=4,
                        label="disagrees with theory")
-        ax.text(0.12, 0.08, "isobaric", color="tab:blue")
-        ax.text(0.62, 0.62, "non-isobaric", color="tab:orange")
-        ax.text(1.03, 0.5, "no steady\nfront", color="tab:red")
+        ax.text(0.03, 0.19, "isobaric", color="tab:blue")
+        ax.text(0.45, 0.79, "non-isobaric", color="tab:orange")
+        ax.text(1.02, 0.79, "no steady front", color="tab:red")
         ax.set_xlim(0, xmax)
         ax.set_ylim(0, 1)
         ax.set_xlabel(r"growth rate / verticalization rate $\alpha/\beta$")
         ax.set_ylabel(r"footprint ratio $\xi$ (vertical / horizontal)")
         ax.set_title(rf"$\tilde\rho_t/\tilde\rho_0$ = {self.base.rho_t / self.base.rho0:g}; "
                      f"agreement {100 * self.agreement:.0f}%", fontsize="medium")
-        ax.legend(frameon=True, fontsize="x-small", loc="upper right", framealpha=0.9)
+        ax.legend(frameon=False, fontsize="small", loc="upper left", bbox_to_anchor=(1.02, 1.0))
         return ax

@@ -28,9 +28,12 @@ __all__ = ["profile_figure", "phase_diagram_figure", "curvature_figure", "animat
 
 
 def _figure(width: float, height: float):
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    return Figure(figsize=(width, height), layout="constrained")
+    fig = Figure(figsize=(width, height), layout="constrained")
+    FigureCanvasAgg(fig)
+    return fig
 
 
 def save(fig, path) -> pathlib.Path:
@@ -87,7 +90,7 @@ def profile_figure(*solutions: ContinuumSolution, show_front: bool = True):
 
 def phase_diagram_figure(diagram):
     """Phase diagram (:class:`~verticalization.continuum.phase_diagram.PhaseDiagram`)."""
-    fig = _figure(6.0, 4.8)
+    fig = _figure(8.6, 4.8)
     diagram.plot(fig.add_subplot())
     return fig
 
