@@ -28,7 +28,9 @@ normalised before the forces are evaluated; the accepted n is renormalised.
 The error of a cell is max(|Δr|, |Δn| l/2): the displacement error of its
 centre or of its ends, in µm, against ``atol + rtol |step displacement|``.
 The noise (Methods: 1e-8 E0 R² on F_r, 1e-8 E0 R³ on F_n) is drawn once per
-accepted state and held through the stages and any retries of that step.
+accepted state and held through the stages and any retries of that step,
+together with any external generalized force a user applied to the cell
+(per-cell columns ``C_EXT``; zero for newborn cells).
 """
 
 from __future__ import annotations
@@ -55,7 +57,8 @@ N_RSTATE = 3
 # Columns of the per-cell float table.
 C_ALPHA, C_BIRTH, C_TDIV, C_PK_F, C_PK_T = 0, 1, 2, 3, 4
 C_PK_X, C_PK_L, C_PK_P, C_PK_TAU, C_PK_NZ = 5, 8, 9, 10, 11
-N_CF = 12
+C_EXT = 12    # 6 columns: external F_r [pN] and F_n [pN µm], held fixed per step
+N_CF = 18
 # Columns of the per-cell int table.
 I_ID, I_PARENT, I_REORIENTED = 0, 1, 2
 N_CI = 3
@@ -322,9 +325,9 @@ def advance(t_end, pos, dirn, length, cf, ci, ref_pos, ref_dir, ref_len, pairs, 
                 return FLUSH_EVENTS
             for i in range(n):
                 for k in range(3):
-                    noise[i, k] = nf * normal(rng)
+                    noise[i, k] = cf[i, C_EXT + k] + nf * normal(rng)
                 for k in range(3):
-                    noise[i, 3 + k] = nt * normal(rng)
+                    noise[i, 3 + k] = cf[i, C_EXT + 3 + k] + nt * normal(rng)
             velocities(pos, dirn, length, n, pairs, ist[S_NPAIRS], prm, noise, k1, diag, pair_buf)
             ist[S_EVALS] += 1
             ist[S_K1] = 1

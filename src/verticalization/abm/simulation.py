@@ -216,6 +216,23 @@ class Simulation:
                 return buf, count
             buf = np.zeros((2 * -count, 2), dtype=np.int32)
 
+    def set_external_force(self, index: int, force=(0.0, 0.0, 0.0),
+                           director_force=(0.0, 0.0, 0.0)) -> None:
+        """Apply a constant external load to the cell in slot ``index``.
+
+        ``force`` [pN] adds to F_r and ``director_force`` [pN µm] to F_n from
+        the next step on, until changed; a torque τ (pN µm, about the centre)
+        enters as ``director_force = τ × n``.  Daughters start unloaded.
+        """
+        if not 0 <= index < self.n_cells:
+            raise ConfigError(f"index={index!r} is not a cell slot: allowed 0..{self.n_cells - 1}")
+        load = np.concatenate([np.asarray(force, float).reshape(3),
+                               np.asarray(director_force, float).reshape(3)])
+        if not np.all(np.isfinite(load)):
+            raise ConfigError(f"external load {load.tolist()} must be finite")
+        self.cf[index, ig.C_EXT:ig.C_EXT + 6] = load
+        self.ist[ig.S_K1] = 0  # the next step draws its fixed forces anew
+
     def event_table(self, kind: str) -> dict[str, np.ndarray]:
         """All events of ``kind`` so far (divisions, removals, reorientations)."""
         if kind not in EVENT_COLUMNS:
