@@ -37,9 +37,9 @@ def core_vertical_fraction(cells: dict, radius: float) -> float:
     return float(np.mean(nz[core] > 0.5)) if core.any() else float("nan")
 
 
-def one_run(law: str, atol: float, seed: int, t_end: float, frame: float, max_wall: float
-            ) -> dict:
-    params = preset("paper", l0=1.0, contact_law=law, atol=atol)
+def one_run(law: str, atol: float, seed: int, t_end: float, frame: float, max_wall: float,
+            cutoff: float = 1e-3) -> dict:
+    params = preset("paper", l0=1.0, contact_law=law, atol=atol, adhesion_cutoff=cutoff)
     sim = Simulation(params, seed=seed)
     first_vertical = onset = None
     steps_at = {}
@@ -62,7 +62,7 @@ def one_run(law: str, atol: float, seed: int, t_end: float, frame: float, max_wa
     last_start = max((k for k in steps_at if k <= t - hour), default=None)
     last_dt = hour / (s["steps"] - steps_at[last_start]) if last_start is not None else None
     return {
-        "law": law, "atol_um": atol, "seed": seed, "t_reached_min": t / 60.0,
+        "law": law, "atol_um": atol, "cutoff_R": cutoff, "seed": seed, "t_reached_min": t / 60.0,
         "wall_s": s["wall_time"], "steps": s["steps"], "rejected": s["rejected"],
         "dt_first_hour_s": min(hour, t) / max(first_hour, 1), "dt_last_hour_s": last_dt,
         "n_cells": sim.n_cells, "first_vertical_min": first_vertical, "onset_min": onset,
@@ -90,13 +90,15 @@ def main(argv=None) -> int:
     ap.add_argument("--laws", nargs="+", default=["smooth", "exact"])
     ap.add_argument("--atols", type=float, nargs="+", default=[1e-6])
     ap.add_argument("--seeds", type=int, nargs="+", default=[1, 2, 3])
+    ap.add_argument("--cutoffs", type=float, nargs="+", default=[1e-3],
+                    help="adhesion regularisation depths eps/R (0: the paper's exact law)")
     ap.add_argument("--t-end", default="6h")
     ap.add_argument("--frame", default="10min")
     ap.add_argument("--max-wall", type=float, default=1800.0, help="wall budget per run [s]")
     args = ap.parse_args(argv)
     t_end = parse_duration(args.t_end, "--t-end")
     frame = parse_duration(args.frame, "--frame")
-    columns = ["law", "atol_um", "seed", "t_reached_min", "wall_s", "steps", "rejected",
+    columns = ["law", "atol_um", "cutoff_R", "seed", "t_reached_min", "wall_s", "steps", "rejected",
                "dt_first_hour_s", "dt_last_hour_s", "n_cells", "first_vertical_min",
                "onset_min", "core_vertical_end"]
     rows = []
@@ -105,25 +107,29 @@ def main(argv=None) -> int:
     print("| " + " | ".join("---" for _ in columns) + " |", flush=True)
     for law in args.laws:
         for atol in args.atols:
-            for seed in args.seeds:
-                r = one_run(law, atol, seed, t_end, frame, args.max_wall)
-                rows.append(r)
-                print("| " + " | ".join(_fmt(r.get(c)) for c in columns) + " |", flush=True)
+            for cutoff in args.cutoffs:
+                for seed in args.seeds:
+                    r = one_run(law, atol, seed, t_end, frame, args.max_wall, cutoff)
+                    rows.append(r)
+                    print("| " + " | ".join(_fmt(r.get(c)) for c in columns) + " |",
+                          flush=True)
     print("\nMean ± standard deviation over seeds:\n")
     stats = ["wall_s", "steps", "dt_last_hour_s", "n_cells", "first_vertical_min", "onset_min",
              "core_vertical_end"]
     summary = []
-    for law in args.laws:
-        for atol in args.atols:
-            group = [r for r in rows if r["law"] == law and r["atol_um"] == atol]
-            out = {"law": law, "atol_um": atol, "runs": len(group)}
-            for key in stats:
-                vals = np.array([r[key] for r in group if r[key] is not None], dtype=float)
-                vals = vals[np.isfinite(vals)]
-                out[key] = (f"{vals.mean():.4g} ± {vals.std(ddof=1) if len(vals) > 1 else 0:.2g}"
-                            if len(vals) else None)
-            summary.append(out)
-    _print_table(summary, ["law", "atol_um", "runs", *stats])
+    groups = sorted({(r["law"], r["atol_um"], r["cutoff_R"]) for r in rows},
+                    key=lambda g: (args.laws.index(g[0]), g[1], g[2]))
+    for law, atol, cutoff in groups:
+        group = [r for r in rows if (r["law"], r["atol_um"], r["cutoff_R"]) == (law, atol,
+                                                                                  cutoff)]
+        out = {"law": law, "atol_um": atol, "cutoff_R": cutoff, "runs": len(group)}
+        for key in stats:
+            vals = np.array([r[key] for r in group if r[key] is not None], dtype=float)
+            vals = vals[np.isfinite(vals)]
+            out[key] = (f"{vals.mean():.4g} ± {vals.std(ddof=1) if len(vals) > 1 else 0:.2g}"
+                        if len(vals) else None)
+        summary.append(out)
+    _print_table(summary, ["law", "atol_um", "cutoff_R", "runs", *stats])
     return 0
 
 
