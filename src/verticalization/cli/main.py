@@ -32,7 +32,7 @@ def cli() -> None:
 def _register() -> None:
     from importlib import import_module
 
-    for name in ("run", "info", "continuum", "theory"):
+    for name in ("run", "info", "continuum", "theory", "analyze"):
         try:
             module = import_module(f"verticalization.cli.{name}")
         except ModuleNotFoundError as exc:

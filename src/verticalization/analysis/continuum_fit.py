@@ -1,0 +1,318 @@
+"""Parameters of the continuum model measured on agent-based runs (Supplementary Fig. 13).
+
+Supplementary "Choice of parameters for the continuum model", for each group
+of replicate runs (equal parameters), over a time window (default the last 30
+min of each run) and the surface cells:
+
+* interior pressure and density: inside the interface ``r_i``
+  (:func:`.profiles.interface_radius`), ``p_int`` = the mean surface pressure
+  of the cells and ``phi_int`` = "the total footprint of cells in the mixed
+  interior divided by the surface area of the mixed interior" (an area
+  fraction);
+* ``rho_0`` and ``lambda``: the linear fit ``p_int = lambda_phi (phi_int -
+  phi_0)`` "for a range of initial cell lengths", one point per group (with a
+  single group, one point per frame: poorly conditioned, flagged in
+  ``fit_points``).  The area fraction is the quantity that is comparable
+  across cell lengths; it becomes the density of main text eq. 1 (horizontal
+  cells per µm², vertical ones counted with their footprint ratio) on
+  division by the mean footprint A_h of the group's horizontal cells:
+  ``rho = phi / A_h``, so ``rho_0 = phi_0 / A_h``, ``lambda = lambda_phi A_h``
+  [pN µm] and ``rho_int = phi_int / A_h`` per group;
+* ``rho_t``: "the cell density in an annular window of 2 µm centered at the
+  radius of the maximum horizontal cell density" (Supplementary Fig. 13b):
+  per frame, rho_h in 1-µm annuli smoothed over three annuli, its maximum,
+  and ``phi / A_h`` in the 2-µm annulus there (``rho_t_count``: the plain
+  number density there); ``p_t`` the mean pressure of the horizontal cells in
+  that window;
+* ``xi``: the mean footprint of vertical over horizontal interior cells
+  (:class:`.profiles.RadialProfiles`);
+* ``mu``: decay rate of rho_h into the interior, from an exponential fit of
+  the shifted profile ``rho_h(r~)``, ``-decay_depth < r~ < 0``;
+* ``alpha``: the mean volume growth rate <alpha> of the run's parameters (the
+  Supplement's "alpha = 1.4 / hour" for l0 = 1 µm);
+* ``c*``: the measured expansion speed (:class:`.expansion.ExpansionSpeed`);
+* ``gamma = lambda / eta``, with eta the surface drag of one horizontal cell
+  of the mean horizontal length at rest, ``eta0 l + eta1 A0 / R``
+  (Supplementary "Viscosity": the friction of a translating cell; A0 its
+  contact area), the continuum's ``-eta rho v = grad p`` read per cell;
+* ``beta``: from mu through the non-isobaric interior root ``gamma mu² + (c -
+  gamma beta xi / c) mu + alpha - beta = 0`` (Supplementary "The density of
+  horizontal cells in the mixed interior ...") solved for beta with the
+  measured c*.  In the isobaric phase the decay rate is ``alpha xi / (c (1 -
+  xi))`` whatever beta (Supplementary eq. for mu), also reported
+  (``mu_isobaric``): when the measured mu is close to it, beta is only bounded
+  below by ``alpha / (1 - xi)``;
+* predictions of c*: main text eq. 2, ``sqrt(2 alpha gamma) sqrt(1 - rho_0 /
+  rho_t)``, and the travelling-wave speed of the full 1D problem; both from
+  :mod:`verticalization.continuum.theory` when it is importable, else eq. 2
+  written here.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..errors import ConfigError
+from .base import (Analysis, check_fraction, check_positive, check_window, linear_fit, mean_sem,
+                   new_axes, result)
+from .cells import stadium_area
+from .data import RunData, as_runs, group_runs
+from .expansion import ExpansionSpeed
+from .pressure import surface_pressure
+from .profiles import RadialProfiles, frame_layers
+
+__all__ = ["ContinuumFit", "beta_from_decay", "cell_drag", "slow_limit_speed"]
+
+
+def slow_limit_speed(alpha: float, gamma: float, rho_0: float, rho_t: float) -> float:
+    """Main text eq. 2, ``c* = sqrt(2 alpha gamma) sqrt(1 - rho_0/rho_t)`` [µm/s].
+
+    Uses :func:`verticalization.continuum.theory.slow_expansion_speed` when
+    the continuum package is available (it is the same formula).
+    """
+    values = (alpha, gamma, rho_0, rho_t)
+    if not all(isinstance(v, (int, float)) and math.isfinite(v) for v in values) \
+            or alpha <= 0 or gamma <= 0 or rho_0 <= 0 or rho_t <= rho_0:
+        return math.nan
+    try:
+        from ..continuum import ContinuumParams
+        from ..continuum.theory import slow_expansion_speed
+
+        p = ContinuumParams(alpha=alpha, beta=2.0 * alpha, xi=0.5, gamma=gamma, rho0=rho_0,
+                            rho_t=rho_t)
+        return float(slow_expansion_speed(p))
+    except ImportError:
+        return math.sqrt(2.0 * alpha * gamma) * math.sqrt(1.0 - rho_0 / rho_t)
+
+
+def wave_speed(alpha, beta, xi, gamma, rho_0, rho_t) -> float:
+    """Travelling-wave speed of the continuum model [µm/s], NaN if it cannot be computed."""
+    try:
+        from ..continuum import ContinuumParams
+        from ..continuum.theory import travelling_wave_speed
+
+        p = ContinuumParams(alpha=float(alpha), beta=float(beta), xi=float(xi),
+                            gamma=float(gamma), rho0=float(rho_0), rho_t=float(rho_t))
+        return float(travelling_wave_speed(p))
+    except (ImportError, ConfigError, ValueError, TypeError, RuntimeError):
+        return math.nan
+
+
+def beta_from_decay(mu: float, c: float, alpha: float, gamma: float, xi: float) -> float:
+    """beta [1/s] with ``gamma mu² + (c - gamma beta xi / c) mu + alpha - beta = 0``.
+
+    ``mu`` [1/µm] the interior decay rate of rho_h, ``c`` [µm/s] the speed,
+    ``gamma`` [µm²/s]; i.e. ``beta = (gamma mu² + c mu + alpha) / (1 + gamma xi mu / c)``.
+    """
+    if not all(math.isfinite(v) for v in (mu, c, alpha, gamma, xi)) or c <= 0:
+        return math.nan
+    return (gamma * mu**2 + c * mu + alpha) / (1.0 + gamma * xi * mu / c)
+
+
+def cell_drag(params, length: float) -> float:
+    """Translational friction of a horizontal cell at rest [pN s/µm]: ``eta0 l + eta1 A0/R``."""
+    if params is None or not math.isfinite(length):
+        return math.nan
+    from ..abm.surface import contact_moments
+
+    R = params.radius
+    a0 = contact_moments(R - params.delta0, 0.0, float(length), R,
+                         params.adhesion_cutoff * R)[0]
+    return float(params.eta0 * length + params.eta1 * a0 / R)
+
+
+def _smooth3(y: np.ndarray) -> np.ndarray:
+    pad = np.concatenate(([y[0]], y, [y[-1]]))
+    return (pad[:-2] + pad[1:-1] + pad[2:]) / 3.0
+
+
+class ContinuumFit(Analysis):
+    """rho_0, lambda, rho_t, xi, beta and the predicted c* from agent-based runs.
+
+    Parameters
+    ----------
+    window, duration : time window [s] (default the last ``duration`` = 30 min).
+    interface_threshold : interface detection.
+    peak_window : width of the annulus around the rho_h peak for rho_t [µm].
+    decay_depth : depth of the interior over which rho_h is fitted [µm].
+    expansion : keyword arguments of the :class:`.expansion.ExpansionSpeed`.
+    surface_tolerance : surface cells.
+
+    Results: ``groups`` (one dict per group of replicate runs, keys as in the
+    module docstring, rates in 1/s, speeds in µm/s, densities in 1/µm²,
+    pressures in pN/µm, lambda in pN µm), ``lambda_phi`` [pN/µm] and
+    ``lambda_phi_se``, ``phi_0`` and ``phi_0_se``, ``fit_points`` ('groups'
+    or 'frames').
+    """
+
+    def __init__(self, window: tuple[float, float] | None = None,
+                 duration: float = 30.0 * 60.0, interface_threshold: float = 0.2,
+                 peak_window: float = 2.0, decay_depth: float = 8.0,
+                 expansion: dict | None = None, surface_tolerance: float | None = 0.25) -> None:
+        self.window = check_window("window", window)
+        self.duration = check_positive("duration", duration, "s")
+        self.interface_threshold = check_fraction("interface_threshold", interface_threshold)
+        self.peak_window = check_positive("peak_window", peak_window, "µm")
+        self.decay_depth = check_positive("decay_depth", decay_depth, "µm")
+        self.expansion = dict(expansion or {})
+        self.surface_tolerance = surface_tolerance
+
+    # --- per group ----------------------------------------------------------------------
+    def _frames(self, runs: list[RunData], xi: float):
+        p_int, phi_int, phi_t, rho_t, p_t, hl, ah = [], [], [], [], [], [], []
+        for run in runs:
+            for k in run.frames_in(self.window or run.last_window(self.duration)):
+                k = int(k)
+                lay = frame_layers(run, k, self.surface_tolerance, 1.0, self.interface_threshold)
+                cells = run.frame(k)
+                sub = {n: cells[n][lay["keep"]] for n in ("length", "director")}
+                r, vert = lay["r"], lay["vertical"]
+                hl.append(sub["length"][~vert])
+                fp = stadium_area(sub["length"], sub["director"], run.radius)
+                ah.append(fp[~vert])
+                has_f = "force_inplane_sum" in cells
+                p = surface_pressure({**sub, "force_inplane_sum":
+                                      cells["force_inplane_sum"][lay["keep"]]}, run.radius) \
+                    if has_f else np.full(r.size, np.nan)
+                r_i = lay["interface"]
+                if math.isfinite(r_i) and r_i > 0:
+                    inside = r < r_i
+                    area = math.pi * r_i**2
+                    p_int.append(float(np.mean(p[inside])) if inside.any() else math.nan)
+                    phi_int.append(float(fp[inside].sum() / area))
+                if not (~vert).any():
+                    continue
+                edges = np.arange(0.0, r.max() + 1.0 + 1e-9, 1.0)
+                ann = np.pi * (edges[1:] ** 2 - edges[:-1] ** 2)
+                rho_h = np.histogram(r[~vert], bins=edges)[0] / ann
+                c = 0.5 * (edges[1:] + edges[:-1])
+                r_pk = float(c[int(np.argmax(_smooth3(rho_h)))])
+                lo, hi = max(r_pk - 0.5 * self.peak_window, 0.0), r_pk + 0.5 * self.peak_window
+                sel = (r >= lo) & (r < hi)
+                area = math.pi * (hi**2 - lo**2)
+                rho_t.append(((~vert & sel).sum() + xi * (vert & sel).sum()) / area)
+                phi_t.append(float(fp[sel].sum() / area))
+                p_t.append(float(np.mean(p[sel & ~vert])) if (sel & ~vert).any() else math.nan)
+        cat = (lambda a: np.concatenate(a) if a else np.zeros(0))
+        return p_int, phi_int, phi_t, rho_t, p_t, cat(hl), cat(ah)
+
+    def _group(self, runs: list[RunData]) -> dict:
+        prof = RadialProfiles(dr=1.0, window=self.window, duration=self.duration, shift=True,
+                              r_range=(-self.decay_depth - 2.0, 10.0),
+                              interface_threshold=self.interface_threshold,
+                              surface_tolerance=self.surface_tolerance).compute(runs)
+        xi = prof.xi
+        xi_used = xi if math.isfinite(xi) else 0.0
+        p_int, phi_int, phi_t, rho_t, p_t, hl, ah = self._frames(runs, xi_used)
+        sel = (prof.r < 0) & (prof.r > -self.decay_depth) & np.isfinite(prof.rho_h) & \
+            (prof.rho_h > 0)
+        slope = linear_fit(prof.r[sel], np.log(prof.rho_h[sel]))[0] if sel.sum() >= 2 \
+            else math.nan
+        speed = ExpansionSpeed(**self.expansion).compute(runs)
+        c = speed.mean_speed
+        alpha = float(np.nanmean([r.mean_growth_rate for r in runs]))
+        params = runs[0].params
+        l_h = float(hl.mean()) if hl.size else math.nan
+        mean = (lambda v: mean_sem(v)[0])
+        a_h = float(ah.mean()) if ah.size else math.nan
+        return {
+            "l0_um": runs[0].l0, "n_runs": len(runs), "xi": xi, "mu_per_um": slope,
+            "mu_isobaric_per_um": (alpha * xi / (c * (1.0 - xi))
+                                   if c > 0 and 0 < xi < 1 else math.nan),
+            "horizontal_footprint_um2": a_h, "phi_int": mean(phi_int),
+            "rho_int": mean(phi_int) / a_h, "p_int": mean(p_int), "phi_t": mean(phi_t),
+            "rho_t": mean(phi_t) / a_h, "rho_t_count": mean(rho_t), "p_t": mean(p_t),
+            "alpha_per_s": alpha,
+            "c_measured_um_per_s": c, "c_measured_sem_um_per_s": speed.speed_error,
+            "mean_horizontal_length_um": l_h, "drag_per_cell": cell_drag(params, l_h),
+            "_points": (np.asarray(phi_int, float), np.asarray(p_int, float)),
+        }
+
+    def compute(self, data) -> "ContinuumFit":
+        runs = [r for r in as_runs(data) if r.n_frames]
+        if not runs:
+            raise ConfigError("ContinuumFit needs at least one run with frames")
+        groups = [self._group(g) for g in group_runs(runs)]
+        if len(groups) >= 2:
+            x = np.array([g["phi_int"] for g in groups])
+            y = np.array([g["p_int"] for g in groups])
+            kind = "groups"
+        else:
+            x, y = groups[0]["_points"]
+            kind = "frames"
+        lam, icpt, lam_se, icpt_se = linear_fit(x, y)
+        ok = math.isfinite(lam) and lam != 0
+        phi0 = -icpt / lam if ok else math.nan
+        phi0_se = abs(icpt_se / lam) if ok else math.nan
+        for g in groups:
+            a_h = g["horizontal_footprint_um2"]
+            lam_g = lam * a_h
+            rho0 = phi0 / a_h
+            gamma = lam_g / g["drag_per_cell"] if lam_g > 0 else math.nan
+            c, alpha, xi = g["c_measured_um_per_s"], g["alpha_per_s"], g["xi"]
+            beta = beta_from_decay(g["mu_per_um"], c, alpha, gamma, xi)
+            g.update({
+                "lambda_pN_um": lam_g, "rho_0": rho0,
+                "gamma_um2_per_s": gamma, "beta_per_s": beta,
+                "regime": _regime(alpha, beta, xi),
+                "c_slow_um_per_s": slow_limit_speed(alpha, gamma, rho0, g["rho_t"]),
+                "c_wave_um_per_s": wave_speed(alpha, beta, xi, gamma, rho0, g["rho_t"])
+                if math.isfinite(beta) and beta > 0 else math.nan,
+            })
+        self._groups = groups
+        self._fit = (lam, lam_se, phi0, phi0_se, kind, x, y)
+        return self._done()
+
+    @result
+    def groups(self) -> list[dict]:
+        """Per group of replicates: the measured and derived quantities (module docstring)."""
+        return [{k: v for k, v in g.items() if not k.startswith("_")} for g in self._groups]
+
+    @result
+    def lambda_phi(self) -> float:
+        """Slope of p_int versus the interior area fraction phi_int [pN/µm]."""
+        return self._fit[0]
+
+    @result
+    def lambda_phi_se(self) -> float:
+        return self._fit[1]
+
+    @result
+    def phi_0(self) -> float:
+        """Area fraction at zero pressure (close packing) from the fit."""
+        return self._fit[2]
+
+    @result
+    def phi_0_se(self) -> float:
+        return self._fit[3]
+
+    @result
+    def fit_points(self) -> str:
+        """'groups' (one point per group of runs) or 'frames' (one group: per frame)."""
+        return self._fit[4]
+
+    def plot(self, ax=None):
+        """p_int versus phi_int with the linear fit (Supplementary Fig. 13a)."""
+        self._require()
+        ax = new_axes(ax)
+        lam, _, rho0, _, kind, x, y = self._fit
+        ax.plot(x, y, "o", color="k", ms=4 if kind == "groups" else 2.5,
+                label="groups of runs" if kind == "groups" else "frames")
+        if math.isfinite(lam) and math.isfinite(rho0):
+            xx = np.linspace(min(np.nanmin(x), rho0), np.nanmax(x), 20)
+            ax.plot(xx, lam * (xx - rho0), "--", color="0.4",
+                    label=rf"$\lambda_\phi$ = {lam:.0f} pN/µm, $\phi_0$ = {rho0:.2f}")
+        ax.set_xlabel(r"interior footprint fraction $\phi_{int}$")
+        ax.set_ylabel(r"interior pressure $p_{int}$ [pN/µm]")
+        ax.legend(fontsize=7, frameon=False)
+        return ax
+
+
+def _regime(alpha: float, beta: float, xi: float) -> str | None:
+    if not all(math.isfinite(v) for v in (alpha, beta, xi)):
+        return None
+    if alpha >= beta:
+        return "no-steady-front"
+    return "isobaric" if alpha < beta * (1.0 - xi) else "non-isobaric"

@@ -1,0 +1,249 @@
+"""The input of every analysis: the frames of one biofilm, simulated or imaged.
+
+:class:`RunData` holds, in memory, a list of frames (per-cell dicts with the
+field names of ``docs/architecture.md``), their times, the cell radius and,
+when known, the event tables and the model parameters.  It is built
+
+* from an engine trajectory: ``RunData.from_trajectory("run.h5")`` (or an
+  open :class:`~verticalization.io.Trajectory`);
+* from microscopy segmentations: ``RunData(times, frames, radius=0.8)`` with
+  at least ``position`` (N, 3) [µm], ``director`` (N, 3) and ``length`` (N,)
+  [µm] per frame; ``id`` (stable across frames, for event detection),
+  ``force_inplane_sum`` etc. when available.  Positions are in the surface's
+  frame: the substrate is ``z = 0``.
+
+Every analysis accepts a ``RunData``, a ``Trajectory``, a path, or a list of
+these (:func:`as_runs`).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from typing import Any, Iterable, Sequence
+
+import numpy as np
+
+from ..errors import ConfigError
+from ..io import EVENT_KINDS, FRAME_FIELDS, Trajectory
+
+__all__ = ["RunData", "as_runs", "group_runs", "REQUIRED_FIELDS"]
+
+#: The per-cell fields every frame must carry.
+REQUIRED_FIELDS = ("position", "director", "length")
+
+
+def _frame_arrays(frame: dict[str, Any], k: int) -> dict[str, np.ndarray]:
+    if not isinstance(frame, dict):
+        raise ConfigError(f"frame {k} must be a dict of per-cell arrays, got "
+                          f"{type(frame).__name__}")
+    missing = [f for f in REQUIRED_FIELDS if f not in frame]
+    if missing:
+        raise ConfigError(f"frame {k} lacks the field(s) {', '.join(missing)}; every frame needs "
+                          f"{', '.join(REQUIRED_FIELDS)}")
+    out = {name: np.asarray(value) for name, value in frame.items()}
+    pos = np.asarray(out["position"], dtype=np.float64)
+    if pos.ndim == 1 and pos.size == 0:
+        pos = pos.reshape(0, 3)
+    if pos.ndim != 2 or pos.shape[1] != 3:
+        raise ConfigError(f"frame {k}: position must have shape (N, 3), got {pos.shape}")
+    n = pos.shape[0]
+    out["position"] = pos
+    director = np.asarray(out["director"], dtype=np.float64).reshape(-1, 3) if n else \
+        np.zeros((0, 3))
+    if director.shape != (n, 3):
+        raise ConfigError(f"frame {k}: director must have shape ({n}, 3), got {director.shape}")
+    norm = np.linalg.norm(director, axis=1)
+    if n and not np.all(norm > 0):
+        raise ConfigError(f"frame {k}: every director must be non-zero")
+    out["director"] = director / np.where(norm > 0, norm, 1.0)[:, None]
+    for name, value in list(out.items()):
+        if name in ("position", "director"):
+            continue
+        if value.shape[:1] != (n,):
+            raise ConfigError(f"frame {k}: field {name!r} must have {n} rows like position, "
+                              f"got shape {value.shape}")
+    out["length"] = np.asarray(out["length"], dtype=np.float64)
+    return out
+
+
+class RunData:
+    """Frames of one biofilm in memory.
+
+    Parameters
+    ----------
+    times : (n_frames,) frame times [s], strictly increasing.
+    frames : sequence of n_frames dicts of per-cell arrays (see the module docstring).
+    radius : cell radius R [µm].
+    events : optional ``{kind: {column: array}}`` with the tables of
+        ``docs/architecture.md`` ('divisions', 'removals', 'reorientations').
+    division_length : cylinder length at division [µm] (the avalanche distance
+        ℓ_f); default from ``params``, else NaN.
+    params : the run's :class:`~verticalization.params.ModelParams`, if known.
+    seed, name : labels.
+    """
+
+    def __init__(self, times, frames: Sequence[dict[str, Any]], radius: float,
+                 events: dict[str, dict[str, Any]] | None = None,
+                 division_length: float | None = None, params: Any = None,
+                 seed: int | None = None, name: str | None = None) -> None:
+        t = np.asarray(times, dtype=np.float64).reshape(-1)
+        if len(frames) != t.size:
+            raise ConfigError(f"{t.size} times but {len(frames)} frames: give one time per frame")
+        if t.size and (not np.all(np.isfinite(t)) or np.any(np.diff(t) <= 0)):
+            raise ConfigError("frame times must be finite and strictly increasing [s]")
+        if not (isinstance(radius, (int, float, np.floating)) and math.isfinite(radius)
+                and radius > 0):
+            raise ConfigError(f"radius={radius!r} must be a positive cell radius [µm]")
+        self._times = t
+        self._frames = [_frame_arrays(f, k) for k, f in enumerate(frames)]
+        self.radius = float(radius)
+        self.params = params
+        self.seed = seed
+        self.name = name or "run"
+        if division_length is None:
+            division_length = getattr(params, "division_length", math.nan)
+        self.division_length = float(division_length)
+        self._events: dict[str, dict[str, np.ndarray]] = {}
+        for kind, table in (events or {}).items():
+            if kind not in EVENT_KINDS:
+                raise ConfigError(f"unknown event table {kind!r}: allowed {', '.join(EVENT_KINDS)}")
+            self._events[kind] = {c: np.asarray(v) for c, v in table.items()}
+        self._centres: np.ndarray | None = None
+
+    # --- construction -----------------------------------------------------------------
+    @classmethod
+    def from_trajectory(cls, source: Trajectory | str | os.PathLike,
+                        fields: Iterable[str] | None = None) -> "RunData":
+        """Load every frame (``fields``, default all) and event table of a trajectory."""
+        if not isinstance(source, Trajectory):
+            with Trajectory(source) as traj:
+                return cls.from_trajectory(traj, fields)
+        names = list(FRAME_FIELDS) if fields is None else list(fields)
+        for req in REQUIRED_FIELDS:
+            if req not in names:
+                names.append(req)
+        frames = [source.frame(i, names) for i in range(source.n_frames)]
+        events = {kind: source.events(kind) for kind in EVENT_KINDS}
+        params = source.params
+        return cls(source.times, frames, params.radius, events=events, params=params,
+                   seed=source.seed, name=str(source.path))
+
+    # --- access -----------------------------------------------------------------------
+    @property
+    def n_frames(self) -> int:
+        return int(self._times.size)
+
+    @property
+    def times(self) -> np.ndarray:
+        """Frame times [s]."""
+        return self._times.copy()
+
+    def frame(self, i: int) -> dict[str, np.ndarray]:
+        """The per-cell arrays of frame ``i`` (not copies: do not modify)."""
+        return self._frames[i]
+
+    def has_field(self, name: str) -> bool:
+        """Whether every frame carries the per-cell field ``name``."""
+        return bool(self._frames) and all(name in f for f in self._frames)
+
+    def events(self, kind: str) -> dict[str, np.ndarray] | None:
+        """The event table ``kind``, or None if the run has none (imaged data)."""
+        return self._events.get(kind)
+
+    @property
+    def l0(self) -> float:
+        """Birth cylinder length l0 [µm] (NaN if unknown)."""
+        return float(getattr(self.params, "l0", math.nan))
+
+    @property
+    def mean_growth_rate(self) -> float:
+        """Mean volume growth rate <alpha> [1/s]: from the parameters, else the mean of the
+        ``growth_rate`` field over all cells and frames, else NaN."""
+        if self.params is not None:
+            return float(self.params.mean_growth_rate)
+        if self.has_field("growth_rate"):
+            values = np.concatenate([f["growth_rate"] for f in self._frames])
+            return float(values.mean()) if values.size else math.nan
+        return math.nan
+
+    def centre(self, i: int) -> np.ndarray:
+        """Colony centre of frame ``i``: the mean in-plane cell centre (2,) [µm]."""
+        return self.centres()[i]
+
+    def centres(self) -> np.ndarray:
+        """Colony centre of every frame, (n_frames, 2) [µm] (NaN for an empty frame)."""
+        if self._centres is None:
+            c = np.full((self.n_frames, 2), np.nan)
+            for k, f in enumerate(self._frames):
+                if f["position"].shape[0]:
+                    c[k] = f["position"][:, :2].mean(axis=0)
+            self._centres = c
+        return self._centres
+
+    def centre_at(self, t) -> np.ndarray:
+        """Colony centre at times ``t`` [s], linearly interpolated between frames, (.., 2)."""
+        c = self.centres()
+        ok = np.all(np.isfinite(c), axis=1)
+        t = np.asarray(t, dtype=np.float64)
+        if not ok.any():
+            return np.zeros(t.shape + (2,))
+        tt = self._times[ok]
+        return np.stack([np.interp(t, tt, c[ok, 0]), np.interp(t, tt, c[ok, 1])], axis=-1)
+
+    def frames_in(self, window: tuple[float, float] | None) -> np.ndarray:
+        """Indices of the frames with ``t0 <= t <= t1`` (all frames for None)."""
+        if window is None:
+            return np.arange(self.n_frames)
+        t0, t1 = window
+        return np.flatnonzero((self._times >= t0 - 1e-9) & (self._times <= t1 + 1e-9))
+
+    def last_window(self, duration: float) -> tuple[float, float]:
+        """The window of length ``duration`` [s] ending at the last frame."""
+        if self.n_frames == 0:
+            return (0.0, 0.0)
+        return (float(self._times[-1] - duration), float(self._times[-1]))
+
+    def nearest_frame(self, t: float) -> int:
+        """Index of the frame nearest to time ``t`` [s]."""
+        if self.n_frames == 0:
+            raise ConfigError(f"run {self.name} has no frames")
+        return int(np.argmin(np.abs(self._times - t)))
+
+    @property
+    def condition(self) -> str:
+        """Parameters without the seed, as a string: runs with equal conditions are replicates."""
+        if self.params is None:
+            return f"R={self.radius:g}"
+        return self.params.to_json()
+
+    def __repr__(self) -> str:
+        return f"RunData({self.name!r}, {self.n_frames} frames, R={self.radius:g} µm)"
+
+
+def as_runs(data: Any) -> list[RunData]:
+    """A list of :class:`RunData` from one run, a path, a Trajectory or a sequence of these."""
+    if isinstance(data, RunData):
+        return [data]
+    if isinstance(data, (str, os.PathLike, Trajectory)):
+        return [RunData.from_trajectory(data)]
+    if isinstance(data, Iterable):
+        out: list[RunData] = []
+        for item in data:
+            out.extend(as_runs(item))
+        if not out:
+            raise ConfigError("no runs given: pass a RunData, a trajectory path, or a list")
+        return out
+    raise ConfigError(f"cannot analyse a {type(data).__name__}: pass a RunData, a Trajectory, "
+                      "a trajectory path, or a list of these")
+
+
+def group_runs(runs: list[RunData]) -> list[list[RunData]]:
+    """Runs grouped into replicates (equal :attr:`RunData.condition`), in order of
+    increasing l0 (then of first appearance)."""
+    groups: dict[str, list[RunData]] = {}
+    for run in runs:
+        groups.setdefault(run.condition, []).append(run)
+    out = list(groups.values())
+    out.sort(key=lambda g: (math.isnan(g[0].l0), g[0].l0 if not math.isnan(g[0].l0) else 0.0))
+    return out
