@@ -301,34 +301,117 @@ class Simulation:
             self.ist[counter] = 0
 
     def run(self, t_end: float, frame_interval: float | None = None, writer: Any = None,
-            progress: bool | None = None, checkpoint_every: int = 1) -> "Simulation":
+            progress: bool | None = None, checkpoint_every: int | None = None,
+            checkpoint_interval: float | None = None, checkpoint_wall: float | None = None,
+            log_interval: float = 30.0) -> "Simulation":
         """Run to ``t_end`` [s], writing a frame every ``frame_interval`` [s].
 
-        ``writer`` is a :class:`verticalization.io.TrajectoryWriter` or None.
-        ``progress``: a live bar on a terminal, one status line per frame
-        otherwise; None chooses by whether stderr is a terminal.  A checkpoint
-        is written every ``checkpoint_every`` frames.
+        The loop::
+
+            frame 0 (a fresh run with an empty file only)
+            for t_k in (k * frame_interval > current time, and t_end):
+                advance_to(t_k)            # in a worker thread while progress is shown
+                write the frame            # flushed: complete frames survive a kill
+                write a checkpoint if due  # and always after the last frame
+                report progress
+
+        Frame times are the multiples of ``frame_interval`` counted from t = 0, not
+        from the current time, so a run resumed from a checkpoint stops the integrator
+        at the same times as one that was never interrupted and continues it bit for
+        bit (the integrator clips its steps at every stop).
+
+        Checkpoints (with a ``writer``) are written after a frame when any criterion
+        is due: every ``checkpoint_every`` frames; when ``checkpoint_interval``
+        simulated seconds or ``checkpoint_wall`` wall-clock seconds have passed since
+        the last one; and after the last frame.  With all three None a checkpoint
+        follows every frame.  The checkpoint also records ``t_end`` and
+        ``frame_interval``, so that ``verticalization run --resume`` knows the plan.
+
+        ``progress`` (None or True: shown; False: silent), on stderr: on a terminal a
+        live bar (simulated time, cells, steps/s, ETA); elsewhere (a CI log, a cluster
+        job's output file) one plain status line every ``log_interval`` wall-clock
+        seconds (checked at frames and, during long frames, every second) and one at
+        the end.  While progress is shown the integration runs in a worker thread (the
+        compiled loop releases the GIL); Ctrl-C then finishes the current frame's
+        integration and raises KeyboardInterrupt (press it again to leave at once;
+        the simulation object must then not be used any more).
         """
+        import threading
+
         if not t_end > self.time:
             raise ConfigError(f"t_end={t_end!r} s must exceed the current time {self.time:g} s")
         if frame_interval is None:
             frame_interval = t_end - self.time
-        if not frame_interval > 0:
+        if not frame_interval > 0 or not math.isfinite(frame_interval):
             raise ConfigError(f"frame_interval={frame_interval!r} s must be > 0")
-        times = list(np.arange(self.time + frame_interval, t_end, frame_interval))
-        if not times or t_end - times[-1] > 1e-9 * frame_interval:
-            times.append(t_end)
-        report = _Progress(self, t_end, progress)
-        if writer is not None and self.time == 0.0 and self.ist[ig.S_STEPS] == 0:
+        for name, value in (("checkpoint_interval", checkpoint_interval),
+                            ("checkpoint_wall", checkpoint_wall)):
+            if value is not None and not value > 0:
+                raise ConfigError(f"{name}={value!r} s must be > 0 (or None)")
+        if checkpoint_every is None and checkpoint_interval is None and checkpoint_wall is None:
+            checkpoint_every = 1
+        # The multiples k * frame_interval in (now, t_end), then t_end itself.
+        k = max(int(math.floor(self.time / frame_interval)), 0)
+        while k * frame_interval <= self.time:
+            k += 1
+        times = []
+        while k * frame_interval < t_end - 1e-9 * frame_interval:
+            times.append(k * frame_interval)
+            k += 1
+        times.append(float(t_end))
+        report = _Progress(self, t_end, progress, log_interval)
+        if (writer is not None and self.time == 0.0 and self.ist[ig.S_STEPS] == 0
+                and getattr(writer, "n_frames", 0) == 0):
             writer.write_frame(self.time, self.cells())
-        for k, t in enumerate(times):
-            self.advance_to(float(t), writer)
-            if writer is not None:
-                writer.write_frame(self.time, self.cells())
-                if checkpoint_every and (k + 1) % checkpoint_every == 0:
-                    writer.write_checkpoint(self.time, *self.checkpoint())
-            report.update()
-        report.close()
+        last_ckpt_time, last_ckpt_wall = self.time, _time.perf_counter()
+        try:
+            for k, t in enumerate(times):
+                if not report.enabled:
+                    self.advance_to(float(t), writer)
+                else:
+                    # The compiled loop releases the GIL: integrate in a worker thread
+                    # and report from this one, so that the bar moves during long frames.
+                    failure: list[BaseException] = []
+
+                    def work(target: float = float(t)) -> None:
+                        try:
+                            self.advance_to(target, writer)
+                        except BaseException as exc:  # re-raised in this thread
+                            failure.append(exc)
+
+                    worker = threading.Thread(target=work, name="verticalization-advance",
+                                              daemon=True)
+                    worker.start()
+                    try:
+                        while worker.is_alive():
+                            worker.join(report.poll)
+                            if worker.is_alive():
+                                report.update(frame=False)
+                    except KeyboardInterrupt:
+                        report.note(f"interrupted: finishing the integration to t = "
+                                    f"{t / 60.0:.1f} min (Ctrl-C again to leave at once)")
+                        worker.join()
+                        raise
+                    if failure:
+                        raise failure[0]
+                if writer is not None:
+                    writer.write_frame(self.time, self.cells())
+                    now = _time.perf_counter()
+                    due = (k == len(times) - 1
+                           or (checkpoint_every and (k + 1) % checkpoint_every == 0)
+                           or (checkpoint_interval is not None and self.time - last_ckpt_time
+                               >= checkpoint_interval * (1.0 - 1e-9))
+                           or (checkpoint_wall is not None
+                               and now - last_ckpt_wall >= checkpoint_wall))
+                    if due:
+                        arrays, attrs = self.checkpoint()
+                        attrs["t_end"] = float(t_end)
+                        attrs["frame_interval"] = float(frame_interval)
+                        writer.write_checkpoint(self.time, arrays, attrs)
+                        last_ckpt_time, last_ckpt_wall = self.time, _time.perf_counter()
+                report.update(frame=True)
+        finally:
+            report.close()
         return self
 
     # --- checkpoints --------------------------------------------------------------------
@@ -365,45 +448,131 @@ class Simulation:
 
 
 class _Progress:
-    """A tqdm bar on a terminal, a plain status line per update elsewhere."""
+    """Progress of :meth:`Simulation.run`: a tqdm bar on a terminal, plain lines elsewhere.
 
-    def __init__(self, sim: Simulation, t_end: float, enabled: bool | None) -> None:
+    The ETA extrapolates the measured cost (wall seconds per simulated second), which
+    grows as the colony grows: the cost of the second half of the run so far against
+    the first gives an exponential growth rate ``h >= 0``, and the remaining time is
+    ``r (exp(h tau) - 1) / h`` for ``tau`` simulated seconds left at the current cost
+    ``r``.  It is an estimate (``~``), not a promise.
+    """
+
+    def __init__(self, sim: Simulation, t_end: float, enabled: bool | None,
+                 log_interval: float = 30.0, stream: Any = None) -> None:
         self.sim = sim
-        self.t_end = t_end
+        self.t_end = float(t_end)
         self.t0 = sim.time
+        self.stream = sys.stderr if stream is None else stream
+        try:
+            tty = bool(self.stream.isatty())
+        except (AttributeError, ValueError):
+            tty = False
+        self.enabled = True if enabled is None else bool(enabled)
+        self.log_interval = max(float(log_interval), 0.0)
         self.wall0 = _time.perf_counter()
-        self.steps0 = sim.stats["steps"]
-        tty = sys.stderr.isatty()
-        self.enabled = tty if enabled is None else enabled
+        self.last_line = -math.inf
+        self.printed = math.nan  # simulated time of the last plain line
+        self.samples: list[tuple[float, float, int]] = [(0.0, self.t0, sim.stats["steps"])]
         self.bar = None
+        self.poll = 0.5
         if self.enabled and tty:
             from tqdm import tqdm
 
-            self.bar = tqdm(total=round((t_end - sim.time) / 60.0, 3), unit="min",
-                            desc="simulated", file=sys.stderr, leave=True,
-                            bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.1f}/{total:.1f} min "
-                                       "[{elapsed}<{remaining}]{postfix}")
+            self.bar = tqdm(total=round((self.t_end - self.t0) / 60.0, 3), unit="min",
+                            desc="simulated", file=self.stream, leave=True, dynamic_ncols=True,
+                            bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.1f}/{total:.1f} "
+                                       "min [{elapsed}{postfix}]")
+        elif self.enabled:
+            self.poll = min(1.0, self.log_interval) if self.log_interval > 0 else 1.0
 
-    def _figures(self) -> tuple[float, float]:
+    # --- measurements ---------------------------------------------------------------------
+    def _sample(self) -> tuple[float, float, int]:
         wall = _time.perf_counter() - self.wall0
-        steps = self.sim.stats["steps"] - self.steps0
-        return wall, steps / wall if wall > 0 else 0.0
+        point = (wall, float(self.sim.rst[ig.R_T]), int(self.sim.ist[ig.S_STEPS]))
+        if point[1] > self.samples[-1][1] or point[0] - self.samples[-1][0] > 5.0:
+            self.samples.append(point)
+        return point
 
-    def update(self) -> None:
+    def _steps_per_s(self, now: tuple[float, float, int]) -> float:
+        # Over the last ~5 s of wall time.
+        ref = self.samples[0]
+        for sample in reversed(self.samples):
+            if now[0] - sample[0] >= 5.0:
+                ref = sample
+                break
+        dt = now[0] - ref[0]
+        return (now[2] - ref[2]) / dt if dt > 0 else 0.0
+
+    def eta(self, now: tuple[float, float, int] | None = None) -> float:
+        """Estimated wall seconds left (NaN when too early to tell)."""
+        now = self._sample() if now is None else now
+        wall, t, _ = now
+        span = t - self.t0
+        left = self.t_end - t
+        if left <= 0:
+            return 0.0
+        if span <= 0 or wall <= 0 or len(self.samples) < 3:
+            return math.nan
+        mid_t = self.t0 + 0.5 * span
+        mid = min(self.samples, key=lambda s: abs(s[1] - mid_t))
+        if not self.t0 < mid[1] < t:
+            rate = wall / span
+            return rate * left
+        r1 = mid[0] / (mid[1] - self.t0)
+        r2 = (wall - mid[0]) / (t - mid[1])
+        half = 0.5 * span
+        h = max(0.0, math.log(r2 / r1) / half) if r1 > 0 and r2 > 0 else 0.0
+        rate = r2 * math.exp(min(h * 0.5 * (t - mid[1]), 50.0))
+        x = h * left
+        if x < 1e-9:
+            return rate * left
+        return rate * math.expm1(min(x, 50.0)) / h
+
+    # --- output -----------------------------------------------------------------------------
+    @staticmethod
+    def _clock(seconds: float) -> str:
+        if not math.isfinite(seconds) or seconds < 0:
+            return "?"
+        seconds = int(round(seconds))
+        return f"{seconds // 3600}:{seconds // 60 % 60:02d}:{seconds % 60:02d}"
+
+    def update(self, frame: bool = True) -> None:
         if not self.enabled:
             return
-        wall, rate = self._figures()
+        now = self._sample()
         sim = self.sim
+        rate = self._steps_per_s(now)
+        eta = self.eta(now)
         if self.bar is not None:
-            self.bar.n = round((sim.time - self.t0) / 60.0, 3)
-            self.bar.set_postfix_str(f"{sim.n_cells} cells, {rate:.0f} steps/s")
+            self.bar.n = min(round((now[1] - self.t0) / 60.0, 3), self.bar.total)
+            self.bar.set_postfix_str(f"{sim.n_cells} cells, {rate:.0f} steps/s, "
+                                     f"ETA ~{self._clock(eta)}", refresh=True)
             return
-        done = (sim.time - self.t0) / max(self.t_end - self.t0, 1e-300)
-        eta = wall * (1.0 - done) / done if done > 0 else float("nan")
-        print(f"t = {sim.time / 60.0:8.2f} min  cells = {sim.n_cells:6d}  "
-              f"steps/s = {rate:8.1f}  wall = {wall:8.1f} s  eta = {eta:8.1f} s",
-              file=sys.stderr, flush=True)
+        if now[0] - self.last_line < self.log_interval:
+            return
+        if not frame and self.log_interval <= 0:
+            return
+        self._line(now, rate, eta)
+
+    def _line(self, now: tuple[float, float, int], rate: float, eta: float) -> None:
+        self.last_line = now[0]
+        self.printed = now[1]
+        done = (now[1] - self.t0) / max(self.t_end - self.t0, 1e-300)
+        print(f"run: t = {now[1] / 60.0:.1f}/{self.t_end / 60.0:.1f} min ({100.0 * done:.0f}%), "
+              f"{self.sim.n_cells} cells, {rate:.0f} steps/s, elapsed {self._clock(now[0])}, "
+              f"ETA ~{self._clock(eta)}", file=self.stream, flush=True)
+
+    def note(self, text: str) -> None:
+        if self.bar is not None:
+            self.bar.write(text, file=self.stream)
+        else:
+            print(text, file=self.stream, flush=True)
 
     def close(self) -> None:
         if self.bar is not None:
             self.bar.close()
+            self.bar = None
+        elif self.enabled:
+            now = self._sample()
+            if self.printed != now[1]:
+                self._line(now, self._steps_per_s(now), self.eta(now))

@@ -1,0 +1,93 @@
+"""Shared pieces of the command modules: one-line usage errors, output checks, choices.
+
+Click reports a bad option (an unknown name, a value of the wrong type, a missing
+argument) as a usage block of several lines.  The command classes here turn it into the
+package's :class:`~verticalization.errors.ConfigError`, which the command group prints as
+one line on stderr with exit status 2, like every other bad input.
+"""
+
+from __future__ import annotations
+
+import difflib
+from pathlib import Path
+from typing import Iterable
+
+import click
+
+from ..errors import ConfigError
+
+__all__ = ["OneLineCommand", "OneLineGroup", "check_output", "choose", "duration_option"]
+
+
+def _one_line(ctx_name: str, exc: click.UsageError) -> ConfigError:
+    text = " ".join(exc.format_message().split())
+    return ConfigError(f"{ctx_name}: {text} (see --help)")
+
+
+class OneLineCommand(click.Command):
+    """A click command whose usage errors are one-line :class:`ConfigError`."""
+
+    def make_context(self, info_name, args, parent=None, **extra):
+        try:
+            return super().make_context(info_name, args, parent=parent, **extra)
+        except click.exceptions.NoArgsIsHelpError:
+            raise
+        except click.UsageError as exc:
+            path = f"{parent.command_path} {info_name}" if parent is not None else info_name
+            raise _one_line(path or "verticalization", exc) from None
+
+
+class OneLineGroup(click.Group):
+    """A click group (``verticalization import``) with one-line usage errors."""
+
+    command_class = OneLineCommand
+
+    def make_context(self, info_name, args, parent=None, **extra):
+        try:
+            return super().make_context(info_name, args, parent=parent, **extra)
+        except click.exceptions.NoArgsIsHelpError:
+            raise
+        except click.UsageError as exc:
+            path = f"{parent.command_path} {info_name}" if parent is not None else info_name
+            raise _one_line(path or "verticalization", exc) from None
+
+    def resolve_command(self, ctx, args):
+        try:
+            return super().resolve_command(ctx, args)
+        except click.UsageError as exc:
+            raise _one_line(ctx.command_path, exc) from None
+
+
+def check_output(path: str | Path, overwrite: bool, what: str = "output file") -> Path:
+    """Refuse to replace an existing ``path`` unless ``overwrite``; check its folder exists.
+
+    Called before any work is done, so that a refused command leaves every file as it was.
+    """
+    p = Path(path)
+    if p.is_dir():
+        raise ConfigError(f"{what} {p} is a directory: give a file name")
+    if p.exists() and not overwrite:
+        raise ConfigError(f"{what} {p} already exists: choose another path or pass --overwrite "
+                          f"to replace it")
+    if not p.parent.is_dir():
+        raise ConfigError(f"cannot write {what} {p}: directory {p.parent} does not exist")
+    return p
+
+
+def choose(value: str, allowed: Iterable[str], option: str) -> str:
+    """``value`` if it is one of ``allowed``, else a ConfigError naming the nearest."""
+    allowed = list(allowed)
+    if value in allowed:
+        return value
+    near = difflib.get_close_matches(str(value), allowed, n=1)
+    hint = f"; did you mean {near[0]!r}?" if near else ""
+    raise ConfigError(f"{option} {value!r} is not known{hint}: allowed {', '.join(allowed)}")
+
+
+def duration_option(text: str | None, option: str) -> float | None:
+    """Seconds in a duration option (``6h``, ``90min``), or None when not given."""
+    if text is None:
+        return None
+    from ..units import parse_duration
+
+    return parse_duration(text, option)
