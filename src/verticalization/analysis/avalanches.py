@@ -15,10 +15,13 @@ centre at each event's time), normalised by their number N (N - 1) per copy.
 Facilitation time t_f: "the time scale of the decay of P(Δr, Δt)/Δr after the
 peak".  Here: the near-pair profile ``g(Δt)``, the sum over the Δr bins
 below the division length ℓ_f of ``P/Δr`` times the bin width, minus the same
-for the null model (the excess of near pairs over chance); t_f is the time
-from the peak of the excess to where it has fallen to 1/e of its peak value
-(log-linear interpolation between bin centres).  For an excess ∝ exp(-Δt/τ),
-t_f = τ.
+for the null model (the excess of near pairs over chance); t_f is the decay
+time of an exponential fitted (least squares on ln g, weighted by g) from the
+peak of the excess to the last bin before it falls below ``e^-2`` of the peak.
+When fewer than three bins lie there (a peak narrower than the bins), t_f is
+the time from the peak to where the excess has fallen to 1/e of its peak value
+(log-linear interpolation between bin centres), and is then resolution
+limited.  For an excess ∝ exp(-Δt/τ), t_f = τ.
 
 Avalanches: events are proximal when ``Δr < ℓ_f`` (the division length, i.e.
 the cylinder length at division ``2 l0 + 2R``) and ``Δt < t_f``; the connected
@@ -179,6 +182,14 @@ class EventCorrelation(Analysis):
             return math.nan
         i = int(np.argmax(excess))
         peak = excess[i]
+        j = i
+        while j + 1 < excess.size and excess[j + 1] > peak * math.exp(-2.0):
+            j += 1
+        if j - i >= 2:
+            sel = slice(i, j + 1)
+            slope = linear_fit(t[sel], np.log(excess[sel]), excess[sel])[0]
+            if math.isfinite(slope) and slope < 0:
+                return float(-1.0 / slope)
         level = peak / math.e
         after = np.flatnonzero(excess[i:] <= level)
         if not after.size:
@@ -245,9 +256,12 @@ class EventCorrelation(Analysis):
             raise ConfigError(f"which={which!r}: allowed 'data', 'null'")
         ax = new_axes(ax)
         d = self._dens if which == "data" else self._dens0
+        from matplotlib.colors import PowerNorm
+
         vmax = vmax or (float(np.nanmax(self._dens)) if self._dens.size else 1.0)
         mesh = ax.pcolormesh(self._r_edges, self._t_edges / 60.0, d.T, cmap="inferno",
-                             vmin=0.0, vmax=vmax, shading="flat", rasterized=True)
+                             norm=PowerNorm(0.5, vmin=0.0, vmax=vmax), shading="flat",
+                             rasterized=True)
         if math.isfinite(self._lf):
             ax.axvline(self._lf, color="white", ls=":", lw=1.0)
         if math.isfinite(self._tf):

@@ -38,8 +38,7 @@ def verticality_colormap():
     from matplotlib.colors import LinearSegmentedColormap
 
     cmap = LinearSegmentedColormap.from_list("verticality", [BLUE, "#f4f0ec", RED])
-    cmap.set_bad("#9a9a9a")
-    return cmap
+    return cmap.with_extremes(bad="#9a9a9a")
 
 
 def _nanmean(a: np.ndarray, axis: int) -> np.ndarray:

@@ -27,7 +27,8 @@ xi, the ratio of vertical to horizontal footprints (Fig. 3a; Supplementary
 "Choice of parameters for the continuum model": "the average ratio of
 footprints in the mixed interior"), is the mean footprint area
 ``2 R L + pi R²`` of the vertical cells inside r_i divided by that of the
-horizontal cells inside r_i, over the window, unless given.
+horizontal cells inside r_i, over the window, unless given (when no horizontal
+cell lies inside, all horizontal surface cells are used).
 """
 
 from __future__ import annotations
@@ -145,7 +146,7 @@ class RadialProfiles(Analysis):
         edges = lo + np.arange(n_bins + 1) * self.dr
         rho_h = np.full((len(runs), n_bins), np.nan)
         rho_v = np.full((len(runs), n_bins), np.nan)
-        a_h, a_v = [], []
+        a_h, a_v, a_all_h = [], [], []
         self._interfaces, self._used = [], []
         for j, run in enumerate(runs):
             window = self.window or run.last_window(self.duration)
@@ -177,6 +178,7 @@ class RadialProfiles(Analysis):
                                       cells["director"][lay["keep"]], run.radius)
                     a_h.append(fp[inside & ~vert])
                     a_v.append(fp[inside & vert])
+                    a_all_h.append(fp[~vert])
             with np.errstate(invalid="ignore", divide="ignore"):
                 rho_h[j] = np.where(area > 0, ch / area, np.nan)
                 rho_v[j] = np.where(area > 0, cv / area, np.nan)
@@ -187,6 +189,8 @@ class RadialProfiles(Analysis):
         else:
             ah = np.concatenate(a_h) if a_h else np.zeros(0)
             av = np.concatenate(a_v) if a_v else np.zeros(0)
+            if ah.size == 0 and a_all_h:  # no horizontal cell inside: use all of them
+                ah = np.concatenate(a_all_h)
             xi = float(av.mean() / ah.mean()) if ah.size and av.size else math.nan
         self._edges = edges
         self._run_h, self._run_v = rho_h, rho_v

@@ -98,7 +98,8 @@ class EventSet:
         mask = np.asarray(mask)
         return EventSet(self.times[mask], self.positions[mask], self.centres[mask],
                         self.division_length, self.lengths[mask], self.pressures[mask],
-                        self.torques[mask], self.birth_times[mask], self.ids[mask], self.name)
+                        self.torques[mask], self.birth_times[mask], self.ids[mask], self.name,
+                        {k: np.asarray(v)[mask] for k, v in self.extra.items()})
 
 
 def events_from_table(run: RunData, nz_threshold: float = REORIENTATION_NZ,
@@ -253,6 +254,40 @@ class ReorientationEvents(Analysis):
                 hl.append(cells["length"][hor])
         self._sets = sets
         self._hl = np.concatenate(hl) if hl else np.zeros(0)
+        return self._summarise()
+
+    @classmethod
+    def from_event_sets(cls, sets: list[EventSet], horizontal_lengths=None, params=None,
+                        **options) -> "ReorientationEvents":
+        """A computed analysis of given event sets (e.g. events of imaged biofilms
+        detected elsewhere); ``horizontal_lengths`` [µm] for ⟨ℓ⟩, ``options`` as in
+        the constructor."""
+        out = cls(**options)
+        out._params = params
+        out._radius = math.nan
+        out._sets = list(sets)
+        out._hl = np.zeros(0) if horizontal_lengths is None else \
+            np.asarray(horizontal_lengths, dtype=np.float64).reshape(-1)
+        return out._summarise()
+
+    @classmethod
+    def combine(cls, analyses: list["ReorientationEvents"]) -> "ReorientationEvents":
+        """One computed analysis holding the events and horizontal lengths of several
+        (Fig. 2a,b pool the events of runs of every l0)."""
+        if not analyses:
+            raise ConfigError("combine() needs at least one computed ReorientationEvents")
+        for a in analyses:
+            a._require()
+        first = analyses[0]
+        return cls.from_event_sets(
+            [s for a in analyses for s in a._sets], np.concatenate([a._hl for a in analyses]),
+            first._params, source=first.source, nz_threshold=first.nz_threshold,
+            drop_born_vertical=first.drop_born_vertical,
+            division_window=first.division_window, length_bins=first.length_bins,
+            surface_tolerance=first.surface_tolerance)
+
+    def _summarise(self) -> "ReorientationEvents":
+        sets = self._sets
         cat = (lambda name: np.concatenate([getattr(s, name) for s in sets]) if sets
                else np.zeros(0))
         self._l, self._p, self._tau = cat("lengths"), cat("pressures"), cat("torques")
@@ -335,7 +370,7 @@ class ReorientationEvents(Analysis):
         except Exception:  # noqa: BLE001 - the overlay is optional
             return None
 
-    def plot(self, ax=None, kind: str = "pressure", theory: bool = True):
+    def plot(self, ax=None, kind: str = "pressure", theory: bool = True, colorbar: bool = True):
         """``kind``: 'pressure' (Fig. 2a), 'torque' (Fig. 2b), 'lengths' (Fig. 2c inset) or
         'division' (distribution of the time since birth)."""
         self._require()
@@ -354,20 +389,24 @@ class ReorientationEvents(Analysis):
                 mean, label = self._mlt, r"$\log_{10}(\tau_r$ / pN µm$)$"
             ok = np.isfinite(y) & np.isfinite(self._l)
             if ok.sum():
-                y_edges = np.linspace(np.nanmin(y[ok]), np.nanmax(y[ok]) + 1e-9, 30)
+                lo, hi = np.percentile(y[ok], [1.0, 99.5])
+                hi = hi if hi > lo else lo + 1.0
+                y_edges = np.linspace(lo - 0.05 * (hi - lo), hi + 0.05 * (hi - lo), 30)
                 h = np.histogram2d(self._l[ok], y[ok], bins=(edges, y_edges))[0]
-                with np.errstate(invalid="ignore", divide="ignore"):
-                    h = h / h.sum(axis=1, keepdims=True)
-                ax.pcolormesh(edges, y_edges, np.ma.masked_invalid(np.ma.masked_equal(h.T, 0)),
-                              cmap="magma", shading="flat", rasterized=True)
+                h = h / h.sum()
+                mesh = ax.pcolormesh(edges, y_edges, np.ma.masked_equal(h.T, 0), cmap="magma",
+                                     shading="flat", rasterized=True)
                 ax.set_facecolor("black")
+                ax.set_ylim(y_edges[0], y_edges[-1])
+                if colorbar:
+                    ax.figure.colorbar(mesh, ax=ax, label="fraction of events")
             ax.plot(centres, mean, "--", color="white", lw=1.8, label="mean")
             if theory and self._params is not None:
                 fine = np.linspace(max(edges[0], 0.05), edges[-1], 60)
                 curves = self._theory(fine)
                 if curves is not None and kind == "pressure":
-                    ax.plot(fine, curves["p_cf"], "--", color="magenta", lw=1.5,
-                            label=r"theory $p_t$")
+                    pt = np.where(curves["p_cf"] > 0, curves["p_cf"], np.nan)
+                    ax.plot(fine, pt, "--", color="magenta", lw=1.5, label=r"theory $p_t$")
             if kind == "torque":
                 good = np.flatnonzero(np.isfinite(mean))
                 if good.size:
@@ -376,7 +415,8 @@ class ReorientationEvents(Analysis):
                             "--", color="orange", lw=1.5, label=r"$\tau \sim \ell^2$")
             ax.set_xlabel(r"cell cylinder length $\ell$ [µm]")
             ax.set_ylabel(label)
-            ax.legend(fontsize=7, frameon=False, labelcolor="white")
+            ax.set_xlim(edges[0], edges[-1])
+            ax.legend(fontsize=7, frameon=False, labelcolor="white", loc="upper left")
         elif kind == "lengths":
             top = max(np.nanmax(self._hl) if self._hl.size else 1.0,
                       np.nanmax(self._l) if self._l.size else 1.0)

@@ -278,7 +278,16 @@ def write_plots(objects: list[dict[str, Any]], reports: list[dict[str, Any]],
         files.append(_save(f, out / "continuum_fit.png"))
     if many:
         files.extend(_across_groups(reports, out))
+        sets = [objs["events"] for objs in objects if "events" in objs]
+        if sets:
+            pooled = ReorientationEvents.combine(sets)
+            for kind in ("pressure", "torque"):
+                f, ax = fig(4.6)
+                pooled.plot(ax, kind)
+                f.suptitle(f"reorientation {kind}, all runs", fontsize=9)
+                files.append(_save(f, out / f"reorientation_{kind}_all.png"))
     return files
+
 
 
 def _across_groups(reports: list[dict[str, Any]], out: Path) -> list[str]:
