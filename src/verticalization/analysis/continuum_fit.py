@@ -212,7 +212,7 @@ class ContinuumFit(Analysis):
             else math.nan
         speed = ExpansionSpeed(**self.expansion).compute(runs)
         c = speed.mean_speed
-        alpha = float(np.nanmean([r.mean_growth_rate for r in runs]))
+        alpha = mean_sem([r.mean_growth_rate for r in runs])[0]
         params = runs[0].params
         l_h = float(hl.mean()) if hl.size else math.nan
         mean = (lambda v: mean_sem(v)[0])

@@ -1,0 +1,151 @@
+"""Continuum parameters from agent-based data (Supplementary Fig. 13, "Choice of parameters
+for the continuum model") on planted colonies, and the closed forms used."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from test_analysis_synthetic import R, annulus_count, cells_on_ring, merge
+from verticalization import preset
+from verticalization.analysis.cells import footprint_perimeter, stadium_area
+from verticalization.analysis.continuum_fit import (ContinuumFit, beta_from_decay, cell_drag,
+                                                    slow_limit_speed)
+from verticalization.analysis.data import RunData
+
+L = 1.5
+R1, R2 = 6, 12
+PERIPHERY = {R1: 0.5, R1 + 1: 0.25}   # horizontal density by annulus; 0.1 further out
+
+
+def mixed_colony(rho_mix, p_int, p_per, phase=0.0):
+    """Interior (r < R1): every other cell vertical at total density rho_mix, surface
+    pressure p_int; periphery: horizontal, peak density just outside R1, pressure p_per."""
+    parts = []
+    for k in range(R2):
+        r = k + 0.5
+        if k < R1:
+            n = annulus_count(rho_mix, k)
+            nv = n // 2
+            parts += [cells_on_ring(nv, r, True, L, phase + 0.2 * k),
+                      cells_on_ring(n - nv, r, False, L, phase + 0.2 * k + 0.05)]
+        else:
+            parts.append(cells_on_ring(annulus_count(PERIPHERY.get(k, 0.1), k), r, False, L,
+                                       phase + 0.2 * k))
+    cells = merge([p for p in parts if p["position"].shape[0]])
+    radius = np.hypot(cells["position"][:, 0], cells["position"][:, 1])
+    p = np.where(radius < R1, p_int, p_per)
+    cells["force_inplane_sum"] = p * footprint_perimeter(cells["length"], cells["director"], R)
+    return cells
+
+
+def group(l0, rho_mix, p_int):
+    params = preset("paper", l0=l0)
+    frames = [mixed_colony(rho_mix, p_int, 10.0, phase=0.1 * k) for k in range(3)]
+    times = np.arange(3) * 600.0
+    return [RunData(times, frames, R, params=params, seed=s) for s in (1, 2)]
+
+
+def _expected(frame):
+    r = np.hypot(frame["position"][:, 0], frame["position"][:, 1])
+    area = np.array([2 * R * L * math.sqrt(1 - d[2] ** 2) + math.pi * R**2
+                     for d in frame["director"]])
+    vert = frame["director"][:, 2] > 0.5
+    phi_int = area[r < R1].sum() / (math.pi * R1**2)
+    # peak of rho_h in the annulus [R1, R1 + 1]; a 2.5-µm window about its centre (the
+    # default 2 µm would put its edges on the rings of cells)
+    lo, hi = R1 + 0.5 - 1.25, R1 + 0.5 + 1.25
+    window = (r >= lo) & (r < hi)
+    phi_t = area[window].sum() / (math.pi * (hi**2 - lo**2))
+    return phi_int, phi_t, area[~vert].mean()
+
+
+def test_fit_recovers_planted_pressure_density_relation():
+    groups = group(1.0, 0.35, 30.0) + group(2.0, 0.5, 45.0)
+    fit = ContinuumFit(peak_window=2.5,
+                       expansion={"window": (0.0, 1200.0), "min_points": 2}).compute(groups)
+    assert fit.fit_points == "groups"
+    (phi_a, phit_a, ah_a) = _expected(groups[0].frame(0))
+    (phi_b, _, _) = _expected(groups[2].frame(0))
+    g_a, g_b = fit.groups
+    assert g_a["l0_um"] == 1.0 and g_b["l0_um"] == 2.0 and g_a["n_runs"] == 2
+    assert g_a["phi_int"] == pytest.approx(phi_a, rel=1e-9)
+    assert g_b["phi_int"] == pytest.approx(phi_b, rel=1e-9)
+    assert g_a["p_int"] == pytest.approx(30.0)
+    lam = (45.0 - 30.0) / (phi_b - phi_a)
+    assert fit.lambda_phi == pytest.approx(lam)
+    assert fit.phi_0 == pytest.approx(phi_a - 30.0 / lam)
+    assert g_a["horizontal_footprint_um2"] == pytest.approx(ah_a)
+    assert g_a["rho_0"] == pytest.approx(fit.phi_0 / ah_a)
+    assert g_a["lambda_pN_um"] == pytest.approx(lam * ah_a)
+    assert g_a["phi_t"] == pytest.approx(phit_a, rel=1e-9)
+    assert g_a["rho_t"] == pytest.approx(phit_a / ah_a)
+    # p_t: the horizontal cells of the window around the peak (interior and periphery)
+    assert 10.0 < g_a["p_t"] < 30.0
+    xi = math.pi * R**2 / (2 * R * L + math.pi * R**2)
+    assert g_a["xi"] == pytest.approx(xi)
+    assert abs(g_a["mu_per_um"]) < 0.15            # flat interior rho_h (but for rounding)
+    assert g_a["drag_per_cell"] == pytest.approx(cell_drag(groups[0].params, L))
+    assert g_a["alpha_per_s"] == pytest.approx(groups[0].params.mean_growth_rate)
+    assert "phi" in fit.plot().get_xlabel()
+
+
+def test_interior_decay_rate_of_horizontal_cells():
+    mu, r_i = 0.3, 10
+    parts = []
+    for k in range(16):
+        r = k + 0.5
+        if k < r_i:
+            parts.append(cells_on_ring(annulus_count(0.6 * math.exp(mu * (r - r_i)), k), r,
+                                       False, L, 0.1 * k))
+            parts.append(cells_on_ring(annulus_count(0.4, k), r, True, L, 0.1 * k + 0.05))
+        else:
+            parts.append(cells_on_ring(annulus_count(0.2, k), r, False, L, 0.1 * k))
+    frame = merge([p for p in parts if p["position"].shape[0]])
+    frame["force_inplane_sum"] = np.full(frame["length"].size, 50.0)
+    run = RunData([0.0, 600.0], [frame, frame], R, params=preset("paper", l0=1.0))
+    fit = ContinuumFit(decay_depth=6.0, expansion={"window": (0.0, 600.0), "min_points": 2})
+    g = fit.compute(run).groups[0]
+    assert g["mu_per_um"] == pytest.approx(mu, rel=0.1)
+    c, alpha, gamma, xi = g["c_measured_um_per_s"], g["alpha_per_s"], 1.0, g["xi"]
+    assert beta_from_decay(g["mu_per_um"], 1e-3, alpha, gamma, xi) > alpha
+    assert math.isnan(c) or c == 0.0                 # a colony that does not grow
+
+
+def test_one_group_fits_frames():
+    fit = ContinuumFit(expansion={"window": (0.0, 1200.0), "min_points": 2}).compute(
+        group(1.0, 0.35, 30.0))
+    assert fit.fit_points == "frames"
+    assert math.isnan(fit.lambda_phi)                # identical frames: no spread in phi
+
+
+def test_beta_from_decay_inverts_the_interior_root():
+    cont = pytest.importorskip("verticalization.continuum.theory")
+    from verticalization.continuum import ContinuumParams
+
+    p = ContinuumParams(alpha=1.0, beta=1.25, xi=0.5, gamma=1.0, rho0=1.0, rho_t=1.5)
+    c = cont.travelling_wave_speed(p)
+    g = cont.interior_root(p, c)
+    assert beta_from_decay(g, c, p.alpha, p.gamma, p.xi) == pytest.approx(1.25, rel=1e-10)
+
+
+def test_beta_from_decay_limits_and_slow_speed():
+    # gamma -> 0: the interior is pure advection-reaction, beta = alpha + c mu.
+    assert beta_from_decay(0.3, 2.0, 1.0, 1e-12, 0.5) == pytest.approx(1.6)
+    assert math.isnan(beta_from_decay(math.nan, 2.0, 1.0, 1.0, 0.5))
+    assert slow_limit_speed(1.0, 2.0, 1.0, 4.0) == pytest.approx(2.0 * math.sqrt(0.75))
+    assert math.isnan(slow_limit_speed(1.0, 2.0, 1.0, 0.5))
+
+
+def test_cell_drag_of_a_resting_cell():
+    params = preset("paper", l0=1.0)
+    a = cell_drag(params, 1.0)
+    b = cell_drag(params, 2.0)
+    # eta0 l + eta1 l sqrt(delta0 / R): linear in the length (regularised adhesion aside)
+    expected = params.eta0 + params.eta1 * math.sqrt(params.delta0 / params.radius)
+    assert a == pytest.approx(expected, rel=0.02)
+    assert b == pytest.approx(2 * a, rel=0.02)
+    assert stadium_area(np.array([1.0]), np.array([[1.0, 0, 0]]), R)[0] == \
+        pytest.approx(2 * R + math.pi * R**2)

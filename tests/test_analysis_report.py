@@ -1,0 +1,108 @@
+"""Every analysis on a short engine run, the report and the ``analyze`` command."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from verticalization import preset
+from verticalization.abm.simulation import Simulation
+from verticalization.analysis.data import RunData
+from verticalization.analysis.reorientation import ReorientationEvents, events_from_frames
+from verticalization.analysis.report import GROUP_KEYS, analyze
+from verticalization.cli.main import cli
+from verticalization.io import TrajectoryWriter
+
+T_END = 4.0 * 3600.0   # verticalization starts after ~3.3 h at l0 = 1 µm
+
+
+@pytest.fixture(scope="module")
+def engine_run(tmp_path_factory):
+    path = tmp_path_factory.mktemp("engine") / "run.h5"
+    params = preset("paper", l0=1.0)
+    with TrajectoryWriter(path, params, 3) as writer:
+        Simulation(params, seed=3).run(T_END, frame_interval=300.0, writer=writer,
+                                       progress=False)
+    return path
+
+
+def test_report_of_an_engine_run(engine_run):
+    rep = analyze(engine_run)
+    for key in GROUP_KEYS:
+        assert key in rep
+    assert rep["n_runs"] == 1 and rep["l0_um"] == 1.0
+    assert rep["division_length_um"] == pytest.approx(2 * 1.0 + 2 * 0.8)
+    # This seeded run verticalizes after about 3.5 h (the paper: "after about three hours").
+    assert 150.0 < rep["onset_time_min"] <= 240.0
+    assert rep["expansion_speed_um_per_h"] > 0
+    assert rep["mean_horizontal_length_um"] == pytest.approx(1.8, abs=0.6)
+    assert rep["n_events"] > 0
+    assert 0.95 < rep["mean_reorientation_length_um"] < rep["mean_horizontal_length_um"]
+    assert 0.0 <= rep["share_events_after_division"] <= 1.0
+    assert rep["mean_avalanche_size"] >= 1.0
+    assert 0.0 < rep["xi"] < 1.0
+    json.dumps(rep, allow_nan=False)                          # JSON-safe
+
+
+def test_frame_detection_agrees_with_the_engine_table(engine_run):
+    run = RunData.from_trajectory(engine_run)
+    table = ReorientationEvents().compute(run).event_sets[0]
+    frames = events_from_frames(run)
+    assert set(frames.ids) <= set(table.ids) | set(run.events("reorientations")["id"])
+    tv = table.extra["time_vertical"]
+    assert np.all(tv >= table.times - 1e-9)
+    # The engine tracks the peak at every step, the frames every 5 min: the frame
+    # estimate cannot be later than the crossing seen in the frames.
+    if len(frames):
+        assert np.all(np.isfinite(frames.times))
+
+
+def test_analyze_command_json_and_plots(engine_run, tmp_path):
+    plots = tmp_path / "plots"
+    result = CliRunner().invoke(cli, ["analyze", str(engine_run), "--json", "--plots",
+                                      str(plots)])
+    assert result.exit_code == 0, result.output
+    rep = json.loads(result.output)
+    for key in GROUP_KEYS:
+        assert key in rep
+    names = {p.name for p in plots.glob("*.png")}
+    for expected in ("kymograph.png", "expansion.png", "profiles.png", "orientation.png",
+                     "event_correlation.png", "avalanche_sizes.png", "pressure_length.png",
+                     "reorientation_pressure.png", "continuum_fit.png"):
+        assert expected in names
+    text = CliRunner().invoke(cli, ["analyze", str(engine_run)])
+    assert text.exit_code == 0 and "expansion speed" in text.output
+
+
+def test_analyze_command_errors_are_one_line(tmp_path):
+    result = CliRunner().invoke(cli, ["analyze", str(tmp_path / "missing.h5")])
+    assert result.exit_code == 2
+    assert result.output.strip().startswith("error:") and "\n" not in result.output.strip()
+    bad = CliRunner().invoke(cli, ["analyze", str(tmp_path / "x.h5"), "--window", "30"])
+    assert bad.exit_code == 2
+
+
+def test_report_of_imaged_data_without_forces_or_ids():
+    """Microscopy segmentations: positions, directors and lengths only."""
+    rng = np.random.default_rng(0)
+    frames, times = [], np.arange(0.0, 6 * 3600.0 + 1, 1800.0)
+    for t in times:
+        n = int(20 + 10 * t / 3600.0)
+        r = (3.0 + 2.0 * t / 3600.0) * np.sqrt(rng.uniform(0, 1, n))
+        phi = rng.uniform(0, 2 * np.pi, n)
+        vert = r < (t - 3 * 3600.0) / 3600.0 * 2.0
+        d = np.where(vert[:, None], [0.0, 0.0, 1.0], np.stack([np.cos(phi), np.sin(phi),
+                                                                np.zeros(n)], axis=1))
+        pos = np.stack([r * np.cos(phi), r * np.sin(phi), np.where(vert, 1.5, 0.77)], axis=1)
+        frames.append({"position": pos, "director": d, "length": np.full(n, 1.5)})
+    rep = analyze(RunData(times, frames, 0.8, name="imaged"))
+    assert rep["expansion_speed_um_per_h"] > 0
+    assert rep["n_events"] is None and rep["mean_avalanche_size"] is None
+    assert any("id" in note for note in rep["notes"])
+    assert any("force" in note for note in rep["notes"])
+    assert rep["onset_time_min"] is not None and rep["onset_time_min"] >= 180.0
+    assert math.isfinite(rep["xi"]) or rep["xi"] is None
