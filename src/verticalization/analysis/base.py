@@ -123,7 +123,8 @@ def check_positive(name: str, value: Any, unit: str = "", allow_none: bool = Fal
         return None
     if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)) \
             or not math.isfinite(value) or value <= 0:
-        raise ConfigError(f"{name}={value!r} must be a positive number{(' [' + unit + ']') if unit else ''}")
+        suffix = f" [{unit}]" if unit else ""
+        raise ConfigError(f"{name}={value!r} must be a positive number{suffix}")
     return float(value)
 
 

@@ -31,7 +31,7 @@ from typing import Sequence
 import numpy as np
 
 from ..errors import ConfigError
-from .base import Analysis, check_positive, check_window, linear_fit, mean_sem, new_axes, result
+from .base import Analysis, check_window, linear_fit, mean_sem, new_axes, result
 from .cells import cell_volume, on_surface
 from .data import RunData, as_runs
 from .footprint import basal_radius

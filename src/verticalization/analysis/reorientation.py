@@ -34,7 +34,6 @@ division"); p_r and log10 τ_r binned in ℓ with their means (Fig. 2a,b).
 from __future__ import annotations
 
 import math
-import warnings
 from dataclasses import dataclass, field
 
 import numpy as np

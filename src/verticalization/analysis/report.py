@@ -46,6 +46,22 @@ GROUP_KEYS = (
 
 _H = 3600.0
 
+#: Figure titles (and the paper's panel each one corresponds to).
+_TITLES = {
+    "kymograph": "vertical fraction by radius and time (Fig. 1c,d)",
+    "orientation": "orientation distribution (Fig. 1 insets)",
+    "vertical_fraction": "vertical fraction of surface cells",
+    "expansion": "basal radius and expansion speed (Fig. 4b)",
+    "profiles": "radial densities (Fig. 3b)",
+    "pressure_radius": "surface pressure by radius (Suppl. Fig. 10a)",
+    "reorientation_pressure": "reorientation pressure (Fig. 2a)",
+    "reorientation_torque": "reorientation torque (Fig. 2b)",
+    "reorientation_lengths": "reorientation and horizontal lengths (Fig. 2c inset)",
+    "reorientation_division": "reorientation after birth",
+    "avalanche_sizes": "avalanche sizes (Suppl. Fig. 9)",
+    "avalanche_events": "events coloured by avalanche (Fig. 2d inset)",
+}
+
 
 def json_safe(obj: Any) -> Any:
     """``obj`` with numpy scalars and arrays made plain and non-finite floats None."""
@@ -251,13 +267,14 @@ def write_plots(objects: list[dict[str, Any]], reports: list[dict[str, Any]],
         for name, draw in simple.items():
             f, ax = fig(4.6 if name in ("kymograph", "pressure_radius") else 4.2)
             draw(ax)
-            f.suptitle(name.replace("_", " ") + tag, fontsize=9)
+            f.suptitle(_TITLES.get(name, name.replace("_", " ")) + tag, fontsize=9)
             files.append(_save(f, out / f"{prefix}{name}.png"))
         if "pressure_length" in objs:
             f, axes = fig(n=2)
             objs["pressure_length"].plot(axes[0], "force")
             objs["pressure_length"].plot(axes[1], "pressure")
-            f.suptitle("force per area and surface pressure, mixed interior" + tag, fontsize=9)
+            f.suptitle("force per area and surface pressure, mixed interior (Suppl. Fig. 12)"
+                       + tag, fontsize=9)
             files.append(_save(f, out / f"{prefix}pressure_length.png"))
         if "correlation" in objs:
             corr = objs["correlation"]
@@ -269,12 +286,13 @@ def write_plots(objects: list[dict[str, Any]], reports: list[dict[str, Any]],
             axes[1].set_xlim(0, 10)
             axes[0].set_ylim(0, 30)
             axes[1].set_ylim(0, 30)
-            f.suptitle("pair correlations of reorientation events" + tag, fontsize=9)
+            f.suptitle("pair correlations of reorientation events (Suppl. Fig. 8)" + tag,
+                       fontsize=9)
             files.append(_save(f, out / f"{prefix}event_correlation.png"))
     if fit is not None:
         f, ax = fig()
         fit.plot(ax)
-        f.suptitle("interior pressure versus density", fontsize=9)
+        f.suptitle("interior pressure versus footprint fraction (Suppl. Fig. 13a)", fontsize=9)
         files.append(_save(f, out / "continuum_fit.png"))
     if many:
         files.extend(_across_groups(reports, out))
@@ -284,7 +302,8 @@ def write_plots(objects: list[dict[str, Any]], reports: list[dict[str, Any]],
             for kind in ("pressure", "torque"):
                 f, ax = fig(4.6)
                 pooled.plot(ax, kind)
-                f.suptitle(f"reorientation {kind}, all runs", fontsize=9)
+                panel = "a" if kind == "pressure" else "b"
+                f.suptitle(f"reorientation {kind}, all runs (Fig. 2{panel})", fontsize=9)
                 files.append(_save(f, out / f"reorientation_{kind}_all.png"))
     return files
 
