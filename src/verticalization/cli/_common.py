@@ -8,13 +8,12 @@ one line on stderr with exit status 2, like every other bad input.
 
 from __future__ import annotations
 
-import difflib
 from pathlib import Path
-from typing import Iterable
 
 import click
 
 from ..errors import ConfigError
+from ..io.formats._source import choose  # noqa: F401 - re-exported for the commands
 
 __all__ = ["OneLineCommand", "OneLineGroup", "check_output", "choose", "duration_option"]
 
@@ -72,16 +71,6 @@ def check_output(path: str | Path, overwrite: bool, what: str = "output file") -
     if not p.parent.is_dir():
         raise ConfigError(f"cannot write {what} {p}: directory {p.parent} does not exist")
     return p
-
-
-def choose(value: str, allowed: Iterable[str], option: str) -> str:
-    """``value`` if it is one of ``allowed``, else a ConfigError naming the nearest."""
-    allowed = list(allowed)
-    if value in allowed:
-        return value
-    near = difflib.get_close_matches(str(value), allowed, n=1)
-    hint = f"; did you mean {near[0]!r}?" if near else ""
-    raise ConfigError(f"{option} {value!r} is not known{hint}: allowed {', '.join(allowed)}")
 
 
 def duration_option(text: str | None, option: str) -> float | None:

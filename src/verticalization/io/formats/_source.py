@@ -1,0 +1,118 @@
+"""What every exporter reads: a trajectory (open, or a path) and a selection of frames."""
+
+from __future__ import annotations
+
+import contextlib
+import numbers
+import os
+from pathlib import Path
+from typing import Iterator, Sequence
+
+import numpy as np
+
+from ...errors import ConfigError
+from ..trajectory import Trajectory
+
+__all__ = ["FrameSelection", "open_source", "select_frames", "parse_frame_spec", "atomic_output",
+           "check_new_file", "choose"]
+
+#: An int (negative counts from the end), a slice, a sequence of ints, or None (all).
+FrameSelection = int | slice | Sequence[int] | None
+
+
+@contextlib.contextmanager
+def open_source(source: Trajectory | str | os.PathLike) -> Iterator[Trajectory]:
+    """The trajectory itself, or the file at a path opened (and closed afterwards)."""
+    if isinstance(source, Trajectory):
+        yield source
+        return
+    with Trajectory(source) as traj:
+        yield traj
+
+
+def select_frames(n_frames: int, frames: FrameSelection = None) -> list[int]:
+    """Indices of the selected frames, in order, checked against ``n_frames``."""
+    if frames is None:
+        return list(range(n_frames))
+    if isinstance(frames, slice):
+        return list(range(n_frames))[frames]
+    if isinstance(frames, numbers.Integral) and not isinstance(frames, bool):
+        frames = [int(frames)]
+    out = []
+    for i in frames:
+        if isinstance(i, bool) or not isinstance(i, numbers.Integral):
+            raise ConfigError(f"frame index {i!r} is not an integer")
+        j = int(i) + n_frames if i < 0 else int(i)
+        if not 0 <= j < n_frames:
+            raise ConfigError(f"frame {i} is out of range: the trajectory has {n_frames} frames "
+                              f"(allowed {-n_frames} to {n_frames - 1})")
+        out.append(j)
+    return out
+
+
+def parse_frame_spec(text: str | None) -> FrameSelection:
+    """``"-1"``, ``"0,5,10"`` or ``"start:stop:step"`` (Python slice syntax) from the CLI."""
+    if text is None or text.strip() in ("", ":", "all"):
+        return None
+    text = text.strip()
+    try:
+        if ":" in text:
+            parts = [p.strip() for p in text.split(":")]
+            if len(parts) > 3:
+                raise ValueError
+            values = [int(p) if p else None for p in parts]
+            if len(values) == 3 and values[2] == 0:
+                raise ConfigError(f"--frames {text!r}: the step of a slice cannot be 0")
+            return slice(*values)
+        return [int(p) for p in text.split(",")]
+    except ValueError:
+        raise ConfigError(f"--frames {text!r} is not a frame selection: use an index (-1), "
+                          f"a list (0,5,10) or a slice (start:stop:step, e.g. ::2)") from None
+
+
+def check_new_file(path: str | os.PathLike, overwrite: bool, what: str) -> Path:
+    """``path`` as a Path, if it may be written: not a directory, in an existing folder,
+    and not an existing file unless ``overwrite``."""
+    out = Path(path)
+    if out.is_dir():
+        raise ConfigError(f"{what} {out} is a directory: give a file name")
+    if out.exists() and not overwrite:
+        raise ConfigError(f"{what} {out} already exists: choose another path or pass "
+                          f"--overwrite (overwrite=True) to replace it")
+    if not out.parent.is_dir():
+        raise ConfigError(f"cannot write {what} {out}: directory {out.parent} does not exist")
+    return out
+
+
+@contextlib.contextmanager
+def atomic_output(path: str | os.PathLike, overwrite: bool, what: str) -> Iterator[Path]:
+    """A temporary path beside ``path`` that replaces it only when the block succeeds.
+
+    An existing ``path`` is refused unless ``overwrite``; a failed export leaves it (and
+    no partial file) behind.
+    """
+    out = check_new_file(path, overwrite, what)
+    tmp = out.with_name(f".{out.name}.partial-{os.getpid()}")
+    try:
+        yield tmp
+        os.replace(tmp, out)
+    finally:
+        with contextlib.suppress(FileNotFoundError):
+            tmp.unlink()
+
+
+def vertical(director: np.ndarray) -> np.ndarray:
+    """The classification of docs/architecture.md: ``|n_z| > 0.5``."""
+    return np.abs(np.asarray(director)[:, 2]) > 0.5
+
+
+def choose(value: str, allowed, what: str) -> str:
+    """``value`` if it is one of ``allowed``, else a ConfigError naming the nearest."""
+    import difflib
+
+    allowed = list(allowed)
+    if value in allowed:
+        return value
+    near = difflib.get_close_matches(str(value), allowed, n=1)
+    hint = f"; did you mean {near[0]!r}?" if near else ""
+    raise ConfigError(f"{what} {value!r} is not known{hint}: allowed {', '.join(allowed)}")

@@ -1,0 +1,112 @@
+"""Pictures and movies of trajectories: cells as spherocylinders on the surface.
+
+Horizontal cells (``|n_z| < 0.5``) are blue, vertical cells red, the surface brown;
+optional yellow bands between the centres of touching cells show the contact forces
+(width proportional to the force), and a scale bar gives the length (and the force of
+its thickness) — as in the paper's Fig. 1b and Supplementary Video 3.
+
+Two renderers draw the same :class:`~.scene.Scene` through the same
+:class:`~.scene.Camera`:
+
+* ``matplotlib`` (:mod:`.mpl`): always available, offscreen (Agg);
+* ``pyvista`` (:mod:`.pv`): VTK offscreen, smooth shading and anti-aliasing, for
+  publication-quality perspective views (extra ``render``).
+
+Example::
+
+    from verticalization.viz import render_frame, render_movie
+    render_frame("run.h5", frame=-1, view="perspective", forces=True, out="frame.png")
+    render_movie("run.h5", "growth.mp4", view="top")
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..errors import ConfigError
+from .scene import COLORS, VIEWS, Camera, Scene, pair_forces
+
+__all__ = ["BACKENDS", "COLORS", "VIEWS", "Camera", "Scene", "pair_forces", "render_frame",
+           "render_scene", "render_movie", "save_png"]
+
+BACKENDS = ("matplotlib", "pyvista")
+DEFAULT_SIZE = {"top": (1000, 1000), "perspective": (1280, 960)}
+
+
+def _check(view: str, backend: str) -> None:
+    from ..io.formats._source import choose
+
+    choose(view, VIEWS, "view")
+    choose(backend, BACKENDS, "backend")
+
+
+def render_scene(scene: Scene, camera: Camera | None = None, view: str = "top",
+                 backend: str = "matplotlib", size: tuple[int, int] | None = None,
+                 **options: Any) -> np.ndarray:
+    """Render a scene; returns the image (H, W, 3) uint8.
+
+    ``options`` (both renderers): ``scale_bar``, ``legend``, ``caption`` (bools),
+    ``force_width`` [µm/pN] and ``force_ref`` [pN] (see :func:`.mpl.render_matplotlib`).
+    """
+    _check(view, backend)
+    camera = Camera.frame(scene, view) if camera is None else camera
+    size = DEFAULT_SIZE[camera.view] if size is None else size
+    if len(size) != 2 or min(int(size[0]), int(size[1])) < 16 or max(size) > 10000:
+        raise ConfigError(f"image size {size!r} is not allowed: give width and height in "
+                          f"pixels, 16 to 10000")
+    if backend == "pyvista":
+        from .pv import render_pyvista
+
+        return render_pyvista(scene, camera, size, **options)
+    from .mpl import render_matplotlib
+
+    return render_matplotlib(scene, camera, size, **options)
+
+
+def save_png(image: np.ndarray, out: str | os.PathLike) -> Path:
+    """Write an RGB image (H, W, 3) uint8 as PNG (Pillow, a matplotlib dependency)."""
+    from PIL import Image
+
+    Image.fromarray(np.ascontiguousarray(image)).save(out, format="PNG")
+    return Path(out)
+
+
+def render_frame(source, frame: int = -1, view: str = "top", forces: bool = False,
+                 out: str | os.PathLike | None = None, backend: str = "matplotlib",
+                 size: tuple[int, int] | None = None, overwrite: bool = False,
+                 **options: Any) -> np.ndarray:
+    """Render frame ``frame`` of a trajectory (or its path); optionally save it as PNG.
+
+    ``view``: ``top`` (orthographic, from above) or ``perspective``; ``forces``: draw
+    the cell-cell contact forces (recomputed from the frame's state with the engine's
+    kernels).  Returns the image (H, W, 3) uint8.
+    """
+    from ..io import Trajectory
+    from ..io.formats._source import atomic_output, check_new_file
+
+    _check(view, backend)
+    if out is not None:
+        if Path(out).suffix.lower() != ".png":
+            raise ConfigError(f"image file {out} must end in .png")
+        check_new_file(out, overwrite, "image file")  # before the work, not after
+    if isinstance(source, Trajectory):
+        scene = Scene.from_trajectory(source, frame, forces)
+    else:
+        with Trajectory(source) as traj:
+            scene = Scene.from_trajectory(traj, frame, forces)
+    image = render_scene(scene, None, view, backend, size, **options)
+    if out is not None:
+        with atomic_output(out, overwrite, "image file") as tmp:
+            save_png(image, tmp)
+    return image
+
+
+def render_movie(*args: Any, **kwargs: Any) -> Path:
+    """See :func:`verticalization.viz.movie.render_movie`."""
+    from .movie import render_movie as _render_movie
+
+    return _render_movie(*args, **kwargs)

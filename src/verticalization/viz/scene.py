@@ -1,0 +1,321 @@
+"""What a render draws, independent of the renderer: cells, contact forces, camera, meshes.
+
+A :class:`Scene` is one frame: the cells (centre, director, cylinder length, the
+classification ``|n_z| > 0.5``), optionally the cell-cell contact forces of the frame,
+and the framing.  The pair forces are not stored in the trajectory (it holds per-cell
+sums); :func:`pair_forces` recomputes them from the stored state with the engine's own
+kernels (:func:`verticalization.abm.neighbours.build_pairs`,
+:func:`verticalization.abm.contact.pair_contact`), so a drawn force is the force the
+engine integrated.
+
+The colours follow the paper's Fig. 1b and Supplementary Video 3: horizontal cells
+blue, vertical cells red, the surface brown, contact forces yellow lines between the
+cell centres with thickness proportional to the force.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import ConfigError
+from ..params import ModelParams
+
+__all__ = [
+    "COLORS",
+    "VIEWS",
+    "Camera",
+    "Scene",
+    "capsule_mesh",
+    "nice_number",
+    "pair_forces",
+    "stadium",
+]
+
+#: RGB colours in [0, 1].
+COLORS = {
+    "horizontal": (0.20, 0.42, 0.85),
+    "vertical": (0.86, 0.18, 0.14),
+    "surface": (0.50, 0.33, 0.19),
+    "force": (1.00, 0.84, 0.10),
+    "background": (0.11, 0.11, 0.12),
+    "text": (1.0, 1.0, 1.0),
+}
+VIEWS = ("top", "perspective")
+
+
+def pair_forces(cells: dict[str, np.ndarray], params: ModelParams
+                ) -> tuple[np.ndarray, np.ndarray]:
+    """Contact pairs of a frame and the magnitude of the force between them.
+
+    Returns ``pairs`` (M, 2) int (row indices into the frame's arrays) and ``force``
+    (M,) [pN], the magnitude of the centre force ``|F_ri|`` of each touching pair
+    under the run's contact law (Supplementary "Cell-to-cell repulsion").
+    """
+    from ..abm.contact import pair_contact
+    from ..abm.forces import LAW_CODES
+    from ..abm.neighbours import build_pairs
+
+    pos = np.ascontiguousarray(cells["position"], dtype=np.float64)
+    dirn = np.ascontiguousarray(cells["director"], dtype=np.float64)
+    length = np.ascontiguousarray(cells["length"], dtype=np.float64)
+    n = len(length)
+    if n < 2:
+        return np.zeros((0, 2), dtype=np.int64), np.zeros(0)
+    R = params.radius
+    buf = np.zeros((max(64, 8 * n), 2), dtype=np.int32)
+    while True:
+        count = build_pairs(pos, dirn, length, n, R, 0.0, buf)
+        if count >= 0:
+            break
+        buf = np.zeros((2 * -count, 2), dtype=np.int32)
+    law, phi_c, E0 = LAW_CODES[params.contact_law], params.smooth_angle, params.E0
+    out = np.zeros((4, 3))
+    keep, force = [], []
+    for a in range(count):
+        i, j = int(buf[a, 0]), int(buf[a, 1])
+        pair_contact(pos[i], dirn[i], length[i], pos[j], dirn[j], length[j], R, E0, law,
+                     phi_c, out)
+        f = math.sqrt(out[0, 0] ** 2 + out[0, 1] ** 2 + out[0, 2] ** 2)
+        if f > 0.0:
+            keep.append((i, j))
+            force.append(f)
+    return np.array(keep, dtype=np.int64).reshape(-1, 2), np.array(force, dtype=np.float64)
+
+
+def nice_number(x: float, how: str = "nearest") -> float:
+    """A round number (1, 2, 3 or 5 times a power of ten) near ``x`` (> 0).
+
+    ``how``: ``nearest`` (in log scale) or ``below`` (the largest not above ``x``).
+    """
+    if not x > 0 or not math.isfinite(x):
+        return 1.0
+    exp = math.floor(math.log10(x))
+    candidates = [m * 10.0 ** e for e in (exp - 1, exp, exp + 1) for m in (1, 2, 3, 5)]
+    if how == "below":
+        return max(c for c in candidates if c <= x * (1 + 1e-12))
+    return min(candidates, key=lambda c: abs(math.log(c / x)))
+
+
+@dataclass
+class Scene:
+    """One frame to draw.
+
+    ``position`` (N, 3) [µm], ``director`` (N, 3), ``length`` (N,) [µm]; ``pairs``
+    (M, 2) and ``force`` (M,) [pN] when forces are drawn.
+    """
+
+    position: np.ndarray
+    director: np.ndarray
+    length: np.ndarray
+    radius: float
+    time: float = 0.0
+    pairs: np.ndarray | None = None
+    force: np.ndarray | None = None
+    label: str = ""
+    vertical: np.ndarray = field(init=False)
+
+    def __post_init__(self) -> None:
+        self.position = np.asarray(self.position, dtype=np.float64).reshape(-1, 3)
+        d = np.asarray(self.director, dtype=np.float64).reshape(-1, 3)
+        norm = np.linalg.norm(d, axis=1, keepdims=True)
+        self.director = d / np.where(norm > 0, norm, 1.0)
+        self.length = np.asarray(self.length, dtype=np.float64).reshape(-1)
+        self.vertical = np.abs(self.director[:, 2]) > 0.5
+
+    @classmethod
+    def from_trajectory(cls, traj, frame: int = -1, forces: bool = False) -> "Scene":
+        """The scene of frame ``frame`` of an open trajectory (forces recomputed)."""
+        n = traj.n_frames
+        if n == 0:
+            raise ConfigError(f"{traj.path} holds no frames to draw")
+        if isinstance(frame, bool) or not isinstance(frame, (int, np.integer)):
+            raise ConfigError(f"frame {frame!r} is not an integer index")
+        if not -n <= frame < n:
+            raise ConfigError(f"frame {frame} is out of range: {traj.path} has {n} frames "
+                              f"(allowed {-n} to {n - 1})")
+        k = int(frame) % n
+        cells = traj.frame(k, ["position", "director", "length"])
+        params = traj.params
+        pairs = force = None
+        if forces:
+            pairs, force = pair_forces(cells, params)
+        t = traj.time(k)
+        return cls(cells["position"], cells["director"], cells["length"], params.radius, t,
+                   pairs, force)
+
+    @property
+    def n_cells(self) -> int:
+        return int(self.length.shape[0])
+
+    def caption(self) -> str:
+        t = self.time
+        when = f"{t / 3600.0:.2f} h" if t >= 3600.0 else f"{t / 60.0:.1f} min"
+        nv = int(self.vertical.sum())
+        return (f"t = {when}   {self.n_cells} cells, {nv} vertical"
+                + (f"   {self.label}" if self.label else ""))
+
+    def centre(self) -> np.ndarray:
+        """In-plane centre of the colony (2,) [µm]."""
+        if self.n_cells == 0:
+            return np.zeros(2)
+        lo, hi = self.position[:, :2].min(axis=0), self.position[:, :2].max(axis=0)
+        return 0.5 * (lo + hi)
+
+    def extent(self) -> float:
+        """Radius of the colony around :meth:`centre`, caps included [µm]."""
+        if self.n_cells == 0:
+            return 4.0 * self.radius
+        c = self.centre()
+        ends = np.concatenate([self.position + 0.5 * self.length[:, None] * self.director,
+                               self.position - 0.5 * self.length[:, None] * self.director])
+        return float(np.linalg.norm(ends[:, :2] - c, axis=1).max()) + self.radius
+
+    def height(self) -> float:
+        if self.n_cells == 0:
+            return self.radius
+        top = self.position[:, 2] + 0.5 * self.length * np.abs(self.director[:, 2])
+        return float(top.max()) + self.radius
+
+
+@dataclass(frozen=True)
+class Camera:
+    """A view of the scene.
+
+    ``top``: orthographic, looking down the z axis, the square ``centre ± half_width``.
+    ``perspective``: a pinhole camera at ``eye`` looking at ``target`` (z up) with a
+    vertical field of view ``fov`` [deg].
+    """
+
+    view: str
+    centre: tuple[float, float]
+    half_width: float
+    eye: tuple[float, float, float] = (0.0, 0.0, 1.0)
+    target: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    fov: float = 30.0
+
+    @classmethod
+    def frame(cls, scene: Scene, view: str = "top", elevation: float = 38.0,
+              azimuth: float = -60.0, margin: float = 1.08) -> "Camera":
+        """A camera that shows the whole colony of ``scene``."""
+        if view not in VIEWS:
+            raise ConfigError(f"view {view!r} is not known: allowed {', '.join(VIEWS)}")
+        c = scene.centre()
+        r = max(scene.extent(), 3.0 * scene.radius)
+        if view == "top":
+            return cls("top", (float(c[0]), float(c[1])), margin * r)
+        fov = 30.0
+        dist = 1.25 * margin * r / math.tan(math.radians(fov / 2.0))
+        el, az = math.radians(elevation), math.radians(azimuth)
+        target = (float(c[0]), float(c[1]), 0.25 * scene.height())
+        eye = (target[0] + dist * math.cos(el) * math.cos(az),
+               target[1] + dist * math.cos(el) * math.sin(az),
+               target[2] + dist * math.sin(el))
+        return cls("perspective", (float(c[0]), float(c[1])), margin * r, eye, target, fov)
+
+    def basis(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Right, up and forward unit vectors of a perspective camera."""
+        f = np.subtract(self.target, self.eye).astype(float)
+        f /= np.linalg.norm(f)
+        right = np.cross(f, (0.0, 0.0, 1.0))
+        right /= np.linalg.norm(right)
+        up = np.cross(right, f)
+        return right, up, f
+
+    def project(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Screen coordinates (..., 2) and depth (...) of world points (..., 3).
+
+        Top view: screen = (x, y) [µm], depth = -z.  Perspective: screen in units of
+        the focal length (tan of the angle off the axis), depth along the view axis.
+        """
+        p = np.asarray(points, dtype=np.float64)
+        if self.view == "top":
+            return p[..., :2].copy(), -p[..., 2]
+        right, up, f = self.basis()
+        d = p - np.asarray(self.eye)
+        depth = d @ f
+        z = np.maximum(depth, 1e-6)
+        screen = np.stack([(d @ right) / z, (d @ up) / z], axis=-1)
+        return screen, depth
+
+    def towards_camera(self, points: np.ndarray) -> np.ndarray:
+        """Unit vectors from ``points`` (..., 3) towards the camera."""
+        if self.view == "top":
+            v = np.zeros(np.shape(points))
+            v[..., 2] = 1.0
+            return v
+        v = np.asarray(self.eye) - np.asarray(points)
+        return v / np.linalg.norm(v, axis=-1, keepdims=True)
+
+
+def _frames(director: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Two unit vectors u, v perpendicular to each director (N, 3)."""
+    helper = np.zeros_like(director)
+    use_x = np.abs(director[:, 0]) < 0.9
+    helper[use_x, 0] = 1.0
+    helper[~use_x, 1] = 1.0
+    u = np.cross(director, helper)
+    u /= np.linalg.norm(u, axis=1, keepdims=True)
+    v = np.cross(director, u)
+    return u, v
+
+
+def capsule_mesh(position: np.ndarray, director: np.ndarray, length: np.ndarray,
+                 radius: float, n_around: int = 16, n_cap: int = 4
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Quad meshes of N spherocylinders.
+
+    Returns ``vertices`` (N, V, 3) [µm], ``normals`` (N, V, 3) (unit, outward) and the
+    quad ``faces`` (F, 4) indexing into each cell's V vertices (the same for every
+    cell; quads at the poles are degenerate triangles).  Rings run from the bottom
+    pole over the two hemispherical caps; the band between the caps' equators is the
+    cylinder.
+    """
+    n = len(length)
+    phi = np.concatenate([np.linspace(-0.5 * np.pi, 0.0, n_cap + 1),
+                          np.linspace(0.0, 0.5 * np.pi, n_cap + 1)])
+    shift = np.concatenate([-np.ones(n_cap + 1), np.ones(n_cap + 1)])
+    psi = np.linspace(0.0, 2.0 * np.pi, n_around, endpoint=False)
+    cp, sp = np.cos(phi)[:, None], np.sin(phi)[:, None]
+    # Unit-sphere offsets in the local frame (rings, around, 3): (u, v, axis) components.
+    local = np.stack([cp * np.cos(psi)[None, :], cp * np.sin(psi)[None, :],
+                      np.broadcast_to(sp, (len(phi), n_around))], axis=-1).reshape(-1, 3)
+    shift_v = np.repeat(shift, n_around)
+    u, v = _frames(np.asarray(director, dtype=np.float64))
+    d = np.asarray(director, dtype=np.float64)
+    normals = (local[None, :, 0:1] * u[:, None, :] + local[None, :, 1:2] * v[:, None, :]
+               + local[None, :, 2:3] * d[:, None, :])
+    half = 0.5 * np.asarray(length, dtype=np.float64)
+    vertices = (np.asarray(position, dtype=np.float64)[:, None, :] + radius * normals
+                + (shift_v[None, :, None] * half[:, None, None]) * d[:, None, :])
+    rings = len(phi)
+    faces = []
+    for a in range(rings - 1):
+        for b in range(n_around):
+            b2 = (b + 1) % n_around
+            faces.append((a * n_around + b, a * n_around + b2, (a + 1) * n_around + b2,
+                          (a + 1) * n_around + b))
+    faces = np.array(faces, dtype=np.int64)
+    if n == 0:
+        return np.zeros((0, rings * n_around, 3)), np.zeros((0, rings * n_around, 3)), faces
+    return vertices, normals, faces
+
+
+def stadium(a: np.ndarray, b: np.ndarray, radius: float | np.ndarray, k: int = 10
+            ) -> np.ndarray:
+    """2D stadiums (the shadow or silhouette of a capsule): polygons (N, 2k + 2, 2)
+    around the segments ``a``–``b`` (N, 2) at distance ``radius``."""
+    a = np.asarray(a, dtype=np.float64).reshape(-1, 2)
+    b = np.asarray(b, dtype=np.float64).reshape(-1, 2)
+    r = np.broadcast_to(np.asarray(radius, dtype=np.float64), (len(a),))[:, None]
+    d = b - a
+    norm = np.linalg.norm(d, axis=1, keepdims=True)
+    e = np.where(norm > 1e-12, d / np.where(norm > 1e-12, norm, 1.0), [[1.0, 0.0]])
+    base = np.arctan2(e[:, 1], e[:, 0])[:, None]
+    t = np.linspace(-0.5 * np.pi, 0.5 * np.pi, k + 1)[None, :]
+    cap_b = b[:, None, :] + r[:, :, None] * np.stack([np.cos(base + t), np.sin(base + t)], -1)
+    cap_a = a[:, None, :] + r[:, :, None] * np.stack([np.cos(base + t + np.pi),
+                                                      np.sin(base + t + np.pi)], -1)
+    return np.concatenate([cap_b, cap_a], axis=1)
