@@ -39,6 +39,7 @@ import difflib
 import json
 import math
 import os
+import re
 import tomllib
 from dataclasses import dataclass, fields
 from pathlib import Path
@@ -74,7 +75,7 @@ _RUN_DOCS = {
     "frame_interval": "simulated time between frames",
     "checkpoint_every": "simulated time between checkpoints (unset: every frame)",
     "checkpoint_wall": "wall-clock time between checkpoints (unset: off)",
-    "log_interval": "wall-clock time between status lines when not on a terminal",
+    "log_interval": "wall-clock time between status lines off a terminal (0s: every frame)",
     "out": "trajectory file to write",
 }
 _DURATIONS = ("t_end", "frame_interval", "checkpoint_every", "checkpoint_wall", "log_interval")
@@ -96,8 +97,20 @@ _DERIVED_FROM = {
 }
 
 
+def duration(value: Any, name: str, allow_zero: bool = False) -> float:
+    """Seconds in a duration (``"6h"``, ``"90min"``; a number is seconds); zero only for
+    ``allow_zero`` (``log_interval``: a status line at every frame)."""
+    if allow_zero and isinstance(value, str) and re.fullmatch(
+            r"\s*0+(\.0*)?\s*(s|sec|min|m|h|hr)\s*", value.lower()):
+        return 0.0
+    if allow_zero and isinstance(value, (int, float)) and not isinstance(value, bool) \
+            and value == 0:
+        return 0.0
+    return parse_duration(value, name)
+
+
 def _suggest(name: str, valid) -> str:
-    near = difflib.get_close_matches(str(name), list(valid), n=1)
+    near = difflib.get_close_matches(str(name), list(valid), n=1, cutoff=0.5)
     return f"; did you mean {near[0]!r}?" if near else ""
 
 
@@ -144,7 +157,8 @@ def parse_set(items) -> dict[str, Any]:
 def load_config(path: str | os.PathLike) -> dict[str, Any]:
     """Read and check the structure of a configuration file.
 
-    Returns ``{"preset": str | None, "params": dict, "run": dict, "derived": dict}``
+    Returns ``{"preset": str | None, "params": dict, "run": dict, "derived": dict,
+    "source": str}``
     with the ``[run]`` durations converted to seconds.  Raises
     :class:`~verticalization.errors.ConfigError` for a missing or unreadable file,
     invalid TOML, unknown tables or keys (with the nearest valid one) and values of the
@@ -174,7 +188,7 @@ def check_config(data: Mapping[str, Any], where: str = "configuration") -> dict[
     name = data.get("preset")
     if name is not None and not isinstance(name, str):
         raise ConfigError(f"{where}: preset must be a string, one of {', '.join(PRESETS)}")
-    out: dict[str, Any] = {"preset": name}
+    out: dict[str, Any] = {"preset": name, "source": where}
     for table in ("params", "run", "derived"):
         value = data.get(table, {})
         if not isinstance(value, Mapping):
@@ -205,7 +219,7 @@ def _check_run(run: Mapping[str, Any], where: str) -> dict[str, Any]:
             if not isinstance(value, str):
                 raise ConfigError(f"{where}: [run] {key} = {value!r} needs a unit: write it "
                                   f"as a string such as \"6h\", \"10min\" or \"30s\"")
-            out[key] = parse_duration(value, f"[run] {key}")
+            out[key] = duration(value, f"[run] {key}", key == "log_interval")
         elif key == "seed":
             if isinstance(value, bool) or not isinstance(value, int) or value < 0:
                 raise ConfigError(f"{where}: [run] seed = {value!r} must be an integer >= 0")
@@ -260,6 +274,11 @@ def resolve(config: Mapping[str, Any] | None = None, *, preset: str | None = Non
         raise ConfigError(f"preset={name!r} is not known{_suggest(name, PRESETS)}: allowed "
                           f"{', '.join(PRESETS)}")
     changes: dict[str, Any] = dict(cfg.get("params", {}))
+    if changes:
+        try:
+            build_params(name, changes)
+        except ConfigError as exc:
+            raise ConfigError(f"{cfg.get('source', 'configuration')}: [params] {exc}") from None
     changes.update(dict(overrides or {}))
     if l0 is not None:
         changes["l0"] = l0
@@ -279,7 +298,7 @@ def resolve(config: Mapping[str, Any] | None = None, *, preset: str | None = Non
         raise ConfigError(f"seed={seed!r} is not allowed: use an integer >= 0")
     for key in _DURATIONS:
         if values[key] is not None:
-            values[key] = parse_duration(values[key], key)
+            values[key] = duration(values[key], key, key == "log_interval")
     return RunConfig(params=params, preset=name, **values)
 
 
@@ -349,6 +368,8 @@ def _duration_text(seconds: float) -> str:
     for unit, scale in (("h", 3600.0), ("min", 60.0)):
         if seconds >= scale and float(seconds / scale).is_integer():
             return f"{seconds / scale:g}{unit}"
+    if seconds == 0:
+        return "0s"
     short = f"{seconds:g}"
     return f"{short if float(short) == seconds else repr(seconds)}s"
 

@@ -73,10 +73,10 @@ def check_output(path: str | Path, overwrite: bool, what: str = "output file") -
     return p
 
 
-def duration_option(text: str | None, option: str) -> float | None:
+def duration_option(text: str | None, option: str, allow_zero: bool = False) -> float | None:
     """Seconds in a duration option (``6h``, ``90min``), or None when not given."""
     if text is None:
         return None
-    from ..units import parse_duration
+    from ..config import duration
 
-    return parse_duration(text, option)
+    return duration(text, option, allow_zero)

@@ -32,7 +32,8 @@ def cli() -> None:
 def _register() -> None:
     from importlib import import_module
 
-    for name in ("run", "info", "continuum", "theory", "analyze"):
+    for name in ("run", "info", "continuum", "theory", "analyze", "params", "render", "movie",
+                 "export", "importer"):
         try:
             module = import_module(f"verticalization.cli.{name}")
         except ModuleNotFoundError as exc:

@@ -30,6 +30,10 @@ def parse_overrides(items: tuple[str, ...]) -> dict:
     return parse_set(items)
 
 
+def _when(seconds: float) -> str:
+    return f"{seconds / 3600.0:g} h" if seconds >= 3600.0 else f"{seconds / 60.0:g} min"
+
+
 def _summary(sim, out: str) -> str:
     return json.dumps({"out": str(out), "t_end_min": sim.time / 60.0, "n_cells": sim.n_cells,
                        **sim.stats})
@@ -86,15 +90,15 @@ def _resume(path: str, t_end, frame_interval, run_opts, quiet) -> None:
                           f"--t-end and --frame-interval to resume it")
     if end <= time:
         if t_end is not None:
-            raise ConfigError(f"--t-end {end / 3600.0:g} h is not after the checkpoint of {path} "
-                              f"at {time / 3600.0:g} h: give a later time to extend the run")
-        click.echo(f"{path} is complete (t = {time / 3600.0:g} h, its t_end): nothing to do; "
-                   f"pass --t-end to extend it", err=True)
+            raise ConfigError(f"--t-end {_when(end)} is not after the checkpoint of {path} at "
+                              f"{_when(time)}: give a later time to extend the run")
+        click.echo(f"{path} is complete (t = {_when(time)}, its t_end): nothing to do; pass "
+                   f"--t-end to extend it", err=True)
         return
     every = run_opts.get("checkpoint_every") or stored.get("checkpoint_every")
     wall = run_opts.get("checkpoint_wall") or stored.get("checkpoint_wall")
-    log = run_opts.get("log_interval") or stored.get("log_interval") or \
-        RUN_DEFAULTS["log_interval"]
+    log = next((v for v in (run_opts.get("log_interval"), stored.get("log_interval"))
+                if v is not None), RUN_DEFAULTS["log_interval"])
     sim = Simulation.from_checkpoint(params, seed, arrays)
     with TrajectoryWriter.resume(path, rewind=True) as writer:
         if not quiet:
@@ -127,7 +131,8 @@ def _resume(path: str, t_end, frame_interval, run_opts, quiet) -> None:
 @click.option("--checkpoint-wall", default=None, metavar="DURATION",
               help="wall-clock time between checkpoints, e.g. 15min")
 @click.option("--log-interval", default=None, metavar="DURATION",
-              help="time between status lines when stderr is not a terminal [default: 30s]")
+              help="time between status lines when stderr is not a terminal; 0s: one per frame "
+                   "[default: 30s]")
 @click.option("--out", "out", default=None, type=click.Path(),
               help="trajectory file to write [default: run.h5]")
 @click.option("--overwrite", is_flag=True, help="replace an existing output file")
@@ -145,7 +150,7 @@ def command(config, resume, preset_name, l0, t_end, frame_interval, seed, contac
         "frame_interval": duration_option(frame_interval, "--frame-interval"),
         "checkpoint_every": duration_option(checkpoint_every, "--checkpoint-every"),
         "checkpoint_wall": duration_option(checkpoint_wall, "--checkpoint-wall"),
-        "log_interval": duration_option(log_interval, "--log-interval"),
+        "log_interval": duration_option(log_interval, "--log-interval", allow_zero=True),
     }
     if seed is not None and seed < 0:
         raise ConfigError(f"--seed={seed} is not allowed: use an integer >= 0")

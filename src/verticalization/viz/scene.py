@@ -46,13 +46,17 @@ COLORS = {
 VIEWS = ("top", "perspective")
 
 
-def pair_forces(cells: dict[str, np.ndarray], params: ModelParams
+def pair_forces(cells: dict[str, np.ndarray], params: ModelParams, vectors: bool = False
                 ) -> tuple[np.ndarray, np.ndarray]:
-    """Contact pairs of a frame and the magnitude of the force between them.
+    """Contact pairs of a frame and the force between them.
 
-    Returns ``pairs`` (M, 2) int (row indices into the frame's arrays) and ``force``
-    (M,) [pN], the magnitude of the centre force ``|F_ri|`` of each touching pair
-    under the run's contact law (Supplementary "Cell-to-cell repulsion").
+    Returns ``pairs`` (M, 2) int (row indices into the frame's arrays, i < j) and the
+    magnitude ``|F_ri|`` [pN] of the contact force on cell i of each touching pair
+    under the run's contact law (Supplementary "Cell-to-cell repulsion"), or with
+    ``vectors`` the force vectors ``F_ri`` (M, 3) (cell j feels ``-F_ri``).  A pair
+    touches when its contact energy is positive, as in the engine's force assembly, so
+    the per-cell sums of these forces are the stored ``contact_force``,
+    ``force_inplane_sum`` and ``n_contacts``.
     """
     from ..abm.contact import pair_contact
     from ..abm.forces import LAW_CODES
@@ -62,8 +66,9 @@ def pair_forces(cells: dict[str, np.ndarray], params: ModelParams
     dirn = np.ascontiguousarray(cells["director"], dtype=np.float64)
     length = np.ascontiguousarray(cells["length"], dtype=np.float64)
     n = len(length)
+    empty = np.zeros((0, 3)) if vectors else np.zeros(0)
     if n < 2:
-        return np.zeros((0, 2), dtype=np.int64), np.zeros(0)
+        return np.zeros((0, 2), dtype=np.int64), empty
     R = params.radius
     buf = np.zeros((max(64, 8 * n), 2), dtype=np.int32)
     while True:
@@ -76,13 +81,14 @@ def pair_forces(cells: dict[str, np.ndarray], params: ModelParams
     keep, force = [], []
     for a in range(count):
         i, j = int(buf[a, 0]), int(buf[a, 1])
-        pair_contact(pos[i], dirn[i], length[i], pos[j], dirn[j], length[j], R, E0, law,
-                     phi_c, out)
-        f = math.sqrt(out[0, 0] ** 2 + out[0, 1] ** 2 + out[0, 2] ** 2)
-        if f > 0.0:
+        energy = pair_contact(pos[i], dirn[i], length[i], pos[j], dirn[j], length[j], R, E0,
+                              law, phi_c, out)
+        if energy > 0.0:
             keep.append((i, j))
-            force.append(f)
-    return np.array(keep, dtype=np.int64).reshape(-1, 2), np.array(force, dtype=np.float64)
+            force.append(out[0].copy())
+    pairs = np.array(keep, dtype=np.int64).reshape(-1, 2)
+    f = np.array(force, dtype=np.float64).reshape(-1, 3)
+    return pairs, (f if vectors else np.linalg.norm(f, axis=1))
 
 
 def nice_number(x: float, how: str = "nearest") -> float:

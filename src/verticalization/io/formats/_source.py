@@ -92,7 +92,7 @@ def atomic_output(path: str | os.PathLike, overwrite: bool, what: str) -> Iterat
     no partial file) behind.
     """
     out = check_new_file(path, overwrite, what)
-    tmp = out.with_name(f".{out.name}.partial-{os.getpid()}")
+    tmp = out.with_name(f".{out.stem}.partial-{os.getpid()}{out.suffix}")  # keeps the suffix
     try:
         yield tmp
         os.replace(tmp, out)

@@ -1,0 +1,172 @@
+"""Crash safety and resuming: a run killed with SIGKILL keeps its complete frames, and a
+run interrupted and resumed is bit-identical to one that was not (same seed)."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from verticalization import preset
+from verticalization.abm.simulation import Simulation
+from verticalization.cli.main import cli
+from verticalization.io import EVENT_KINDS, Trajectory
+
+# A run that verticalizes early (l0 = 2 µm) and is still short: ~25 frames, ~100 cells.
+RUN = ["run", "--preset", "paper", "--l0", "2", "--seed", "5", "--frame-interval", "10min",
+       "--checkpoint-every", "30min"]
+
+
+def invoke(args):
+    result = CliRunner().invoke(cli, args)
+    assert result.exit_code == 0, (result.output, result.exception)
+    return result
+
+
+def assert_same_run(a_path, b_path, frames=None):
+    """Frames (all fields, bit for bit), times and event tables of two files agree."""
+    with Trajectory(a_path) as a, Trajectory(b_path) as b:
+        n = a.n_frames if frames is None else frames
+        assert b.n_frames >= n
+        np.testing.assert_array_equal(a.times[:n], b.times[:n])
+        for k in range(n):
+            fa, fb = a.frame(k), b.frame(k)
+            for name in fa:
+                assert np.array_equal(fa[name], fb[name]), (k, name)
+        if frames is None:
+            assert a.n_frames == b.n_frames
+            for kind in EVENT_KINDS:
+                ea, eb = a.events(kind), b.events(kind)
+                for col in ea:
+                    assert np.array_equal(ea[col], eb[col]), (kind, col)
+            ca, cb = a.checkpoint(), b.checkpoint()
+            assert ca[0] == cb[0]
+            for name in ca[1]:
+                assert np.array_equal(ca[1][name], cb[1][name]), name
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    path = tmp_path_factory.mktemp("ref") / "ref.h5"
+    invoke(RUN + ["--t-end", "4h", "--out", str(path), "--quiet"])
+    return path
+
+
+def test_sigkill_mid_run_then_resume_is_bit_identical(tmp_path, reference):
+    path = tmp_path / "killed.h5"
+    child = subprocess.Popen(
+        [sys.executable, "-c", "from verticalization.cli.main import main; main()", *RUN,
+         "--t-end", "4h", "--out", str(path), "--log-interval", "0s"],
+        stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+        env={**os.environ, "PYTHONUNBUFFERED": "1"})
+    reported = 0.0
+    try:
+        for line in child.stderr:
+            if line.startswith("run: t = "):
+                reported = float(line.split("=")[1].split("/")[0])
+                if reported >= 170.0:  # minutes: well into the run, before its end
+                    break
+        else:
+            pytest.fail("the run ended before it could be killed")
+        child.send_signal(signal.SIGKILL)
+        child.wait(timeout=30)
+    finally:
+        if child.poll() is None:
+            child.kill()
+        child.stderr.close()
+    assert child.returncode == -signal.SIGKILL
+    # Every complete frame reads back, and equals the uninterrupted run's.
+    with Trajectory(path) as traj:
+        n = traj.n_frames
+        assert n >= int(reported // 10) + 1
+        assert n < 25
+        ckpt_time = traj.checkpoint()[0]
+        assert ckpt_time < traj.times[-1] or ckpt_time == traj.times[-1]
+    assert_same_run(reference, path, frames=n)
+    # Resume: the frames after the checkpoint are dropped and computed again.
+    result = invoke(["run", "--resume", str(path)])
+    assert "resuming" in result.stderr
+    assert_same_run(reference, path)
+
+
+def test_resume_extends_a_finished_run_bit_identically(tmp_path, reference):
+    path = tmp_path / "short.h5"
+    invoke(RUN + ["--t-end", "3h", "--out", str(path), "--quiet"])
+    result = invoke(["run", "--resume", str(path)])
+    assert "nothing to do" in result.stderr
+    invoke(["run", "--resume", str(path), "--t-end", "4h", "--quiet"])
+    assert_same_run(reference, path)
+
+
+def test_resumed_file_keeps_the_stored_configuration(tmp_path):
+    path = tmp_path / "cfg.h5"
+    invoke(["run", "--t-end", "30min", "--frame-interval", "10min", "--set", "eta1=1.5e5",
+            "--seed", "4", "--out", str(path), "--quiet"])
+    invoke(["run", "--resume", str(path), "--t-end", "40min", "--quiet"])
+    with Trajectory(path) as traj:
+        assert traj.params.eta1 == 1.5e5 and traj.seed == 4
+        np.testing.assert_array_equal(traj.times, [0.0, 600.0, 1200.0, 1800.0, 2400.0])
+        assert "[params]" in traj.meta["config"]
+
+
+class RecordingWriter:
+    """Stands in for TrajectoryWriter: records what run() writes."""
+
+    def __init__(self):
+        self.n_frames = 0
+        self.frames, self.checkpoints = [], []
+
+    def write_frame(self, time, cells):
+        self.frames.append(time)
+        self.n_frames += 1
+
+    def append_events(self, kind, rows):
+        pass
+
+    def write_checkpoint(self, time, arrays, attrs):
+        self.checkpoints.append((time, attrs))
+
+
+@pytest.mark.parametrize("options, expected", [
+    ({}, [600.0 * k for k in range(1, 7)]),
+    ({"checkpoint_every": 4}, [2400.0, 3600.0]),
+    ({"checkpoint_interval": 1500.0}, [1800.0, 3600.0]),
+    ({"checkpoint_interval": 1200.0}, [1200.0, 2400.0, 3600.0]),
+    ({"checkpoint_wall": 1e-9}, [600.0 * k for k in range(1, 7)]),
+    ({"checkpoint_wall": 1e9}, [3600.0]),
+])
+def test_checkpoint_schedule(options, expected):
+    sim = Simulation(preset("paper"), seed=1)
+    writer = RecordingWriter()
+    sim.run(3600.0, frame_interval=600.0, writer=writer, progress=False, **options)
+    assert writer.frames == [600.0 * k for k in range(7)]
+    assert [t for t, _ in writer.checkpoints] == expected
+    assert all(a["t_end"] == 3600.0 and a["frame_interval"] == 600.0
+               for _, a in writer.checkpoints)
+
+
+def test_frame_times_are_multiples_of_the_interval_from_zero():
+    sim = Simulation(preset("paper"), seed=1)
+    writer = RecordingWriter()
+    sim.run(1000.0, frame_interval=300.0, writer=writer, progress=False)
+    sim.run(1700.0, frame_interval=300.0, writer=writer, progress=False)
+    assert writer.frames == [0.0, 300.0, 600.0, 900.0, 1000.0, 1200.0, 1500.0, 1700.0]
+
+
+def test_progress_lines_when_not_a_terminal(capsys):
+    sim = Simulation(preset("paper"), seed=1)
+    sim.run(1800.0, frame_interval=600.0, progress=True, log_interval=0.0)
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 3
+    for line in lines:
+        assert line.startswith("run: t = ") and "cells" in line and "steps/s" in line \
+            and "ETA" in line
+    assert "30.0/30.0 min (100%)" in lines[-1]
+    sim = Simulation(preset("paper"), seed=1)
+    sim.run(1800.0, frame_interval=600.0, progress=False)
+    assert capsys.readouterr().err == ""
