@@ -300,6 +300,11 @@ class ContinuumFit(Analysis):
         lam, _, rho0, _, kind, x, y = self._fit
         ax.plot(x, y, "o", color="k", ms=4 if kind == "groups" else 2.5,
                 label="groups of runs" if kind == "groups" else "frames")
+        if kind == "groups":
+            for g, xi_, yi in zip(self._groups, x, y):
+                if math.isfinite(g["l0_um"]) and math.isfinite(xi_) and math.isfinite(yi):
+                    ax.annotate(rf"$\ell_0$ = {g['l0_um']:g} µm", (xi_, yi), fontsize=7,
+                                xytext=(4, -10), textcoords="offset points")
         if math.isfinite(lam) and math.isfinite(rho0):
             xx = np.linspace(min(np.nanmin(x), rho0), np.nanmax(x), 20)
             ax.plot(xx, lam * (xx - rho0), "--", color="0.4",

@@ -175,10 +175,10 @@ class ExpansionSpeed(Analysis):
         self._require()
         ax = new_axes(ax)
         for t, rb, win, (b, a, _) in zip(self._t, self._rb, self._win, self._fits):
-            line, = ax.plot(t / 3600.0, rb, "o", ms=2.5)
+            ax.plot(t / 3600.0, rb, "o", ms=2.5, alpha=0.7)
             if math.isfinite(b):
                 tt = np.array(win)
-                ax.plot(tt / 3600.0, a + b * tt, "--", color=line.get_color(), lw=1.2)
+                ax.plot(tt / 3600.0, a + b * tt, "--", color="k", lw=1.0)
         ax.set_xlabel("time $t$ [h]")
         ax.set_ylabel(r"basal radius $R_B$ [µm]")
         if np.isfinite(self.mean_speed):

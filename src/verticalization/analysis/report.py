@@ -245,8 +245,8 @@ def write_plots(objects: list[dict[str, Any]], reports: list[dict[str, Any]],
     for objs, rep in zip(objects, reports):
         l0 = rep.get("l0_um")
         prefix = f"l0_{l0:g}um_" if many and l0 is not None and math.isfinite(l0) else ""
-        tag = f" (l0 = {l0:g} µm, {rep['n_runs']} runs)" if l0 is not None and \
-            math.isfinite(l0) else f" ({rep['n_runs']} runs)"
+        tag = f"\nl0 = {l0:g} µm, {rep['n_runs']} run(s)" if l0 is not None and \
+            math.isfinite(l0) else f"\n{rep['n_runs']} run(s)"
         simple = {
             "kymograph": lambda ax: objs["kymograph"].plot(ax),
             "orientation": lambda ax: objs["orientation"].plot(ax),
@@ -282,6 +282,7 @@ def write_plots(objects: list[dict[str, Any]], reports: list[dict[str, Any]],
             corr.plot(axes[0], "data", colorbar=False)
             corr.plot(axes[1], "null")
             corr.plot_profile(axes[2])
+            axes[2].set_xlim(0, 30)
             axes[0].set_xlim(0, 10)
             axes[1].set_xlim(0, 10)
             axes[0].set_ylim(0, 30)
@@ -320,7 +321,9 @@ def _across_groups(reports: list[dict[str, Any]], out: Path) -> list[str]:
     ax.errorbar(l0, get("expansion_speed_um_per_h"), yerr=get("expansion_speed_sem"), fmt="o",
                 color="k", capsize=3, label="agent-based model")
     ax.plot(l0, get("c_continuum_wave_um_per_h"), "--", color="k", lw=1.0,
-            label="continuum (fitted)")
+            label="continuum, travelling wave")
+    ax.plot(l0, get("c_continuum_slow_um_per_h"), ":", color="0.4", lw=1.0,
+            label="continuum, eq. 2")
     ax.set_xlabel(r"initial cell cylinder length $\ell_0$ [µm]")
     ax.set_ylabel(r"expansion speed $c^*$ [µm/h]")
     ax.legend(fontsize=7, frameon=False)
