@@ -53,6 +53,8 @@ def _clip_near(poly: np.ndarray, camera: Camera, near: float) -> np.ndarray:
 
 
 def _resolution(n: int) -> tuple[int, int]:
+    if n <= 20:
+        return 40, 10
     if n <= 400:
         return 20, 5
     if n <= 1500:
@@ -215,12 +217,11 @@ def _scale_bar(ax, scene: Scene, camera: Camera, width_per_pn: float | None,
                force_ref: float, font: float) -> None:
     from matplotlib.patches import Polygon
 
-    R = scene.radius
     x0, x1 = ax.get_xlim()
     y0, y1 = ax.get_ylim()
     if camera.view == "top":
         length = nice_number(0.18 * (x1 - x0), "below")
-        thick = width_per_pn * force_ref if width_per_pn and force_ref else 0.25 * R
+        thick = width_per_pn * force_ref if width_per_pn and force_ref else 0.012 * (y1 - y0)
         right, bottom = x1 - 0.05 * (x1 - x0), y0 + 0.06 * (y1 - y0)
         corners = np.array([[right - length, bottom], [right, bottom],
                             [right, bottom + thick], [right - length, bottom + thick]])
@@ -235,7 +236,6 @@ def _scale_bar(ax, scene: Scene, camera: Camera, width_per_pn: float | None,
         side[2] = 0.0
         side /= max(np.linalg.norm(side), 1e-12)
         length = nice_number(0.3 * camera.half_width, "below")
-        thick = width_per_pn * force_ref if width_per_pn and force_ref else 0.25 * R
         anchor = c + 1.02 * camera.half_width * toward + 0.55 * camera.half_width * side
         ends, depth = camera.project(np.array([anchor - 0.5 * length * side,
                                                anchor + 0.5 * length * side]))
@@ -244,7 +244,11 @@ def _scale_bar(ax, scene: Scene, camera: Camera, width_per_pn: float | None,
         perp = np.array([-along[1], along[0]]) / max(np.linalg.norm(along), 1e-12)
         if perp[1] < 0:
             perp = -perp
-        t0, t1 = thick / max(depth[0], 1e-9), thick / max(depth[1], 1e-9)
+        if width_per_pn and force_ref:
+            thick = width_per_pn * force_ref
+            t0, t1 = thick / max(depth[0], 1e-9), thick / max(depth[1], 1e-9)
+        else:
+            t0 = t1 = 0.012 * (y1 - y0)
         corners = np.array([ends[0], ends[1], ends[1] + t1 * perp, ends[0] + t0 * perp])
         mid_x = float(corners[:, 0].mean())
         label_y = float(corners[:, 1].max()) + 0.012 * (y1 - y0)

@@ -20,7 +20,8 @@ __all__ = ["render_pyvista"]
 
 def _cells_mesh(pv, scene: Scene):
     n = scene.n_cells
-    around, cap = (32, 8) if n <= 400 else (20, 6) if n <= 2000 else (12, 4)
+    around, cap = (48, 12) if n <= 20 else (32, 8) if n <= 400 else (20, 6) if n <= 2000 \
+        else (12, 4)
     verts, normals, quads = capsule_mesh(scene.position, scene.director, scene.length,
                                          scene.radius, around, cap)
     nv = verts.shape[1]

@@ -160,7 +160,8 @@ class Scene:
         t = self.time
         when = f"{t / 3600.0:.2f} h" if t >= 3600.0 else f"{t / 60.0:.1f} min"
         nv = int(self.vertical.sum())
-        return (f"t = {when}   {self.n_cells} cells, {nv} vertical"
+        cells = "1 cell" if self.n_cells == 1 else f"{self.n_cells} cells"
+        return (f"t = {when}   {cells}, {nv} vertical"
                 + (f"   {self.label}" if self.label else ""))
 
     def centre(self) -> np.ndarray:

@@ -200,7 +200,8 @@ def import_original(path: str | os.PathLike, out: str | os.PathLike, radius: flo
         cells = {
             "id": np.arange(next_id, next_id + n, dtype=np.int64),
             "position": v[:, 0:3] * R,
-            "director": director / np.where(norm > 0, norm, 1.0)[:, None],
+            "director": np.where((off > 1e-12)[:, None],
+                                 director / np.where(norm > 0, norm, 1.0)[:, None], director),
             "length": v[:, 6] * R,
             "growth_rate": v[:, 7] * alpha,
             "force_inplane_sum": v[:, 9] * force,

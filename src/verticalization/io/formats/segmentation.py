@@ -14,8 +14,9 @@ total_length µm     ... or the tip-to-tip length l + 2R (give exactly one of th
 id         -        optional: a cell id, stable across time points (tracking)
 ========== ======== =======================================================
 
-Orientations within ``1e-6`` of unit length are taken as they are; up to
-``unit_tolerance`` (default 5 %) off they are normalised with a warning
+Orientations within ``1e-6`` of unit length are taken as they are (normalised silently
+beyond rounding, ``1e-12``); up to ``unit_tolerance`` (default 5 %) off they are
+normalised with a warning
 (:class:`DataWarning`); beyond that, or zero, the row is refused.  Every other
 problem (a missing column, a value that is not a number, a duplicate id at one time
 point, a negative length) raises :class:`~verticalization.errors.ConfigError` naming the
@@ -204,7 +205,8 @@ def _read(path: Path, columns, time_unit, delimiter, unit_tolerance, radius):
         warnings.warn(f"{path}: {int(fix.sum())} of {len(rows)} orientations were not unit "
                       f"vectors (largest deviation {off.max():.2g}) and were normalised",
                       DataWarning, stacklevel=2)
-    director = director / norm[:, None]
+    # Leave vectors that are unit to rounding as they are (bit for bit).
+    director = np.where((off > 1e-12)[:, None], director / norm[:, None], director)
     length = values[length_key] - (2.0 * radius if length_key == "total_length" else 0.0)
     neg = np.flatnonzero(length < 0)
     if neg.size:
