@@ -373,7 +373,7 @@ class Simulation:
                     # and report from this one, so that the bar moves during long frames.
                     failure: list[BaseException] = []
 
-                    def work(target: float = float(t)) -> None:
+                    def work(target: float = float(t), failure: list = failure) -> None:
                         try:
                             self.advance_to(target, writer)
                         except BaseException as exc:  # re-raised in this thread

@@ -95,6 +95,11 @@ def atomic_output(path: str | os.PathLike, overwrite: bool, what: str) -> Iterat
     tmp = out.with_name(f".{out.stem}.partial-{os.getpid()}{out.suffix}")  # keeps the suffix
     try:
         yield tmp
+        if tmp.exists():
+            # Some writers (gsd) create files readable by the owner only: use the umask.
+            mask = os.umask(0)
+            os.umask(mask)
+            os.chmod(tmp, 0o666 & ~mask)
         os.replace(tmp, out)
     finally:
         with contextlib.suppress(FileNotFoundError):

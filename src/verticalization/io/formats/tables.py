@@ -119,8 +119,8 @@ def write_csv(source: Trajectory | str | os.PathLike, out: str | os.PathLike,
 
     Floats are written as the shortest text that reads back as the same double (so
     the file holds the stored values exactly, and float columns always read as
-    floats); ``vertical`` is 0/1; unknown values (imported data) are ``nan``.  Units are in the module docstring
-    (and :data:`COLUMN_UNITS`): µm, s, pN.
+    floats); ``vertical`` is 0/1; unknown values (imported data) are ``nan``.  Units
+    are in the module docstring (and :data:`COLUMN_UNITS`): µm, s, pN.
     """
     with open_source(source) as traj:
         index = select_frames(traj.n_frames, frames)
