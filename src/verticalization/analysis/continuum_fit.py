@@ -83,7 +83,8 @@ def slow_limit_speed(alpha: float, gamma: float, rho_0: float, rho_t: float) -> 
         p = ContinuumParams(alpha=alpha, beta=2.0 * alpha, xi=0.5, gamma=gamma, rho0=rho_0,
                             rho_t=rho_t)
         return float(slow_expansion_speed(p))
-    except ImportError:
+    except (ImportError, AttributeError, TypeError, ConfigError):
+        # the continuum package is absent or changed: the same closed form, written here
         return math.sqrt(2.0 * alpha * gamma) * math.sqrt(1.0 - rho_0 / rho_t)
 
 
@@ -96,7 +97,7 @@ def wave_speed(alpha, beta, xi, gamma, rho_0, rho_t) -> float:
         p = ContinuumParams(alpha=float(alpha), beta=float(beta), xi=float(xi),
                             gamma=float(gamma), rho0=float(rho_0), rho_t=float(rho_t))
         return float(travelling_wave_speed(p))
-    except (ImportError, ConfigError, ValueError, TypeError, RuntimeError):
+    except (ImportError, AttributeError, ConfigError, ValueError, TypeError, RuntimeError):
         return math.nan
 
 
