@@ -94,6 +94,35 @@ def test_sigkill_mid_run_then_resume_is_bit_identical(tmp_path, reference):
     assert_same_run(reference, path)
 
 
+def test_ctrl_c_saves_the_frame_then_resumes_bit_identically(tmp_path, reference):
+    """SIGINT (Ctrl-C) mid-frame: the frame is finished, written and checkpointed."""
+    path = tmp_path / "interrupted.h5"
+    child = subprocess.Popen(
+        [sys.executable, "-c", "from verticalization.cli.main import main; main()", *RUN,
+         "--t-end", "4h", "--out", str(path), "--log-interval", "0s"],
+        stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+        env={**os.environ, "PYTHONUNBUFFERED": "1"})
+    try:
+        for line in child.stderr:
+            if line.startswith("run: t = ") and float(line.split("=")[1].split("/")[0]) >= 150:
+                break
+        child.send_signal(signal.SIGINT)
+        rest = child.stderr.read()
+        child.wait(timeout=60)
+    finally:
+        if child.poll() is None:
+            child.kill()
+        child.stderr.close()
+    assert child.returncode == 1 and "interrupted: finishing" in rest and "Aborted" in rest
+    assert "Traceback" not in rest
+    with Trajectory(path) as traj:
+        last = traj.times[-1]
+        assert last % 600.0 == 0.0 and last < 4 * 3600.0
+        assert traj.checkpoint()[0] == last
+    invoke(["run", "--resume", str(path), "--quiet"])
+    assert_same_run(reference, path)
+
+
 def test_resume_extends_a_finished_run_bit_identically(tmp_path, reference):
     path = tmp_path / "short.h5"
     invoke(RUN + ["--t-end", "3h", "--out", str(path), "--quiet"])

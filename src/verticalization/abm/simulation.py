@@ -135,6 +135,8 @@ class Simulation:
                          params.division_length)
         sim.pos[:n] = pos
         sim.dirn[:n] = dirn / norms[:, None]
+        # A cell that starts tilted has not reoriented: armed once it lies down.
+        sim.ci[:n, ig.I_REORIENTED] = np.where(np.abs(sim.dirn[:n, 2]) > 0.25, ig.BORN_TILTED, 0)
         sim.ist[ig.S_N] = n
         sim.ist[ig.S_NEXT_ID] = n
         sim.ist[ig.S_REBUILD] = 1
@@ -332,10 +334,14 @@ class Simulation:
         job's output file) one plain status line every ``log_interval`` wall-clock
         seconds (checked at frames and, during long frames, every second) and one at
         the end.  While progress is shown the integration runs in a worker thread (the
-        compiled loop releases the GIL); Ctrl-C then finishes the current frame's
-        integration and raises KeyboardInterrupt (press it again to leave at once;
-        the simulation object must then not be used any more).
+        compiled loop releases the GIL).
+
+        Ctrl-C (SIGINT, in the main thread with Python's default handler) finishes the
+        frame being integrated, writes it and a checkpoint, and then raises
+        KeyboardInterrupt, so that the file resumes from exactly there; a second Ctrl-C
+        raises at once (the simulation object must then not be used any more).
         """
+        import signal
         import threading
 
         if not t_end > self.time:
@@ -364,6 +370,22 @@ class Simulation:
                 and getattr(writer, "n_frames", 0) == 0):
             writer.write_frame(self.time, self.cells())
         last_ckpt_time, last_ckpt_wall = self.time, _time.perf_counter()
+        # Ctrl-C: the first finishes the frame being integrated, writes it and a
+        # checkpoint, then raises KeyboardInterrupt; a second raises at once.  (Only when
+        # Python's default handler is in place, in the main thread.)
+        interrupts: list[float] = []
+        previous = None
+
+        def on_sigint(signum: int, frame: Any) -> None:
+            interrupts.append(self.time)
+            if len(interrupts) > 1:
+                raise KeyboardInterrupt
+            report.note("interrupted: finishing the current frame, then saving it and a "
+                        "checkpoint (Ctrl-C again to leave at once)")
+
+        if (threading.current_thread() is threading.main_thread()
+                and signal.getsignal(signal.SIGINT) is signal.default_int_handler):
+            previous = signal.signal(signal.SIGINT, on_sigint)
         try:
             for k, t in enumerate(times):
                 if not report.enabled:
@@ -372,32 +394,30 @@ class Simulation:
                     # The compiled loop releases the GIL: integrate in a worker thread
                     # and report from this one, so that the bar moves during long frames.
                     failure: list[BaseException] = []
+                    # Completion is signalled by an Event, not Thread.join: in CPython
+                    # < 3.13 a join interrupted by Ctrl-C may return early afterwards.
+                    done = threading.Event()
 
-                    def work(target: float = float(t), failure: list = failure) -> None:
+                    def work(target: float = float(t), failure: list = failure,
+                             done: threading.Event = done) -> None:
                         try:
                             self.advance_to(target, writer)
                         except BaseException as exc:  # re-raised in this thread
                             failure.append(exc)
+                        finally:
+                            done.set()
 
                     worker = threading.Thread(target=work, name="verticalization-advance",
                                               daemon=True)
                     worker.start()
-                    try:
-                        while worker.is_alive():
-                            worker.join(report.poll)
-                            if worker.is_alive():
-                                report.update(frame=False)
-                    except KeyboardInterrupt:
-                        report.note(f"interrupted: finishing the integration to t = "
-                                    f"{t / 60.0:.1f} min (Ctrl-C again to leave at once)")
-                        worker.join()
-                        raise
+                    while not done.wait(report.poll):
+                        report.update(frame=False)
                     if failure:
                         raise failure[0]
                 if writer is not None:
                     writer.write_frame(self.time, self.cells())
                     now = _time.perf_counter()
-                    due = (k == len(times) - 1
+                    due = (k == len(times) - 1 or interrupts
                            or (checkpoint_every and (k + 1) % checkpoint_every == 0)
                            or (checkpoint_interval is not None and self.time - last_ckpt_time
                                >= checkpoint_interval * (1.0 - 1e-9))
@@ -410,7 +430,11 @@ class Simulation:
                         writer.write_checkpoint(self.time, arrays, attrs)
                         last_ckpt_time, last_ckpt_wall = self.time, _time.perf_counter()
                 report.update(frame=True)
+                if interrupts:
+                    raise KeyboardInterrupt
         finally:
+            if previous is not None:
+                signal.signal(signal.SIGINT, previous)
             report.close()
         return self
 
