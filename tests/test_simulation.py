@@ -227,3 +227,15 @@ def test_step_collapse_raises_integration_error():
                                 [1.0, 1.0])
     with pytest.raises(IntegrationError, match="step size collapsed below dt_min=0.001 s"):
         sim.advance_to(100.0)
+
+
+def test_daughters_of_a_vertical_mother_are_not_reorientation_events():
+    p = preset("paper", noise=0.0)
+    l = p.division_length - 0.01
+    z = p.radius - p.delta0 + 0.5 * l  # standing on its lower cap
+    sim = Simulation.from_cells(p, [[0, 0, z]], [[0, 0.05, 1]], [l], growth_rate=[4e-4])
+    sim.advance_to(120.0)
+    assert len(sim.event_table("divisions")["time"]) == 1
+    assert sim.n_cells == 1 and len(sim.event_table("removals")["id"]) == 1
+    assert abs(sim.dirn[0, 2]) > 0.9
+    assert len(sim.event_table("reorientations")["id"]) == 0

@@ -62,6 +62,7 @@ N_CF = 18
 # Columns of the per-cell int table.
 I_ID, I_PARENT, I_REORIENTED = 0, 1, 2
 N_CI = 3
+BORN_TILTED = 2  # value of I_REORIENTED for a cell born with |n_z| > 0.25
 # Widths of the event rows.
 EV_DIV = 10   # time, parent, child_a, child_b, position (3), director (3)
 EV_REM = 9    # time, id, position (3), director (3), length
@@ -195,6 +196,9 @@ def _topology(pos, dirn, length, cf, ci, ref_pos, ref_dir, ref_len, ist, rst, pr
             alpha_b = draw_growth_rate(rng, prm[P_ALPHA], prm[P_ALPHA_SD])
             init_cell(i, a, mother, t, l0, alpha_a, cf, ci, length, R, l_div)
             init_cell(n, b, mother, t, l0, alpha_b, cf, ci, length, R, l_div)
+            if abs(dirn[i, 2]) > 0.25:
+                ci[i, I_REORIENTED] = BORN_TILTED
+                ci[n, I_REORIENTED] = BORN_TILTED
             ist[S_N] = n + 1
             changed = True
         i += 1
@@ -231,9 +235,16 @@ def _track_events(pos, dirn, length, cf, ci, diag, ist, rst, R, ev_reo):
     """Peak in-plane contact force since birth; reorientation events."""
     t = rst[R_T]
     for i in range(ist[S_N]):
+        nz = abs(dirn[i, 2])
+        if ci[i, I_REORIENTED] == BORN_TILTED:
+            # Born above the threshold (daughter of a tilted mother): not an event;
+            # armed once the cell lies down, with its peak counted from then on.
+            if nz > 0.25:
+                continue
+            ci[i, I_REORIENTED] = 0
+            cf[i, C_PK_F] = -1.0
         if ci[i, I_REORIENTED] != 0:
             continue
-        nz = abs(dirn[i, 2])
         f = diag[i, 0]
         if f > cf[i, C_PK_F]:
             cf[i, C_PK_F] = f

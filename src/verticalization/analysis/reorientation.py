@@ -10,11 +10,12 @@ footprint perimeter), and torque τ_r (the z-torque of the contact forces).
 Sources of events:
 
 * engine runs: the event table ``reorientations`` written by the engine (the
-  peak is tracked at every integration step since the cell's birth).  The
-  engine also logs an event for a daughter born with ``|n_z| > 0.25`` (the
-  daughter of a vertical mother): that cell never stood up, so such rows are
-  dropped (``drop_born_vertical``), using the mother's director in the
-  ``divisions`` table;
+  peak is tracked at every integration step since the cell's birth).  A
+  daughter born with ``|n_z| > 0.25`` (of a vertical mother) never stood up:
+  the engine arms its tracker only once it has lain down, but files written
+  before that fix log it at its birth, and such rows are dropped
+  (``drop_born_vertical``), using the mother's director in the ``divisions``
+  table and the event's ``time_vertical`` equal to the birth time;
 * imaged data (or any run without the table): events detected from the
   frames, which needs stable cell ``id``\\ s: a cell seen with
   ``|n_z| <= 0.25`` that later shows ``|n_z| > 0.25``.  The event is at the
@@ -123,7 +124,10 @@ def events_from_table(run: RunData, nz_threshold: float = REORIENTATION_NZ,
         j = np.clip(j, 0, max(child.size - 1, 0))
         known = child[j] == ids
         birth = np.where(known, t_div[j], 0.0)
-        born_vertical = known & (nz_mother[j] > nz_threshold)
+        # Files of engine versions before 0.1.0's fix log such a daughter at its
+        # birth; the current engine arms it only once it has lain down.
+        t_vert = np.asarray(tab["time_vertical"], dtype=np.float64)
+        born_vertical = known & (nz_mother[j] > nz_threshold) & (t_vert <= birth + 1e-9)
     keep = ~born_vertical if drop_born_vertical else np.ones(ids.size, dtype=bool)
     times = np.asarray(tab["time"], dtype=np.float64)
     pos = np.asarray(tab["position"], dtype=np.float64).reshape(-1, 3)
