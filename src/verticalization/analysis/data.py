@@ -124,7 +124,10 @@ class RunData:
             if req not in names:
                 names.append(req)
         frames = [source.frame(i, names) for i in range(source.n_frames)]
-        events = {kind: source.events(kind) for kind in EVENT_KINDS}
+        # Imported data (microscopy, other programs) has no engine event tables:
+        # the analyses then detect events from the frames.
+        events = (None if source.meta.get("imported") else
+                  {kind: source.events(kind) for kind in EVENT_KINDS})
         params = source.params
         return cls(source.times, frames, params.radius, events=events, params=params,
                    seed=source.seed, name=str(source.path))

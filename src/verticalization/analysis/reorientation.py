@@ -77,7 +77,8 @@ class EventSet:
     def __post_init__(self) -> None:
         self.times = np.asarray(self.times, dtype=np.float64).reshape(-1)
         n = self.times.size
-        self.positions = np.asarray(self.positions, dtype=np.float64).reshape(n, -1)[:, :2]
+        p = np.asarray(self.positions, dtype=np.float64)
+        self.positions = (p.reshape(n, -1) if n else np.zeros((0, 2)))[:, :2]
         c = np.asarray(self.centres, dtype=np.float64)
         self.centres = np.broadcast_to(c.reshape(-1, 2) if c.size != 2 else c.reshape(1, 2),
                                        (n, 2)).copy()
@@ -166,14 +167,13 @@ def events_from_frames(run: RunData, nz_threshold: float = REORIENTATION_NZ) -> 
         if births:
             birth_t[idx[new]] = cells["birth_time"][new]
         active = ~done[idx]
-        if forces:
-            f = np.asarray(cells["force_inplane_sum"], dtype=np.float64)
-            upd = active & (f > pk["f"][idx])
-        else:
-            f = np.zeros(idx.size)
-            upd = active & (nz <= nz_threshold)
+        # Without a (finite) force the 'peak' is the last horizontal state seen.
+        f = (np.asarray(cells["force_inplane_sum"], dtype=np.float64) if forces
+             else np.full(idx.size, np.nan))
+        known = np.isfinite(f)
+        upd = active & np.where(known, f > pk["f"][idx], nz <= nz_threshold)
         u = idx[upd]
-        pk["f"][u] = f[upd]
+        pk["f"][u] = np.where(known[upd], f[upd], -np.inf)
         pk["t"][u] = t
         pk["x"][u] = cells["position"][upd]
         pk["l"][u] = cells["length"][upd]

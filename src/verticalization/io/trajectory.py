@@ -235,6 +235,16 @@ class Trajectory:
             return k
         return None
 
+    def to_dataframe(self, frames=None):
+        """One row per cell per frame as a pandas DataFrame (needs pandas).
+
+        ``frames``: an index, a list of indices or a slice (default all); see
+        :func:`verticalization.io.formats.to_dataframe` for the columns and units.
+        """
+        from .formats import to_dataframe
+
+        return to_dataframe(self, frames)
+
     def checkpoint(self) -> tuple[float, dict[str, np.ndarray], dict[str, Any]] | None:
         """The latest checkpoint as ``(time, arrays, attrs)``, or None if there is none."""
         k = self._checkpoint_slot()
