@@ -35,7 +35,6 @@ valid name suggested.  Units: µm, s, pN (so Pa = pN/µm², Pa s, pN/µm), as in
 
 from __future__ import annotations
 
-import difflib
 import json
 import math
 import os
@@ -46,7 +45,7 @@ from pathlib import Path
 from typing import Any, Mapping
 
 from . import __version__
-from .errors import ConfigError
+from .errors import ConfigError, did_you_mean
 from .params import PRESETS, ModelParams, preset as make_preset
 from .units import parse_duration
 
@@ -110,8 +109,7 @@ def duration(value: Any, name: str, allow_zero: bool = False) -> float:
 
 
 def _suggest(name: str, valid) -> str:
-    near = difflib.get_close_matches(str(name), list(valid), n=1, cutoff=0.5)
-    return f"; did you mean {near[0]!r}?" if near else ""
+    return did_you_mean(name, valid, cutoff=0.5)
 
 
 def _field_unit(name: str) -> str:

@@ -6,7 +6,8 @@ do.  The command line turns them into one line on stderr and exit status 2.
 
 from __future__ import annotations
 
-__all__ = ["VerticalizationError", "ConfigError", "IntegrationError", "TrajectoryError"]
+__all__ = ["VerticalizationError", "ConfigError", "IntegrationError", "TrajectoryError",
+           "did_you_mean"]
 
 
 class VerticalizationError(Exception):
@@ -23,3 +24,11 @@ class IntegrationError(VerticalizationError, RuntimeError):
 
 class TrajectoryError(VerticalizationError, OSError):
     """A trajectory file is missing, corrupt, or of an unknown schema."""
+
+
+def did_you_mean(name: object, valid, cutoff: float = 0.6) -> str:
+    """``"; did you mean 'x'?"`` for the valid name nearest to ``name``, else ``""``."""
+    import difflib
+
+    near = difflib.get_close_matches(str(name), [str(v) for v in valid], n=1, cutoff=cutoff)
+    return f"; did you mean {near[0]!r}?" if near else ""

@@ -28,13 +28,12 @@ what is allowed and the unit.
 from __future__ import annotations
 
 import dataclasses
-import difflib
 import json
 import math
 from dataclasses import dataclass, field, fields
 from typing import Any
 
-from .errors import ConfigError
+from .errors import ConfigError, did_you_mean
 
 __all__ = [
     "ModelParams",
@@ -262,9 +261,7 @@ class ModelParams:
         valid = [f.name for f in fields(cls)]
         for key in data:
             if key not in valid:
-                near = difflib.get_close_matches(key, valid, n=1)
-                hint = f"; did you mean {near[0]!r}?" if near else ""
-                raise ConfigError(f"unknown parameter {key!r}{hint}")
+                raise ConfigError(f"unknown parameter {key!r}{did_you_mean(key, valid)}")
         return cls(**data)
 
     @classmethod
@@ -332,14 +329,11 @@ def preset(name: str, **overrides: Any) -> ModelParams:
     in units of R, default 4.5); the birth length is then (division_length-2)/2.
     """
     if name not in PRESETS:
-        near = difflib.get_close_matches(name, PRESETS, n=1)
-        hint = f"; did you mean {near[0]!r}?" if near else ""
-        raise ConfigError(f"preset={name!r} is not known{hint}: allowed {', '.join(PRESETS)}")
+        raise ConfigError(f"preset={name!r} is not known{did_you_mean(name, PRESETS)}: allowed "
+                          f"{', '.join(PRESETS)}")
     valid = set(ModelParams.__dataclass_fields__) | ({"division_length"} if name == "code-compat"
                                                       else set())
     for key in overrides:
         if key not in valid:
-            near = difflib.get_close_matches(key, sorted(valid), n=1)
-            hint = f"; did you mean {near[0]!r}?" if near else ""
-            raise ConfigError(f"unknown parameter {key!r}{hint}")
+            raise ConfigError(f"unknown parameter {key!r}{did_you_mean(key, sorted(valid))}")
     return PRESETS[name](**overrides)

@@ -47,13 +47,12 @@ Presets (:func:`continuum_preset`):
 from __future__ import annotations
 
 import dataclasses
-import difflib
 import json
 import math
 from dataclasses import dataclass, field, fields
 from typing import Any
 
-from ..errors import ConfigError
+from ..errors import ConfigError, did_you_mean
 
 __all__ = [
     "ContinuumParams",
@@ -100,9 +99,8 @@ def _from_dict(cls: type, data: dict[str, Any]) -> Any:
     valid = [f.name for f in fields(cls)]
     for key in data:
         if key not in valid:
-            near = difflib.get_close_matches(key, valid, n=1)
-            hint = f"; did you mean {near[0]!r}?" if near else ""
-            raise ConfigError(f"unknown parameter {key!r}{hint}: allowed {', '.join(valid)}")
+            raise ConfigError(f"unknown parameter {key!r}{did_you_mean(key, valid)}: allowed "
+                              f"{', '.join(valid)}")
     return cls(**data)
 
 
@@ -278,8 +276,6 @@ CONTINUUM_PRESETS: dict[str, dict[str, float]] = {
 def continuum_preset(name: str, **overrides: Any) -> ContinuumParams:
     """The named preset (see the module docstring) with ``overrides`` applied."""
     if name not in CONTINUUM_PRESETS:
-        near = difflib.get_close_matches(name, CONTINUUM_PRESETS, n=1)
-        hint = f"; did you mean {near[0]!r}?" if near else ""
-        raise ConfigError(
-            f"preset={name!r} is not known{hint}: allowed {', '.join(CONTINUUM_PRESETS)}")
+        raise ConfigError(f"preset={name!r} is not known{did_you_mean(name, CONTINUUM_PRESETS)}: "
+                          f"allowed {', '.join(CONTINUUM_PRESETS)}")
     return ContinuumParams.from_dict({**CONTINUUM_PRESETS[name], **overrides})

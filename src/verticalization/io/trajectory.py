@@ -10,7 +10,6 @@ frames.
 
 from __future__ import annotations
 
-import difflib
 import json
 import numbers
 import os
@@ -21,7 +20,7 @@ import h5py
 import numpy as np
 
 from .. import __version__
-from ..errors import ConfigError, TrajectoryError
+from ..errors import ConfigError, TrajectoryError, did_you_mean
 from ..params import ModelParams
 from ._hdf5 import PKG, decode_attr, h5open, str_attr
 from .layout import EVENT_COLUMNS, EVENT_KINDS, FRAME_FIELDS, SCHEMA, SCHEMA_VERSION
@@ -184,9 +183,7 @@ class Trajectory:
         names = list(FRAME_FIELDS) if fields is None else list(fields)
         for name in names:
             if name not in FRAME_FIELDS:
-                near = difflib.get_close_matches(str(name), list(FRAME_FIELDS), n=1)
-                hint = f"; did you mean {near[0]!r}?" if near else ""
-                raise KeyError(f"unknown field {name!r}{hint}")
+                raise KeyError(f"unknown field {name!r}{did_you_mean(name, FRAME_FIELDS)}")
         lo = int(self._offsets[j])
         hi = lo + int(self._counts[j])
         vtk = self._f["VTKHDF"]
@@ -214,9 +211,8 @@ class Trajectory:
     def events(self, kind: str) -> dict[str, np.ndarray]:
         """The event table ``kind`` as columns (empty arrays of the right shape if none)."""
         if kind not in EVENT_COLUMNS:
-            near = difflib.get_close_matches(str(kind), EVENT_KINDS, n=1)
-            hint = f"; did you mean {near[0]!r}?" if near else ""
-            raise KeyError(f"unknown event table {kind!r}{hint} (valid: {', '.join(EVENT_KINDS)})")
+            raise KeyError(f"unknown event table {kind!r}{did_you_mean(kind, EVENT_KINDS)} "
+                           f"(valid: {', '.join(EVENT_KINDS)})")
         n = self._event_rows(kind)
         g = self._pkg["events"][kind]
         return {name: np.asarray(g[name][:n]) for name in EVENT_COLUMNS[kind]}

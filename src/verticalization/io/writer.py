@@ -18,7 +18,6 @@ about the process dying, not the machine: nothing is fsync'ed.
 from __future__ import annotations
 
 import datetime as _dt
-import difflib
 import json
 import math
 import numbers
@@ -30,7 +29,7 @@ import h5py
 import numpy as np
 
 from .. import __version__
-from ..errors import ConfigError, TrajectoryError
+from ..errors import ConfigError, TrajectoryError, did_you_mean
 from ..params import ModelParams
 from ._hdf5 import (
     PKG,
@@ -72,9 +71,7 @@ def _validate_rows(rows: Mapping[str, Any], spec: dict[str, tuple[tuple[int, ...
         raise ConfigError(f"{what} must be a mapping of name -> array, got {type(rows).__name__}")
     unknown = [k for k in rows if k not in spec]
     if unknown:
-        near = difflib.get_close_matches(str(unknown[0]), list(spec), n=1)
-        hint = f"; did you mean {near[0]!r}?" if near else ""
-        raise ConfigError(f"{what}: unknown field {unknown[0]!r}{hint} "
+        raise ConfigError(f"{what}: unknown field {unknown[0]!r}{did_you_mean(unknown[0], spec)} "
                           f"(valid: {', '.join(spec)})")
     missing = [k for k in spec if k not in rows]
     if missing:
@@ -358,9 +355,7 @@ class TrajectoryWriter:
         """
         f = self._require_open()
         if kind not in EVENT_COLUMNS:
-            near = difflib.get_close_matches(str(kind), EVENT_KINDS, n=1)
-            hint = f"; did you mean {near[0]!r}?" if near else ""
-            raise ConfigError(f"unknown event table {kind!r}{hint} "
+            raise ConfigError(f"unknown event table {kind!r}{did_you_mean(kind, EVENT_KINDS)} "
                               f"(valid: {', '.join(EVENT_KINDS)})")
         data, n = _validate_rows(rows, EVENT_COLUMNS[kind], f"{kind} events")
         if n == 0:

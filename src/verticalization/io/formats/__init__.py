@@ -32,7 +32,7 @@ import os
 from pathlib import Path
 from typing import Callable
 
-from ...errors import ConfigError
+from ...errors import ConfigError, did_you_mean
 from ..trajectory import Trajectory
 from ._source import FrameSelection, parse_frame_spec, select_frames
 from .gsdfile import director_quaternion, write_gsd
@@ -78,11 +78,8 @@ def format_for(out: str | os.PathLike, fmt: str | None = None) -> str:
     """The export format: ``fmt`` if given (checked), else from the extension of ``out``."""
     if fmt is not None:
         if fmt not in EXPORT_FORMATS:
-            import difflib
-
-            near = difflib.get_close_matches(str(fmt), EXPORT_FORMATS, n=1)
-            hint = f"; did you mean {near[0]!r}?" if near else ""
-            raise ConfigError(f"export format {fmt!r} is not known{hint}: allowed "
+            raise ConfigError(f"export format {fmt!r} is not known"
+                              f"{did_you_mean(fmt, EXPORT_FORMATS)}: allowed "
                               f"{', '.join(EXPORT_FORMATS)}")
         return fmt
     suffix = Path(out).suffix.lower()

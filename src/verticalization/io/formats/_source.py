@@ -10,7 +10,7 @@ from typing import Iterator, Sequence
 
 import numpy as np
 
-from ...errors import ConfigError
+from ...errors import ConfigError, did_you_mean
 from ..trajectory import Trajectory
 
 __all__ = ["FrameSelection", "open_source", "select_frames", "parse_frame_spec", "atomic_output",
@@ -113,11 +113,8 @@ def vertical(director: np.ndarray) -> np.ndarray:
 
 def choose(value: str, allowed, what: str) -> str:
     """``value`` if it is one of ``allowed``, else a ConfigError naming the nearest."""
-    import difflib
-
     allowed = list(allowed)
     if value in allowed:
         return value
-    near = difflib.get_close_matches(str(value), allowed, n=1)
-    hint = f"; did you mean {near[0]!r}?" if near else ""
-    raise ConfigError(f"{what} {value!r} is not known{hint}: allowed {', '.join(allowed)}")
+    raise ConfigError(f"{what} {value!r} is not known{did_you_mean(value, allowed)}: allowed "
+                      f"{', '.join(allowed)}")

@@ -44,7 +44,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from ...errors import ConfigError
+from ...errors import ConfigError, did_you_mean
 from ...params import preset
 from ._source import atomic_output
 
@@ -81,10 +81,8 @@ def parse_columns(spec: str | Mapping[str, str] | None) -> dict[str, str]:
     out: dict[str, str] = {}
     for key, value in items:
         if key not in CANONICAL:
-            near = difflib.get_close_matches(key, CANONICAL, n=1)
-            hint = f"; did you mean {near[0]!r}?" if near else ""
-            raise ConfigError(f"--columns: unknown name {key!r}{hint} (allowed: "
-                              f"{', '.join(CANONICAL)})")
+            raise ConfigError(f"--columns: unknown name {key!r}{did_you_mean(key, CANONICAL)} "
+                              f"(allowed: {', '.join(CANONICAL)})")
         if not value:
             raise ConfigError(f"--columns: {key}= needs a column name of the file")
         out[key] = value
