@@ -94,12 +94,22 @@ def test_sigkill_mid_run_then_resume_is_bit_identical(tmp_path, reference):
     assert_same_run(reference, path)
 
 
-def test_ctrl_c_saves_the_frame_then_resumes_bit_identically(tmp_path, reference):
-    """SIGINT (Ctrl-C) mid-frame: the frame is finished, written and checkpointed."""
+@pytest.fixture(scope="module")
+def reference_5h(tmp_path_factory):
+    path = tmp_path_factory.mktemp("ref5") / "ref.h5"
+    invoke(RUN + ["--t-end", "5h", "--out", str(path), "--quiet"])
+    return path
+
+
+def test_ctrl_c_saves_the_frame_then_resumes_bit_identically(tmp_path, reference_5h):
+    """SIGINT (Ctrl-C) mid-frame: the frame is finished, written and checkpointed.
+
+    The run goes to 5 h so that a few seconds of integration remain after the
+    150-min line that triggers the signal, even on a loaded machine."""
     path = tmp_path / "interrupted.h5"
     child = subprocess.Popen(
         [sys.executable, "-c", "from verticalization.cli.main import main; main()", *RUN,
-         "--t-end", "4h", "--out", str(path), "--log-interval", "0s"],
+         "--t-end", "5h", "--out", str(path), "--log-interval", "0s"],
         stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
         env={**os.environ, "PYTHONUNBUFFERED": "1"})
     try:
@@ -117,10 +127,10 @@ def test_ctrl_c_saves_the_frame_then_resumes_bit_identically(tmp_path, reference
     assert "Traceback" not in rest
     with Trajectory(path) as traj:
         last = traj.times[-1]
-        assert last % 600.0 == 0.0 and last < 4 * 3600.0
+        assert last % 600.0 == 0.0 and last < 5 * 3600.0
         assert traj.checkpoint()[0] == last
     invoke(["run", "--resume", str(path), "--quiet"])
-    assert_same_run(reference, path)
+    assert_same_run(reference_5h, path)
 
 
 def test_resume_extends_a_finished_run_bit_identically(tmp_path, reference):
