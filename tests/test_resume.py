@@ -57,11 +57,19 @@ def reference(tmp_path_factory):
     return path
 
 
-def test_sigkill_mid_run_then_resume_is_bit_identical(tmp_path, reference):
+@pytest.fixture(scope="module")
+def reference_5h(tmp_path_factory):
+    path = tmp_path_factory.mktemp("ref5") / "ref.h5"
+    invoke(RUN + ["--t-end", "5h", "--out", str(path), "--quiet"])
+    return path
+
+
+def test_sigkill_mid_run_then_resume_is_bit_identical(tmp_path, reference_5h):
+    # 5 h: seconds of integration remain after the 170-min line, even on a loaded machine.
     path = tmp_path / "killed.h5"
     child = subprocess.Popen(
         [sys.executable, "-c", "from verticalization.cli.main import main; main()", *RUN,
-         "--t-end", "4h", "--out", str(path), "--log-interval", "0s"],
+         "--t-end", "5h", "--out", str(path), "--log-interval", "0s"],
         stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
         env={**os.environ, "PYTHONUNBUFFERED": "1"})
     reported = 0.0
@@ -84,21 +92,14 @@ def test_sigkill_mid_run_then_resume_is_bit_identical(tmp_path, reference):
     with Trajectory(path) as traj:
         n = traj.n_frames
         assert n >= int(reported // 10) + 1
-        assert n < 25
+        assert n < 31
         ckpt_time = traj.checkpoint()[0]
         assert ckpt_time < traj.times[-1] or ckpt_time == traj.times[-1]
-    assert_same_run(reference, path, frames=n)
+    assert_same_run(reference_5h, path, frames=n)
     # Resume: the frames after the checkpoint are dropped and computed again.
     result = invoke(["run", "--resume", str(path)])
     assert "resuming" in result.stderr
-    assert_same_run(reference, path)
-
-
-@pytest.fixture(scope="module")
-def reference_5h(tmp_path_factory):
-    path = tmp_path_factory.mktemp("ref5") / "ref.h5"
-    invoke(RUN + ["--t-end", "5h", "--out", str(path), "--quiet"])
-    return path
+    assert_same_run(reference_5h, path)
 
 
 def test_ctrl_c_saves_the_frame_then_resumes_bit_identically(tmp_path, reference_5h):
