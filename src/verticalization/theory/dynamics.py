@@ -1,7 +1,10 @@
 """Dynamic check: a single model cell squeezed by slowly pushed pistons verticalizes.
 
-The engine's driver (:class:`verticalization.abm.simulation.Simulation`) has no hook for
-external forces, so this check integrates one cell itself, with the engine's own kernels for
+The pistons hold the cell's in-plane position and push along fixed lines of action, a
+constraint the engine's driver (:class:`verticalization.abm.simulation.Simulation`, whose
+external loads are fixed forces, see ``tests/test_engine_peeling.py`` for the torque-driven
+peeling check run in the engine) does not offer, so this check integrates one cell itself,
+with the engine's own kernels for
 everything physical:
 
 * energy and forces: :func:`verticalization.abm.surface.surface_energy_grad`;
