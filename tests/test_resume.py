@@ -108,8 +108,12 @@ def test_ctrl_c_saves_the_frame_then_resumes_bit_identically(tmp_path, reference
     The run goes to 5 h so that a few seconds of integration remain after the
     150-min line that triggers the signal, even on a loaded machine."""
     path = tmp_path / "interrupted.h5"
+    # A process started in the background by a non-interactive shell (as CI may be)
+    # inherits SIGINT ignored; give the child Python's own Ctrl-C handler back.
+    code = ("import signal; signal.signal(signal.SIGINT, signal.default_int_handler); "
+            "from verticalization.cli.main import main; main()")
     child = subprocess.Popen(
-        [sys.executable, "-c", "from verticalization.cli.main import main; main()", *RUN,
+        [sys.executable, "-c", code, *RUN,
          "--t-end", "5h", "--out", str(path), "--log-interval", "0s"],
         stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
         env={**os.environ, "PYTHONUNBUFFERED": "1"})
