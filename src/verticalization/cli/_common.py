@@ -13,6 +13,7 @@ from pathlib import Path
 import click
 
 from ..errors import ConfigError
+from ..io.formats._source import check_new_file
 from ..io.formats._source import choose  # noqa: F401 - re-exported for the commands
 
 __all__ = ["OneLineCommand", "OneLineGroup", "check_output", "choose", "duration_option"]
@@ -23,8 +24,8 @@ def _one_line(ctx_name: str, exc: click.UsageError) -> ConfigError:
     return ConfigError(f"{ctx_name}: {text} (see --help)")
 
 
-class OneLineCommand(click.Command):
-    """A click command whose usage errors are one-line :class:`ConfigError`."""
+class _OneLineUsage:
+    """Mixin: click usage errors raised while parsing become one-line ConfigErrors."""
 
     def make_context(self, info_name, args, parent=None, **extra):
         try:
@@ -36,19 +37,14 @@ class OneLineCommand(click.Command):
             raise _one_line(path or "verticalization", exc) from None
 
 
-class OneLineGroup(click.Group):
+class OneLineCommand(_OneLineUsage, click.Command):
+    """A click command whose usage errors are one-line :class:`ConfigError`."""
+
+
+class OneLineGroup(_OneLineUsage, click.Group):
     """A click group (``verticalization import``) with one-line usage errors."""
 
     command_class = OneLineCommand
-
-    def make_context(self, info_name, args, parent=None, **extra):
-        try:
-            return super().make_context(info_name, args, parent=parent, **extra)
-        except click.exceptions.NoArgsIsHelpError:
-            raise
-        except click.UsageError as exc:
-            path = f"{parent.command_path} {info_name}" if parent is not None else info_name
-            raise _one_line(path or "verticalization", exc) from None
 
     def resolve_command(self, ctx, args):
         try:
@@ -62,15 +58,7 @@ def check_output(path: str | Path, overwrite: bool, what: str = "output file") -
 
     Called before any work is done, so that a refused command leaves every file as it was.
     """
-    p = Path(path)
-    if p.is_dir():
-        raise ConfigError(f"{what} {p} is a directory: give a file name")
-    if p.exists() and not overwrite:
-        raise ConfigError(f"{what} {p} already exists: choose another path or pass --overwrite "
-                          f"to replace it")
-    if not p.parent.is_dir():
-        raise ConfigError(f"cannot write {what} {p}: directory {p.parent} does not exist")
-    return p
+    return check_new_file(path, overwrite, what, how="--overwrite")
 
 
 def duration_option(text: str | None, option: str, allow_zero: bool = False) -> float | None:

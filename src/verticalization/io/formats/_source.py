@@ -70,15 +70,16 @@ def parse_frame_spec(text: str | None) -> FrameSelection:
                           f"a list (0,5,10) or a slice (start:stop:step, e.g. ::2)") from None
 
 
-def check_new_file(path: str | os.PathLike, overwrite: bool, what: str) -> Path:
+def check_new_file(path: str | os.PathLike, overwrite: bool, what: str,
+                   how: str = "--overwrite (overwrite=True)") -> Path:
     """``path`` as a Path, if it may be written: not a directory, in an existing folder,
-    and not an existing file unless ``overwrite``."""
+    and not an existing file unless ``overwrite`` (``how`` names the way to allow it)."""
     out = Path(path)
     if out.is_dir():
         raise ConfigError(f"{what} {out} is a directory: give a file name")
     if out.exists() and not overwrite:
         raise ConfigError(f"{what} {out} already exists: choose another path or pass "
-                          f"--overwrite (overwrite=True) to replace it")
+                          f"{how} to replace it")
     if not out.parent.is_dir():
         raise ConfigError(f"cannot write {what} {out}: directory {out.parent} does not exist")
     return out
