@@ -240,7 +240,7 @@ def test_original_truncated_last_frame_is_dropped(tmp_path):
                                       "--doubling-time", "35min", "--out",
                                       str(tmp_path / "cut.h5")])
     assert result.exit_code == 0, result.output
-    assert result.stderr.startswith("warning: ") and "1 frames" in result.stderr
+    assert result.stderr.startswith("warning: ") and ": 1 frame," in result.stderr
 
 
 @pytest.mark.parametrize("text, match", [
@@ -270,3 +270,140 @@ def test_original_director_checks(tmp_path):
     src = write_original(tmp_path / "near.txt", frames)
     with pytest.warns(DataWarning, match="normalised"):
         import_original(src, tmp_path / "o.h5", radius=0.8, doubling_time=2100.0)
+
+
+# --- issue 13: precision-matched normalisation, time units, substrate, file lines -------
+
+def _seg_text(header, rows, comments=()):
+    return "\n".join(list(comments) + [header] + [",".join(map(str, r)) for r in rows]) + "\n"
+
+
+def test_orientations_rounded_at_printed_precision_are_normalised_silently(tmp_path):
+    """4-decimal directors are off unit length by up to ~1e-4: rounding, not an error."""
+    rng = np.random.default_rng(3)
+    d = rng.normal(size=(60, 3))
+    d[:, 2] *= 0.2
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    rows = [(600.0 * (k // 20), 3.0 * k, 0.0, 0.8 + abs(c), f"{a:.4f}", f"{b:.4f}", f"{c:.4f}",
+             2.0)
+            for k, (a, b, c) in enumerate(d)]
+    src = tmp_path / "seg.csv"
+    src.write_text(_seg_text("time,x,y,z,nx,ny,nz,length", rows))
+    off = np.abs(np.linalg.norm(np.round(d, 4), axis=1) - 1.0)
+    assert off.max() > 1e-5                            # the old 1e-6 threshold warned here
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", DataWarning)
+        out = import_csv(src, tmp_path / "seg.h5")
+    with Trajectory(out) as traj:
+        np.testing.assert_allclose(np.linalg.norm(traj.frame(0)["director"], axis=1), 1.0,
+                                   rtol=1e-14)
+    # The same deviation printed with 6 decimals is not rounding: a warning.
+    rows[0] = (0.0, 0.0, 0.0, 0.8, "1.000300", "0.000000", "0.000000", 2.0)
+    src.write_text(_seg_text("time,x,y,z,nx,ny,nz,length", rows))
+    with pytest.warns(DataWarning, match=r"1 of 60 orientations.*line 2"):
+        import_csv(src, tmp_path / "seg6.h5")
+
+
+@pytest.mark.parametrize("name, unit", [("t_min", "min"), ("time_h", "h"),
+                                        ("time [min]", "min"), ("t (s)", "s"),
+                                        ("time_minutes", "min"), ("Time [h]", "h")])
+def test_time_unit_from_the_column_name(tmp_path, name, unit):
+    from verticalization.io.formats.segmentation import time_unit_of
+
+    assert time_unit_of(name) == unit
+    scale = {"s": 1.0, "min": 60.0, "h": 3600.0}[unit]
+    step = {"s": 600, "min": 10, "h": 0.5}[unit]
+    rows = [(k * step, k, 0, 0.8, 1, 0, 0, 2.0) for k in range(3)]
+    src = tmp_path / "seg.csv"
+    src.write_text(_seg_text(f"{name},x,y,z,nx,ny,nz,length", rows))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", DataWarning)
+        out = import_csv(src, tmp_path / "seg.h5")
+    with Trajectory(out) as traj:
+        np.testing.assert_allclose(traj.times, np.arange(3) * step * scale)
+        assert traj.meta["time_unit"] == unit and traj.meta["time_column"] == name
+
+
+def test_time_unit_names_that_are_not_units():
+    from verticalization.io.formats.segmentation import time_unit_of
+
+    for name in ("time", "t", "timestamp", "t_frame", "tmin", "x_min"):
+        assert time_unit_of(name) is None, name
+
+
+def test_time_unit_conflict_with_the_column_name_is_refused(tmp_path):
+    src = tmp_path / "seg.csv"
+    src.write_text(_seg_text("t_min,x,y,z,nx,ny,nz,length", [(0, 0, 0, 0.8, 1, 0, 0, 2)]))
+    with pytest.raises(ConfigError, match="says min but --time-unit is h"):
+        import_csv(src, tmp_path / "seg.h5", time_unit="h")
+
+
+def test_minutes_read_as_seconds_warn_and_the_cli_prints_span_and_spacing(tmp_path):
+    rows = [(t, 0, 0, 0.8, 1, 0, 0, 2.0) for t in (100, 110, 120)]   # minutes, unlabelled
+    src = tmp_path / "seg.csv"
+    src.write_text(_seg_text("time,x,y,z,nx,ny,nz,length", rows))
+    with pytest.warns(DataWarning, match=r"times in s \(default.*over 20 s, 10 s apart.*"
+                                         r"--time-unit min, h"):
+        import_csv(src, tmp_path / "a.h5")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", DataWarning)
+        import_csv(src, tmp_path / "b.h5", time_unit="min")
+    result = CliRunner().invoke(cli, ["import", "csv", str(src), "--out", str(tmp_path / "c.h5"),
+                                      "--time-unit", "min"])
+    assert result.exit_code == 0, result.output
+    assert "3 frames over 20 min, 10 min apart" in result.stderr
+    assert "times read in min (given)" in result.stderr and "warning" not in result.stderr
+    # Frames under a second apart: implausible too.
+    rows = [(t, 0, 0, 0.8, 1, 0, 0, 2.0) for t in (0, 0.5, 3600)]
+    src.write_text(_seg_text("time,x,y,z,nx,ny,nz,length", rows))
+    with pytest.warns(DataWarning, match="less than 1 s apart"):
+        import_csv(src, tmp_path / "d.h5")
+
+
+def test_cells_below_the_substrate(tmp_path):
+    header = "time,x,y,z,nx,ny,nz,length"
+    src = tmp_path / "seg.csv"
+    lying = [(0, 0, 0, 0.77, 1, 0, 0, 2.0), (600, 0, 0, 0.78, 1, 0, 0, 2.0)]
+    src.write_text(_seg_text(header, lying + [(600, 5, 0, -0.1, 1, 0, 0, 2.0)], ["# a", "#b"]))
+    with pytest.raises(ConfigError, match=r"line 6: cell centre z = -0.1 µm is below the "
+                                          r"substrate"):
+        import_csv(src, tmp_path / "a.h5")
+    # A lying cell at z = 0.3 (0.62 R into the surface) is warned about, by line.
+    src.write_text(_seg_text(header, lying + [(600, 5, 0, 0.3, 1, 0, 0, 2.0)], ["# a"]))
+    with pytest.warns(DataWarning, match=r"1 of 3 cells reach.*line 5, centre z = 0.3"):
+        import_csv(src, tmp_path / "b.h5")
+    # A standing cell (n_z = 1, l = 2) needs z >= R + l/2 = 1.8: z = 1.0 is 0.8 µm deep.
+    src.write_text(_seg_text(header, lying + [(600, 5, 0, 1.0, 0, 0, 1, 2.0)]))
+    with pytest.warns(DataWarning, match="line 4"):
+        import_csv(src, tmp_path / "c.h5")
+    # The model's own cells (tilted ones up to 0.41 R into the surface) pass silently.
+    src.write_text(_seg_text(header, lying + [(600, 5, 0, 1.77, 0, 0, 1, 2.0),
+                                              (600, 9, 0, 1.2, 0.8, 0, 0.6, 2.0)]))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", DataWarning)
+        import_csv(src, tmp_path / "d.h5")
+
+
+@pytest.mark.parametrize("bad_row, match", [
+    ((600, 1, 0, "x", 1, 0, 0, 2.0), r"line 7, column 'z' \(z\): 'x' is not a number"),
+    ((600, 1, 0, 0.8, 1, 0, 0), r"line 7: 7 values but the header has 8"),
+    ((600, 1, 0, 0.8, 1, 0, 0, -2.0), r"line 7: length -2 µm is negative"),
+    ((600, 1, 0, 0.8, 3, 0, 0, 2.0), r"line 7: orientation"),
+])
+def test_errors_name_the_files_own_line(tmp_path, bad_row, match):
+    """Comment and blank lines count: the error points at the line an editor shows."""
+    text = ("# pipeline v2\n# units: µm\n\ntime,x,y,z,nx,ny,nz,length\n"
+            "0,0,0,0.8,1,0,0,2.0\n\n" + ",".join(map(str, bad_row)) + "\n")
+    src = tmp_path / "seg.csv"
+    src.write_text(text)
+    assert text.splitlines()[6].startswith("600,1,0")      # line 7 of the file
+    with pytest.raises(ConfigError, match=match):
+        import_csv(src, tmp_path / "seg.h5")
+
+
+def test_duplicate_ids_name_both_lines(tmp_path):
+    src = tmp_path / "seg.csv"
+    src.write_text("#c\ntime,x,y,z,nx,ny,nz,length,id\n0,0,0,0.8,1,0,0,2,1\n"
+                   "0,3,0,0.8,1,0,0,2,2\n0,6,0,0.8,1,0,0,2,1\n")
+    with pytest.raises(ConfigError, match="lines 3 and 5: id 1 appears twice"):
+        import_csv(src, tmp_path / "seg.h5")

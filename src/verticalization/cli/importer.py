@@ -36,11 +36,15 @@ def _run_with_warnings(func, *args, **kwargs):
 
 def _report(out) -> None:
     from ..io import Trajectory
+    from ..io.formats.segmentation import describe_times
 
     with Trajectory(out) as traj:
-        n, cells = traj.n_frames, int(traj.n_cells.sum())
-        span = (traj.times[-1] - traj.times[0]) / 60.0 if n else 0.0
-    click.echo(f"wrote {out}: {n} frames over {span:.1f} min, {cells} cell records", err=True)
+        times, cells = traj.times, int(traj.n_cells.sum())
+        meta = traj.meta
+    unit = ""
+    if "time_unit" in meta:
+        unit = f"; times read in {meta['time_unit']} ({meta.get('time_unit_from', 'given')})"
+    click.echo(f"wrote {out}: {describe_times(times)}, {cells} cell records{unit}", err=True)
 
 
 @click.group("import", cls=OneLineGroup)
@@ -54,8 +58,8 @@ def command() -> None:
 @click.option("--columns", default=None, metavar="NAME=COL,...",
               help="map names to the file's columns: time, x, y, z, nx, ny, nz, length "
                    "(cylinder) or total_length (tip to tip), id")
-@click.option("--time-unit", default="s", show_default=True, help="unit of the time column: "
-              "s, min or h")
+@click.option("--time-unit", default=None, help="unit of the time column: s, min or h "
+              "[default: the unit in its name (t_min, time [h]), else s]")
 @click.option("--radius-um", type=float, default=0.8, show_default=True,
               help="cell radius R [µm]")
 @click.option("--doubling-time", default=None, help="mean doubling time, e.g. 35min "
