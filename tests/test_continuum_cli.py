@@ -81,3 +81,25 @@ def test_animation(tmp_path):
 
     with pytest.raises(ConfigError, match="must end in .gif or .mp4"):
         animate(sol, tmp_path / "video.avi")
+
+
+def test_front_speed_carries_its_unit_and_a_discretisation_error_from_refinement():
+    """The ± of the fit is far below the grid error; refinement (dx, 2 dx, 4 dx) measures
+    the latter, and its extrapolation lands near the exact travelling wave."""
+    res = _run("--json", "--t-end", "16", "--dx", "0.05")
+    out = json.loads(res.output)
+    c, wave = out["front_speed"], out["front_speed_travelling_wave"]
+    err = out["front_speed_discretisation_error"]
+    ref = out["front_speed_refinement"]
+    assert ref["dx"] == pytest.approx([0.05, 0.1, 0.2])
+    assert ref["speed"][0] == c
+    assert 0.7 < ref["observed_order"] < 1.5          # backward Euler, dt scaled with dx
+    assert err > 20 * out["front_speed_uncertainty"]
+    assert abs(c - wave) < 2.0 * err
+    assert abs(out["front_speed_extrapolated"] - wave) < 0.3 * abs(c - wave)
+    assert out["units"]["speed"] == "L/T"
+    text = _run("--preset", "paper", "--t-end", "6", "--dx", "0.2").output
+    assert "µm/h" in text and "discretisation error ±" in text
+    assert "the fit of the front position" in text
+    quick = json.loads(_run("--json", "--no-refine", *FAST).output)
+    assert "front_speed_discretisation_error" not in quick

@@ -88,6 +88,10 @@ def command(paths, as_json, plots_dir, window, facilitation_time, seed) -> None:
     tf = None if facilitation_time is None else parse_duration(facilitation_time,
                                                                "--facilitation-time")
     runs = [RunData.from_trajectory(p) for p in paths]
+    if plots_dir is not None:
+        from ._common import check_output_dir
+
+        check_output_dir(plots_dir, "plot directory")
     report = analyze(runs, window=window_s, facilitation_time=tf, seed=seed,
                      plots_dir=plots_dir)
     if as_json:

@@ -27,6 +27,7 @@ from ..continuum import (
     verticalizable_fraction,
 )
 from ..errors import ConfigError
+from ._common import OneLineGroup
 
 __all__ = ["command", "summarize"]
 
@@ -41,6 +42,47 @@ def _params(opts: dict):
 
 def _finite(x):
     return None if x is None or (isinstance(x, float) and not math.isfinite(x)) else x
+
+
+def units_of(preset: str | None) -> dict[str, str]:
+    """The units the numbers are in: the ``paper`` preset is in µm and hours; the others
+    are dimensionless (lengths in the unit L of gamma [L²/T], times in T = 1/alpha's)."""
+    if preset == "paper":
+        return {"length": "µm", "time": "h", "speed": "µm/h", "rate": "1/h",
+                "density": "rho0", "decay_rate": "1/µm"}
+    return {"length": "L", "time": "T", "speed": "L/T", "rate": "1/T", "density": "rho0",
+            "decay_rate": "1/L"}
+
+
+def refined_speed(params, cfg: SolverConfig, speed: float) -> dict:
+    """Discretisation error of the front speed ``speed`` (measured at ``dx``) from
+    refinement: the same run on grids 2 and 4 times as coarse (and ``dt`` scaled with
+    ``dx`` when it was given), about 30 % more time.
+
+    With ``c1, c2, c4`` at ``dx, 2 dx, 4 dx`` the observed order is
+    ``p = log2((c4 - c2) / (c2 - c1))`` and the error of ``c1`` is
+    ``(c1 - c2) / (2^p - 1)`` (Richardson); ``c1`` plus that is the extrapolation to
+    ``dx -> 0``.  When the three do not converge monotonically the order is unknown
+    (None) and the error given is ``|c1 - c2|``.
+    """
+    base = cfg.resolved(params)
+    speeds = [speed]
+    for k in (2.0, 4.0):
+        coarse = cfg.replace(dx=k * base.dx, dt=None if cfg.dt is None else k * cfg.dt,
+                             n_snapshots=3)
+        speeds.append(FrontSpeed().compute(ContinuumSolver(params, coarse).run()).speed)
+    c1, c2, c4 = speeds
+    d1, d2 = c1 - c2, c2 - c4
+    order = None
+    if d1 != 0.0 and d2 / d1 > 1.0 and math.isfinite(d2 / d1):
+        order = math.log2(d2 / d1)
+        err = d1 / (2.0 ** order - 1.0)
+    else:
+        err = abs(d1)
+    return {"front_speed_refinement": {"dx": [base.dx, 2.0 * base.dx, 4.0 * base.dx],
+                                       "speed": speeds, "observed_order": order},
+            "front_speed_discretisation_error": abs(err),
+            "front_speed_extrapolated": c1 + err if order is not None else None}
 
 
 def summarize(solution) -> dict:
@@ -81,7 +123,7 @@ def summarize(solution) -> dict:
     return {k: _finite(v) for k, v in out.items()}
 
 
-@click.group("continuum", invoke_without_command=True)
+@click.group("continuum", cls=OneLineGroup, invoke_without_command=True)
 @click.option("--preset", type=click.Choice(sorted(CONTINUUM_PRESETS)), default=None,
               help="parameter preset (default fig11b-isobaric); options below override it")
 @click.option("--alpha", type=float, default=None, help="growth rate alpha [1/T]")
@@ -100,6 +142,9 @@ def summarize(solution) -> dict:
 @click.option("--dt", type=float, default=None, help="time step [T] (default from dx)")
 @click.option("--edge", type=click.Choice(["vof", "enthalpy"]), default="vof",
               show_default=True, help="treatment of the moving edge")
+@click.option("--refine/--no-refine", default=True, show_default=True,
+              help="estimate the discretisation error of c* from runs at 2 dx and 4 dx "
+                   "(about 30 %% more time)")
 @click.option("--json", "as_json", is_flag=True, help="print the results as JSON")
 @click.option("--plot", type=click.Path(dir_okay=False), default=None,
               help="write a profile figure (Supplementary Fig. 11b style)")
@@ -107,7 +152,11 @@ def summarize(solution) -> dict:
               help="write the profiles over time (.gif, or .mp4; needs the render extra)")
 @click.pass_context
 def command(ctx: click.Context, **opts) -> None:
-    """Solve the two-fluid continuum model from a small patch of horizontal cells."""
+    """Solve the two-fluid continuum model; measure and predict c*.
+
+    One simulation from a small patch of horizontal cells; the front speed, periphery
+    and interior beside the slow-expansion formula (eq. 2) and the travelling wave.
+    """
     ctx.obj = dict(ctx.obj or {}, continuum=opts)
     if ctx.invoked_subcommand is not None:
         return
@@ -117,6 +166,10 @@ def command(ctx: click.Context, **opts) -> None:
                        edge=opts["edge"])
     solution = ContinuumSolver(params, cfg).run()
     result = summarize(solution)
+    result["units"] = units_of(opts.get("preset"))
+    if opts["refine"] and result["front_speed"] is not None:
+        result.update({k: _finite(v) for k, v in
+                       refined_speed(params, cfg, result["front_speed"]).items()})
     if opts["plot"]:
         from ..continuum.plots import profile_figure, save
 
@@ -139,25 +192,39 @@ def _fmt(x, spec=".5g"):
 
 def _print(r: dict) -> None:
     p = r["params"]
+    u = r["units"]
+    L, T, c = u["length"], u["time"], u["speed"]
     click.echo("two-fluid continuum model: " + ", ".join(f"{k}={v:g}" for k, v in p.items()))
+    click.echo(f"units                  lengths {L}, times {T}, densities in rho0"
+               + ("" if L == "µm" else " (L: the length unit of gamma [L²/T], T: of 1/alpha)"))
     click.echo(f"regime (theory)        {r['regime']}   (simulated: {r['regime_simulated']})")
-    click.echo(f"front speed c*         {_fmt(r['front_speed'])} ± "
-               f"{_fmt(r['front_speed_uncertainty'], '.2g')}")
-    click.echo(f"  travelling wave      {_fmt(r['front_speed_travelling_wave'])}")
-    click.echo(f"  slow limit (eq. 2)   {_fmt(r['front_speed_slow_limit'])}")
-    click.echo(f"periphery width        {_fmt(r['periphery_width'])}   (travelling wave "
-               f"{_fmt(r['periphery_width_travelling_wave'])})")
-    click.echo(f"interior rho_tot       mean {_fmt(r['interior_total_density'])}, max "
-               f"{_fmt(r['interior_max_total_density'])}, isobaric: "
+    click.echo(f"front speed c*         {_fmt(r['front_speed'])} {c}   (± "
+               f"{_fmt(r['front_speed_uncertainty'], '.2g')}: the fit of the front position "
+               f"over the window)")
+    if "front_speed_discretisation_error" in r:
+        ref = r["front_speed_refinement"]
+        order = ref["observed_order"]
+        how = (f"observed order {order:.2f}; extrapolated to dx -> 0: "
+               f"{_fmt(r['front_speed_extrapolated'])} {c}" if order is not None
+               else "no monotone convergence: |c*(dx) - c*(2 dx)|")
+        click.echo(f"  discretisation error ± {_fmt(r['front_speed_discretisation_error'], '.2g')}"
+                   f" {c}   (refinement: " + ", ".join(_fmt(v) for v in ref["speed"])
+                   + f" at dx, 2 dx, 4 dx; {how})")
+    click.echo(f"  travelling wave      {_fmt(r['front_speed_travelling_wave'])} {c}")
+    click.echo(f"  slow limit (eq. 2)   {_fmt(r['front_speed_slow_limit'])} {c}")
+    click.echo(f"periphery width        {_fmt(r['periphery_width'])} {L}   (travelling wave "
+               f"{_fmt(r['periphery_width_travelling_wave'])} {L})")
+    click.echo(f"interior rho_tot       mean {_fmt(r['interior_total_density'])} rho0, max "
+               f"{_fmt(r['interior_max_total_density'])} rho0, isobaric: "
                f"{r['interior_is_isobaric']}")
-    click.echo(f"rho_h decay rate       {_fmt(r['interior_decay_rate'])}   (theory "
-               f"{_fmt(r['interior_decay_rate_theory'])})")
-    click.echo(f"verticalizing fraction {_fmt(r['verticalizing_fraction'])}   (theory "
+    click.echo(f"rho_h decay rate       {_fmt(r['interior_decay_rate'])} 1/{L}   (theory "
+               f"{_fmt(r['interior_decay_rate_theory'])} 1/{L})")
+    click.echo(f"verticalizing fraction {_fmt(r['verticalizing_fraction'])} [-]   (theory "
                f"{_fmt(r['verticalizing_fraction_theory'])})")
     click.echo(f"mass balance error     {_fmt(r['mass_balance_error'], '.1e')}")
     s = r["solver"]
-    click.echo(f"solver                 {s['geometry']}, dx={s['dx']:.4g}, dt={s['dt_used']:.4g}, "
-               f"{s['n_steps']} steps, {s['wall_time']:.2f} s")
+    click.echo(f"solver                 {s['geometry']}, dx = {s['dx']:.4g} {L}, dt = "
+               f"{s['dt_used']:.4g} {T}, {s['n_steps']} steps, {s['wall_time']:.2f} s wall")
     for key in ("plot", "animation"):
         if key in r:
             click.echo(f"wrote {r[key]}")
@@ -182,7 +249,9 @@ def _floats(text: str, name: str) -> list[float]:
 @click.option("--json", "as_json", is_flag=True, help="print the classification as JSON")
 @click.pass_context
 def phase_diagram(ctx, out, ratios, xis, t_end, dx, as_json):
-    """Classify (alpha/beta, xi) by simulation; overlay the analytic phase boundaries.
+    """Classify (alpha/beta, xi) runs; draw the phase diagram.
+
+    Each point is simulated and classified; the analytic phase boundaries are overlaid.
 
     alpha, gamma, rho0 and rho_t come from the options of `continuum`.
     """
@@ -205,7 +274,10 @@ def phase_diagram(ctx, out, ratios, xis, t_end, dx, as_json):
 @command.command("curvature")
 @click.option("--out", type=click.Path(dir_okay=False), required=True, help="figure to write")
 def curvature(out):
-    """Supplementary Fig. 14: pressure at the origin versus extent, sphere and flat."""
+    """Draw Supplementary Fig. 14 (pressure against extent).
+
+    The pressure at the origin versus the colony's extent, on a sphere and on a plane.
+    """
     from ..continuum.plots import curvature_figure, save
 
     save(curvature_figure(), out)

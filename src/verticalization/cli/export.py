@@ -26,17 +26,17 @@ from ._common import OneLineCommand
               help="frames to export: an index (-1), a list (0,5,10) or a slice (::2)")
 @click.option("--overwrite", is_flag=True, help="replace an existing --out file")
 def command(path, fmt, out, frames, overwrite):
-    """Export the frames of RUN.h5 for OVITO, ParaView, pandas or MATLAB."""
+    """Export frames for OVITO, ParaView, pandas or MATLAB."""
     from ..io import Trajectory
     from ..io.formats import export, format_for, parse_frame_spec
     from ..io.formats._source import check_new_file
 
     name = format_for(out, fmt)
     selection = parse_frame_spec(frames)
-    check_new_file(out, overwrite, f"{name} file")
-    with Trajectory(path) as traj:
+    with Trajectory(path) as traj:               # the input first, then the output
         from ..io.formats import select_frames
 
         n = len(select_frames(traj.n_frames, selection))
+        check_new_file(out, overwrite, f"{name} file")
         export(traj, out, name, frames=selection, overwrite=overwrite)
     click.echo(f"wrote {out} ({name}, {n} frames of {path})", err=True)

@@ -16,7 +16,7 @@ import warnings
 
 import click
 
-from ._common import OneLineGroup, check_output, duration_option
+from ._common import OneLineGroup, check_input, check_output, duration_option
 
 
 def _run_with_warnings(func, *args, **kwargs):
@@ -49,7 +49,7 @@ def _report(out) -> None:
 
 @click.group("import", cls=OneLineGroup)
 def command() -> None:
-    """Import segmentations (csv) or the original program's output (original)."""
+    """Import segmentations or the original program's output."""
 
 
 @command.command("csv")
@@ -70,10 +70,14 @@ def command() -> None:
 @click.option("--overwrite", is_flag=True, help="replace an existing --out file")
 def import_csv_command(path, out, columns, time_unit, radius_um, doubling_time, l0, delimiter,
                        overwrite):
-    """Import a segmentation table CELLS.csv (one row per cell per time point)."""
+    """Import a segmentation table (a row per cell per time).
+
+    CELLS.csv has one row per cell per time point (time, centre, orientation, length).
+    """
     from ..io.formats import import_csv, parse_columns
 
     parse_columns(columns)
+    check_input(path, "segmentation file")
     check_output(out, overwrite, "trajectory file")
     _run_with_warnings(import_csv, path, out, columns=columns, time_unit=time_unit,
                        radius=radius_um,
@@ -95,11 +99,15 @@ def import_csv_command(path, out, columns, time_unit, radius_um, doubling_time, 
 @click.option("--overwrite", is_flag=True, help="replace an existing --out file")
 def import_original_command(path, out, radius_um, doubling_time, division_length,
                             stiffness_pa, overwrite):
-    """Import FILE.txt written by the paper's C++ program (reduced units)."""
+    """Import the output of the paper's C++ program.
+
+    FILE.txt is in the program's reduced units; --radius-um and --doubling-time convert it.
+    """
     from ..io.formats import import_original, original_params
 
     t_double = duration_option(doubling_time, "--doubling-time")
     original_params(radius_um, t_double, division_length, stiffness_pa)  # validate first
+    check_input(path, "input file")
     check_output(out, overwrite, "trajectory file")
     _run_with_warnings(import_original, path, out, radius=radius_um, doubling_time=t_double,
                        division_length=division_length, stiffness=stiffness_pa,

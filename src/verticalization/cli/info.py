@@ -64,7 +64,11 @@ def _text(summary: dict, shown: int | None) -> str:
 @click.option("--resolution", type=float, default=None, metavar="UM",
               help="Pixel size [µm] of the basal-area measurement (default: R/20).")
 def command(path: Path, as_json: bool, all_frames: bool, resolution: float | None) -> None:
-    """Summarise the trajectory file PATH: run, events and the growth of the vertical core."""
+    """Summarise a trajectory file: run, events, frames.
+
+    The run (or the imported source), its events and, per frame, the cells, the
+    vertical cells, the basal radius and the vertical fraction of the core.
+    """
     with Trajectory(path) as traj:
         n = traj.n_frames
         if as_json or all_frames or n <= DEFAULT_ROWS:

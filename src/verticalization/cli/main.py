@@ -12,9 +12,10 @@ import sys
 import click
 
 from ..errors import VerticalizationError
+from ._common import FullSummaries
 
 
-class _Group(click.Group):
+class _Group(FullSummaries, click.Group):
     def invoke(self, ctx: click.Context):
         try:
             return super().invoke(ctx)

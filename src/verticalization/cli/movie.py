@@ -31,7 +31,7 @@ from .render import parse_size
 @click.option("--overwrite", is_flag=True, help="replace an existing --out file")
 @click.option("--quiet", is_flag=True, help="no progress output")
 def command(path, out, view, forces, fps, frames, backend, size, overwrite, quiet):
-    """Render the frames of RUN.h5 into a movie."""
+    """Render the frames of a run into a movie."""
     from ..io.formats import parse_frame_spec
     from ..viz import BACKENDS, VIEWS
     from ..viz.movie import render_movie

@@ -31,11 +31,14 @@ from ._common import OneLineCommand, check_output
 @click.option("--out", default=None, type=click.Path(), help="write to this file, not stdout")
 @click.option("--overwrite", is_flag=True, help="replace an existing --out file")
 def command(preset_name, l0, contact_law, overrides, config, as_json, out, overwrite):
-    """Print the resolved parameters (with units and derived values) as TOML."""
-    if out is not None:
-        check_output(out, overwrite, "parameter file")
+    """Print the resolved parameters as TOML (or JSON).
+
+    Every parameter with its unit, the derived values and a [run] table.
+    """
     cfg = resolve(load_config(config) if config else None, preset=preset_name, l0=l0,
                   contact_law=contact_law, overrides=parse_set(overrides))
+    if out is not None:                          # the inputs first, then the output
+        check_output(out, overwrite, "parameter file")
     if as_json:
         text = json.dumps({"preset": cfg.preset, "params": cfg.params.to_dict(),
                            "derived": cfg.params.derived(), "run": cfg.run_table()},

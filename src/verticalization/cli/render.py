@@ -45,7 +45,7 @@ def parse_size(text: str | None):
 @click.option("--overwrite", is_flag=True, help="replace an existing --out file")
 def command(path, frame, view, forces, no_scale_bar, no_legend, no_caption, backend, size,
             out, overwrite):
-    """Render frame --frame of RUN.h5 to a PNG image."""
+    """Render one frame of a run as a PNG image."""
     from ..viz import BACKENDS, VIEWS, render_frame
 
     choose(view, VIEWS, "--view")

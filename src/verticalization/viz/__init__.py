@@ -85,19 +85,16 @@ def render_frame(source, frame: int = -1, view: str = "top", forces: bool = Fals
     the cell-cell contact forces (recomputed from the frame's state with the engine's
     kernels).  Returns the image (H, W, 3) uint8.
     """
-    from ..io import Trajectory
-    from ..io.formats._source import atomic_output, check_new_file
+    from ..io.formats._source import atomic_output, check_new_file, open_source
 
     _check(view, backend)
-    if out is not None:
-        if Path(out).suffix.lower() != ".png":
-            raise ConfigError(f"image file {out} must end in .png")
-        check_new_file(out, overwrite, "image file")  # before the work, not after
-    if isinstance(source, Trajectory):
-        scene = Scene.from_trajectory(source, frame, forces)
-    else:
-        with Trajectory(source) as traj:
-            scene = Scene.from_trajectory(traj, frame, forces)
+    if out is not None and Path(out).suffix.lower() != ".png":
+        raise ConfigError(f"image file {out} must end in .png")
+    with open_source(source) as traj:
+        Scene.check_frame(traj, frame)           # the input first, then the output,
+        if out is not None:                      # both before the work
+            check_new_file(out, overwrite, "image file")
+        scene = Scene.from_trajectory(traj, frame, forces)
     image = render_scene(scene, None, view, backend, size, **options)
     if out is not None:
         with atomic_output(out, overwrite, "image file") as tmp:

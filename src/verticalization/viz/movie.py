@@ -47,7 +47,6 @@ def render_movie(source, out: str | os.PathLike, view: str = "top", forces: bool
                           f"{suffix or 'no extension'!s}")
     if not (isinstance(fps, (int, float)) and np.isfinite(fps) and 0 < fps <= 120):
         raise ConfigError(f"fps={fps!r} is out of range: allowed 0 < fps <= 120")
-    check_new_file(out, overwrite, "movie file")
     if suffix == ".mp4":
         imageio = require("imageio.v2", "render", "writing MP4 movies")
         require("imageio_ffmpeg", "render", "writing MP4 movies")
@@ -59,6 +58,7 @@ def render_movie(source, out: str | os.PathLike, view: str = "top", forces: bool
         if not index:
             raise ConfigError(f"no frames selected from {traj.path} "
                               f"({traj.n_frames} frames)")
+        check_new_file(out, overwrite, "movie file")   # after the input, before the work
         last = Scene.from_trajectory(traj, index[-1], forces)
         camera = Camera.frame(last, view)
         if forces and last.force is not None and len(last.force):

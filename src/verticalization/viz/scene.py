@@ -131,9 +131,9 @@ class Scene:
         self.length = np.asarray(self.length, dtype=np.float64).reshape(-1)
         self.vertical = np.abs(self.director[:, 2]) > 0.5
 
-    @classmethod
-    def from_trajectory(cls, traj, frame: int = -1, forces: bool = False) -> "Scene":
-        """The scene of frame ``frame`` of an open trajectory (forces recomputed)."""
+    @staticmethod
+    def check_frame(traj, frame: int) -> int:
+        """The index of frame ``frame`` (negative from the end) of ``traj``, checked."""
         n = traj.n_frames
         if n == 0:
             raise ConfigError(f"{traj.path} holds no frames to draw")
@@ -142,7 +142,12 @@ class Scene:
         if not -n <= frame < n:
             raise ConfigError(f"frame {frame} is out of range: {traj.path} has {n} frames "
                               f"(allowed {-n} to {n - 1})")
-        k = int(frame) % n
+        return int(frame) % n
+
+    @classmethod
+    def from_trajectory(cls, traj, frame: int = -1, forces: bool = False) -> "Scene":
+        """The scene of frame ``frame`` of an open trajectory (forces recomputed)."""
+        k = cls.check_frame(traj, frame)
         cells = traj.frame(k, ["position", "director", "length"])
         params = traj.params
         pairs = force = None

@@ -14,7 +14,7 @@ from ...errors import ConfigError, did_you_mean
 from ..trajectory import Trajectory
 
 __all__ = ["FrameSelection", "open_source", "select_frames", "parse_frame_spec", "atomic_output",
-           "check_new_file", "choose"]
+           "check_new_file", "check_new_dir", "check_input_file", "choose"]
 
 #: An int (negative counts from the end), a slice, a sequence of ints, or None (all).
 FrameSelection = int | slice | Sequence[int] | None
@@ -71,9 +71,12 @@ def parse_frame_spec(text: str | None) -> FrameSelection:
 
 
 def check_new_file(path: str | os.PathLike, overwrite: bool, what: str,
-                   how: str = "--overwrite (overwrite=True)") -> Path:
+                   how: str = "--overwrite") -> Path:
     """``path`` as a Path, if it may be written: not a directory, in an existing folder,
-    and not an existing file unless ``overwrite`` (``how`` names the way to allow it)."""
+    and not an existing file unless ``overwrite`` (``how`` names the way to allow it).
+
+    The rule for every output of every command: the folder it goes into must exist;
+    nothing but the output itself is created (see :func:`check_new_dir`)."""
     out = Path(path)
     if out.is_dir():
         raise ConfigError(f"{what} {out} is a directory: give a file name")
@@ -83,6 +86,30 @@ def check_new_file(path: str | os.PathLike, overwrite: bool, what: str,
     if not out.parent.is_dir():
         raise ConfigError(f"cannot write {what} {out}: directory {out.parent} does not exist")
     return out
+
+
+def check_new_dir(path: str | os.PathLike, what: str = "output directory") -> Path:
+    """``path`` as a Path, if it may hold a command's output files: an existing
+    directory, or a new one whose parent exists (created by the caller, like ``mkdir``
+    without ``-p``) -- the rule of :func:`check_new_file` for directory outputs."""
+    out = Path(path)
+    if out.exists() and not out.is_dir():
+        raise ConfigError(f"{what} {out} is a file, not a directory")
+    parent = out.absolute().parent
+    if not out.exists() and not parent.is_dir():
+        raise ConfigError(f"cannot create {what} {out}: directory {parent} does not exist "
+                          f"(only the last directory of the path is created)")
+    return out
+
+
+def check_input_file(path: str | os.PathLike, what: str) -> Path:
+    """``path`` as a Path if it is an existing file: checked before any output is."""
+    p = Path(path)
+    if not p.exists():
+        raise ConfigError(f"{what} {p} does not exist")
+    if p.is_dir():
+        raise ConfigError(f"{what} {p} is a directory, not a file")
+    return p
 
 
 @contextlib.contextmanager
