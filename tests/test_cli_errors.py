@@ -165,6 +165,26 @@ CASES = [
                                              "--out", "{d}/o.h5"], "unit"),
     ("original missing option", ["import", "original", "{d}/orig_cols.txt", "--out",
                                  "{d}/o.h5"], "--radius-um"),
+    # inputs are checked before outputs: the error names the bad input, not the old output
+    ("render a CSV onto an existing image", ["render", "{d}/existing.csv", "--out",
+                                             "{d}/existing.png"], "existing.csv"),
+    ("render a missing run onto an existing image", ["render", "{d}/nothere.h5", "--out",
+                                                     "{d}/existing.png"], "nothere.h5"),
+    ("render a bad frame onto an existing image", ["render", "{d}/run.h5", "--frame", "99",
+                                                   "--out", "{d}/existing.png"], "frame 99"),
+    ("export a missing run onto an existing file", ["export", "{d}/nothere.h5", "--out",
+                                                    "{d}/existing.csv"], "nothere.h5"),
+    ("import a missing table onto an existing file", ["import", "csv", "{d}/nothere.csv",
+                                                      "--out", "{d}/run.h5"], "nothere.csv"),
+    ("movie of a missing run", ["movie", "{d}/nothere.h5", "--out", "{d}/m.gif"], "nothere.h5"),
+    # one rule for output folders: the folder must exist, only the output is created
+    ("analyze plots into missing folders", ["analyze", "{d}/run.h5", "--plots", "{d}/a/b/c"],
+     "does not exist"),
+    ("render into a missing folder", ["render", "{d}/run.h5", "--out", "{d}/a/f.png"],
+     "does not exist"),
+    ("theory plot into a missing folder", ["theory", "plot", "--out", "{d}/a/t.png"],
+     "does not exist"),
+    ("params into a missing folder", ["params", "--out", "{d}/a/p.toml"], "does not exist"),
 ]
 
 
@@ -192,3 +212,41 @@ def test_bad_input_gives_one_line_and_exit_2(files, name, args, needle):
     after = _digest(files)
     assert {k: v for k, v in after.items() if k in before} == before
     assert set(after) == set(before), "a refused command left a file behind"
+
+
+@pytest.mark.parametrize("argv", [
+    ["render", "{d}/run.h5", "--out", "{d}/existing.png"],
+    ["export", "{d}/run.h5", "--out", "{d}/existing.csv"],
+    ["import", "csv", "{d}/ok.csv", "--out", "{d}/run.h5"],
+    ["params", "--out", "{d}/existing.csv"],
+])
+def test_refusals_name_the_option_not_the_python_form(files, argv):
+    result = CliRunner().invoke(cli, [a.replace("{d}", str(files)) for a in argv])
+    assert result.exit_code == 2
+    assert "pass --overwrite to replace it" in result.stderr
+    assert "=True" not in result.stderr and "overwrite=" not in result.stderr
+
+
+def test_analyze_plots_creates_only_the_last_folder(files, tmp_path):
+    """`--plots new` is made (its parent exists), as `render --out new.png` is."""
+    out = tmp_path / "plots"
+    result = CliRunner().invoke(cli, ["analyze", str(files / "run.h5"), "--plots", str(out)])
+    assert result.exit_code == 0, result.output
+    assert out.is_dir() and any(out.iterdir())
+
+
+def test_group_help_lists_whole_summaries():
+    """No summary is cut mid-sentence (click's default cuts at '. ' and ~45 characters)."""
+    from verticalization.cli._common import summary_line
+    from verticalization.cli.main import cli as root
+
+    for argv in ([], ["theory"], ["continuum"], ["import"]):
+        out = CliRunner().invoke(cli, [*argv, "--help"]).output
+        assert "..." not in out.split("Commands:")[1], out
+    group = root.get_command(None, "theory")
+    plot = group.get_command(None, "plot")
+    assert summary_line(plot).startswith("Draw p_t(l) and tau_t(l), Fig. 2a,b")
+    for name in ("info", "render", "export", "movie", "params", "import", "theory",
+                 "continuum"):
+        line = summary_line(root.get_command(None, name))
+        assert len(line) <= 64 and line.endswith("."), (name, line)
