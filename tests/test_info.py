@@ -121,7 +121,8 @@ def test_frame_summary_core_uses_the_colony_centre():
 def test_info_json_matches_run_summary(run_file):
     result = CliRunner().invoke(info_command, [str(run_file), "--json"])
     assert result.exit_code == 0, result.output
-    assert json.loads(result.stdout) == json.loads(json.dumps(run_summary(run_file)))
+    expected = json.loads(json.dumps(run_summary(run_file)))
+    assert json.loads(result.stdout) == {**expected, "imported": None}
 
 
 def test_info_table(run_file):
@@ -130,7 +131,8 @@ def test_info_table(run_file):
     out = result.stdout
     assert "3 divisions, 1 removals, 2 reorientations" in out
     assert "first vertical cell: 10.0 min" in out
-    assert "basal radius" in out and len(out.splitlines()) == 5 + 2 + 4
+    assert "basal radius" in out and len(out.splitlines()) == 5 + 2 + 4 + 1
+    assert "core: the cells whose centre lies within half the basal radius" in out
 
 
 def test_info_subsamples_long_runs(tmp_path):
@@ -154,3 +156,42 @@ def test_info_errors_are_one_line_exit_2(tmp_path):
         assert result.exit_code == 2
         assert result.stderr.startswith("error: ") and result.stderr.count("\n") == 1
         assert "Traceback" not in result.output
+
+
+def test_core_vertical_column_is_consistent(tmp_path):
+    """'-' whenever the core holds fewer than MIN_CORE_CELLS cells (one cell gave 0.00, an
+    empty core '-'); a fraction with its cell count otherwise."""
+    from verticalization.cli.info import MIN_CORE_CELLS
+
+    path = tmp_path / "core.h5"
+    grid = [(1.0 * i, 1.0 * j, VERTICAL if (i + j) % 2 else HORIZONTAL, 1.0)
+            for i in range(-4, 5) for j in range(-4, 5)]
+    with TrajectoryWriter(path, preset("paper"), seed=0) as w:
+        w.write_frame(0.0, cells([(0.0, 0.0, HORIZONTAL, 1.0)]))
+        w.write_frame(60.0, cells(grid))
+    out = CliRunner().invoke(info_command, [str(path)]).stdout.splitlines()
+    rows = [line.split() for line in out if line.strip()[:1].isdigit()]
+    assert rows[0][-2:] == ["1", "-"]                 # one cell: not a core fraction
+    s = run_summary(path)["frames"][1]
+    assert s["n_core"] >= MIN_CORE_CELLS
+    assert rows[1][-2:] == [str(s["n_core"]), f"{s['core_vertical_fraction']:.2f}"]
+
+
+def test_imported_data_is_labelled_as_imported(tmp_path):
+    from verticalization.io.formats import import_csv
+
+    src = tmp_path / "seg.csv"
+    src.write_text("t_min,x,y,z,nx,ny,nz,length\n0,0,0,0.8,1,0,0,2\n30,0,0,0.8,1,0,0,2.5\n")
+    plain = import_csv(src, tmp_path / "plain.h5")
+    out = CliRunner().invoke(info_command, [str(plain)]).stdout
+    assert f"imported from {src} (segmentation CSV)" in out.splitlines()[0]
+    assert "R = 0.8 µm (given at import)" in out
+    for absent in ("l0", "doubling time", "seed", "contact law", "checkpoint"):
+        assert absent not in out, absent
+    given = import_csv(src, tmp_path / "given.h5", doubling_time=1800.0, l0=1.5)
+    out = CliRunner().invoke(info_command, [str(given)]).stdout
+    assert "R = 0.8 µm, doubling time 30 min, l0 = 1.5 µm (given at import)" in out
+    data = json.loads(CliRunner().invoke(info_command, [str(given), "--json"]).stdout)
+    assert data["seed"] is None
+    assert data["imported"]["kind"] == "segmentation CSV"
+    assert data["imported"]["given"] == {"radius": 0.8, "doubling_time": 1800.0, "l0": 1.5}

@@ -47,9 +47,11 @@ def frame_summary(cells: dict[str, np.ndarray], radius: float,
     vertical = np.abs(director[:, 2]) > VERTICAL_NZ
     radius_b = basal_radius(position, director, cells["length"], radius, resolution)
     core_fraction = None
+    n_core = 0
     if n:
         centre = position[:, :2].mean(axis=0)
         core = np.hypot(*(position[:, :2] - centre).T) < 0.5 * radius_b
+        n_core = int(core.sum())
         if core.any():
             core_fraction = float(vertical[core].mean())
     return {
@@ -57,6 +59,7 @@ def frame_summary(cells: dict[str, np.ndarray], radius: float,
         "n_vertical": int(vertical.sum()),
         "basal_radius_um": float(radius_b),
         "core_vertical_fraction": core_fraction,
+        "n_core": n_core,
     }
 
 
