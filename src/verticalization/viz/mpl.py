@@ -5,18 +5,25 @@ painter's algorithm: faces turned away from the camera are dropped, the rest are
 Blinn–Phong shaded (ambient, diffuse and a specular highlight from one light) and drawn
 far to near.  Each cell casts a soft shadow on the surface (its stadium projected along
 the light), which is what makes a perspective view read as cells standing on a
-surface.  Contact forces are yellow bands between the cell centres, their width
-proportional to the force; the scale bar's thickness is the width of the reference
-force named under it.
+surface.  The tessellation follows the cells' size on screen (:func:`tessellation`):
+facets about 4 pixels wide, so that a founder cell filling the image is as smooth as
+a thousand small ones.  Contact forces are yellow bands between the cell centres, their
+width proportional to the force.  Caption, legend, scale bar and force key are the 2D
+annotations of :mod:`.annotate`.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from .annotate import Annotations, draw_annotations
 from .scene import COLORS, Camera, Scene, capsule_mesh, nice_number, stadium
 
-__all__ = ["render_matplotlib"]
+__all__ = ["render_matplotlib", "tessellation"]
+
+#: Width of a facet on screen [px] and the most quads a frame may hold.
+FACET_PX = 4.0
+MAX_QUADS = 150_000
 
 
 def _light(camera: Camera) -> np.ndarray:
@@ -52,14 +59,18 @@ def _clip_near(poly: np.ndarray, camera: Camera, near: float) -> np.ndarray:
     return np.array(out)
 
 
-def _resolution(n: int) -> tuple[int, int]:
-    if n <= 20:
-        return 40, 10
-    if n <= 400:
-        return 20, 5
-    if n <= 1500:
-        return 14, 4
-    return 10, 3
+def tessellation(radius_px: float, n_cells: int, facet_px: float = FACET_PX,
+                 max_quads: int = MAX_QUADS) -> tuple[int, int]:
+    """``(n_around, n_cap)`` for capsules whose radius is ``radius_px`` pixels on screen:
+    facets about ``facet_px`` wide around the axis (``n_around = 2 pi r / facet_px``,
+    a multiple of 4, 8 to 256) and as fine over the caps (``n_cap = n_around / 4``
+    rings per quarter circle), coarsened until ``n_cells`` capsules hold at most
+    ``max_quads`` quads."""
+    n_around = int(np.clip(4 * np.ceil(2.0 * np.pi * max(radius_px, 0.0) / facet_px / 4.0),
+                           8, 256))
+    while n_around > 8 and n_cells * n_around * (n_around // 2 + 1) > max_quads:
+        n_around -= 4
+    return n_around, max(2, n_around // 4)
 
 
 def force_reference(force: np.ndarray | None) -> float:
@@ -82,7 +93,7 @@ def render_matplotlib(scene: Scene, camera: Camera, size: tuple[int, int] = (100
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.collections import PolyCollection
     from matplotlib.figure import Figure
-    from matplotlib.patches import Patch, Polygon
+    from matplotlib.patches import Polygon
 
     width, height = int(size[0]), int(size[1])
     fig = Figure(figsize=(width / dpi, height / dpi), dpi=dpi)
@@ -135,12 +146,24 @@ def render_matplotlib(scene: Scene, camera: Camera, size: tuple[int, int] = (100
                              zorder=0))
 
     n = scene.n_cells
+    x0, x1 = ax.get_xlim()
+    px_per_unit = width / (x1 - x0)          # pixels per µm (top) or per screen unit
+    if top:
+        px_per_um = px_per_unit
+        nearest = 1.0
+    else:
+        # The scale at the colony centre's depth; cells nearer the camera look larger.
+        _, d_centre = camera.project(np.array([camera.centre[0], camera.centre[1], 0.0]))
+        px_per_um = px_per_unit / max(float(d_centre), 1e-9)
+        nearest = (float(camera.project(scene.position)[1].min()) if n else 1.0)
+    r_px = R * px_per_unit / (1.0 if top else max(nearest, 1e-9))
+    around, cap = tessellation(r_px, n)
     # --- shadows -------------------------------------------------------------------------
     if n:
         half = 0.5 * scene.length[:, None] * scene.director
         ends = [scene.position - half, scene.position + half]
         feet = [e[:, :2] - (e[:, 2:3] / light[2]) * light[None, :2] for e in ends]
-        shadow = stadium(feet[0], feet[1], 1.05 * R, k=8)
+        shadow = stadium(feet[0], feet[1], 1.05 * R, k=max(8, around // 2))
         if not top:
             shadow = camera.project(np.concatenate([shadow, np.zeros(shadow.shape[:2] + (1,))],
                                                    axis=-1))[0]
@@ -149,7 +172,6 @@ def render_matplotlib(scene: Scene, camera: Camera, size: tuple[int, int] = (100
 
     # --- cells ---------------------------------------------------------------------------
     if n:
-        around, cap = _resolution(n)
         verts, normals, faces = capsule_mesh(scene.position, scene.director, scene.length, R,
                                              around, cap)
         quad = verts[:, faces]                      # (N, F, 4, 3)
@@ -191,71 +213,15 @@ def render_matplotlib(scene: Scene, camera: Camera, size: tuple[int, int] = (100
         scale = force_width
 
     # --- annotations -----------------------------------------------------------------------
-    font = max(8.0, 0.016 * height)
-    text_kw = dict(color=COLORS["text"], fontsize=font, transform=ax.transAxes, zorder=5)
-    if caption:
-        ax.text(0.02, 0.975, scene.caption(), ha="left", va="top", **text_kw)
-    if legend:
-        handles = [Patch(facecolor=COLORS["horizontal"], label="horizontal  |n_z| < 0.5"),
-                   Patch(facecolor=COLORS["vertical"], label="vertical  |n_z| > 0.5")]
-        if drawn_forces:
-            handles.append(Patch(facecolor=COLORS["force"], label="contact force"))
-        leg = ax.legend(handles=handles, loc="lower left", fontsize=0.85 * font, frameon=True,
-                        framealpha=0.35, facecolor="black", edgecolor="none",
-                        labelcolor=COLORS["text"])
-        leg.set_zorder(5)
-    if scale_bar:
-        _scale_bar(ax, scene, camera, scale if drawn_forces else None,
-                   force_ref if force_ref is not None else
-                   force_reference(scene.force if drawn_forces else None), font)
+    caption_text = scene.caption()
+    forces_drawn = drawn_forces and scale is not None
+    draw_annotations(fig, Annotations(
+        width, height, caption=caption_text if caption else "", legend=legend,
+        scale_bar=scale_bar, px_per_um=px_per_um, perspective=not top,
+        force_px_per_pn=(scale * px_per_um) if forces_drawn else None,
+        force_ref=(force_ref if force_ref is not None else
+                   force_reference(scene.force)) if forces_drawn else 0.0,
+        force_label=scene.force_label))
     canvas.draw()
     image = np.asarray(canvas.buffer_rgba())[..., :3].copy()
     return image
-
-
-def _scale_bar(ax, scene: Scene, camera: Camera, width_per_pn: float | None,
-               force_ref: float, font: float) -> None:
-    from matplotlib.patches import Polygon
-
-    x0, x1 = ax.get_xlim()
-    y0, y1 = ax.get_ylim()
-    if camera.view == "top":
-        length = nice_number(0.18 * (x1 - x0), "below")
-        thick = width_per_pn * force_ref if width_per_pn and force_ref else 0.012 * (y1 - y0)
-        right, bottom = x1 - 0.05 * (x1 - x0), y0 + 0.06 * (y1 - y0)
-        corners = np.array([[right - length, bottom], [right, bottom],
-                            [right, bottom + thick], [right - length, bottom + thick]])
-        mid_x, label_y = right - 0.5 * length, bottom + thick + 0.012 * (y1 - y0)
-    else:
-        right_v, _, f = camera.basis()
-        c = np.array([camera.centre[0], camera.centre[1], 0.0])
-        toward = -f.copy()
-        toward[2] = 0.0
-        toward /= max(np.linalg.norm(toward), 1e-12)
-        side = right_v.copy()
-        side[2] = 0.0
-        side /= max(np.linalg.norm(side), 1e-12)
-        length = nice_number(0.3 * camera.half_width, "below")
-        anchor = c + 1.02 * camera.half_width * toward + 0.55 * camera.half_width * side
-        ends, depth = camera.project(np.array([anchor - 0.5 * length * side,
-                                               anchor + 0.5 * length * side]))
-        # Thickness in screen space, like the force bands: width / depth.
-        along = ends[1] - ends[0]
-        perp = np.array([-along[1], along[0]]) / max(np.linalg.norm(along), 1e-12)
-        if perp[1] < 0:
-            perp = -perp
-        if width_per_pn and force_ref:
-            thick = width_per_pn * force_ref
-            t0, t1 = thick / max(depth[0], 1e-9), thick / max(depth[1], 1e-9)
-        else:
-            t0 = t1 = 0.012 * (y1 - y0)
-        corners = np.array([ends[0], ends[1], ends[1] + t1 * perp, ends[0] + t0 * perp])
-        mid_x = float(corners[:, 0].mean())
-        label_y = float(corners[:, 1].max()) + 0.012 * (y1 - y0)
-    ax.add_patch(Polygon(corners, closed=True, facecolor="white", edgecolor="none", zorder=4))
-    ax.text(mid_x, label_y, f"{length:g} µm", ha="center", va="bottom", color="white",
-            fontsize=font, zorder=5)
-    if width_per_pn and force_ref:
-        below = float(corners[:, 1].min()) - 0.012 * (y1 - y0)
-        ax.text(mid_x, below, f"{force_ref:g} pN", ha="center", va="top", color="white",
-                fontsize=0.85 * font, zorder=5)

@@ -2,20 +2,61 @@
 
 Same scene and camera as the matplotlib renderer (:mod:`.mpl`): the capsules of
 :func:`.scene.capsule_mesh` as one smooth-shaded triangle mesh coloured per cell, a
-brown surface plane, contact forces as yellow tubes whose radius is proportional to the
-force, and a scale bar lying on the surface.  Rendering is offscreen (no display
-needed: VTK's EGL or OSMesa window) with super-sampling anti-aliasing.
+brown surface plane with the cells' soft shadows (their stadiums projected along the
+key light, as in the matplotlib renderer), and contact forces as yellow tubes whose
+diameter is proportional to the force.  Caption, legend, scale bar and force key are
+the 2D annotations of :mod:`.annotate`, drawn over the rendered image.
+
+Rendering is offscreen with super-sampling anti-aliasing.  Without a display
+(``DISPLAY`` and ``WAYLAND_DISPLAY`` unset) VTK would first try X and print ``bad X
+server connection`` before falling back: :func:`offscreen_environment` asks for its EGL
+window directly when libEGL is installed, and otherwise keeps VTK's own fallback with its
+warnings below the error level silenced.
 """
 
 from __future__ import annotations
 
+import ctypes.util
+import os
+
 import numpy as np
 
 from ..io.formats._optional import require
+from .annotate import Annotations, draw_annotations
 from .mpl import _light, force_reference
-from .scene import COLORS, Camera, Scene, capsule_mesh, nice_number
+from .scene import COLORS, Camera, Scene, capsule_mesh, stadium
 
-__all__ = ["render_pyvista"]
+__all__ = ["render_pyvista", "offscreen_environment"]
+
+#: Opacity and radius (in R) of the shadows, as in the matplotlib renderer.
+SHADOW_ALPHA = 0.28
+SHADOW_RADIUS = 1.05
+#: Height of the shadow mesh over the surface [R]: clear of the depth buffer's resolution.
+SHADOW_LIFT = 0.02
+
+
+def offscreen_environment() -> str:
+    """Choose VTK's offscreen window before the first one is made; returns the choice.
+
+    With a display nothing changes (``"display"``).  Without one, ``EGL`` when libEGL is
+    installed (``VTK_DEFAULT_OPENGL_WINDOW=vtkEGLRenderWindow``, unless the user set that
+    variable), else ``"fallback"``: VTK tries X, fails, and falls back to EGL/OSMesa;
+    its warnings are then silenced (errors still print).
+    """
+    if os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"):
+        return "display"
+    if "VTK_DEFAULT_OPENGL_WINDOW" in os.environ:
+        return os.environ["VTK_DEFAULT_OPENGL_WINDOW"]
+    if ctypes.util.find_library("EGL"):
+        os.environ["VTK_DEFAULT_OPENGL_WINDOW"] = "vtkEGLRenderWindow"
+        return "vtkEGLRenderWindow"
+    try:
+        from vtkmodules.vtkCommonCore import vtkLogger
+
+        vtkLogger.SetStderrVerbosity(vtkLogger.VERBOSITY_ERROR)
+    except ImportError:  # pragma: no cover - very old VTK
+        pass
+    return "fallback"
 
 
 def _cells_mesh(pv, scene: Scene):
@@ -37,16 +78,54 @@ def _cells_mesh(pv, scene: Scene):
     return mesh
 
 
+def _shadow_mesh(pv, scene: Scene, light: np.ndarray):
+    """The cells' shadows on the surface: stadiums around the ends of each cell's axis
+    projected along ``light`` onto z = 0, as triangle fans just above the plane."""
+    R = scene.radius
+    half = 0.5 * scene.length[:, None] * scene.director
+    feet = [e[:, :2] - (e[:, 2:3] / light[2]) * light[None, :2]
+            for e in (scene.position - half, scene.position + half)]
+    poly = stadium(feet[0], feet[1], SHADOW_RADIUS * R, k=24)      # (N, K, 2)
+    n, k = poly.shape[:2]
+    z = np.full((n, k, 1), SHADOW_LIFT * R)
+    centre = np.concatenate([0.5 * (feet[0] + feet[1]), np.full((n, 1), SHADOW_LIFT * R)], axis=1)
+    points = np.concatenate([centre[:, None, :], np.concatenate([poly, z], axis=2)], axis=1)
+    base = (np.arange(n) * (k + 1))[:, None]
+    j = np.arange(k)[None, :]
+    faces = np.stack([np.full((n, k), 3), base + 0 * j, base + 1 + j, base + 1 + (j + 1) % k],
+                     axis=-1)
+    return pv.PolyData(points.reshape(-1, 3), faces.ravel())
+
+
+def _px_per_um(plotter, camera: Camera, width: int, height: int) -> float:
+    """Image pixels per µm: exact in the top view; at the colony centre's depth (across
+    the line of sight) in a perspective view."""
+    if camera.view == "top":
+        return height / (2.0 * plotter.camera.parallel_scale)
+    renderer = plotter.renderer
+    c = np.array([camera.centre[0], camera.centre[1], 0.0])
+    right, _, _ = camera.basis()
+    pts = []
+    for p in (c, c + right):
+        renderer.SetWorldPoint(float(p[0]), float(p[1]), float(p[2]), 1.0)
+        renderer.WorldToDisplay()
+        pts.append(np.array(renderer.GetDisplayPoint()[:2]))
+    size = renderer.GetSize()
+    return float(np.linalg.norm(pts[1] - pts[0])) * width / max(size[0], 1)
+
+
 def render_pyvista(scene: Scene, camera: Camera, size: tuple[int, int] = (1280, 960),
                    scale_bar: bool = True, legend: bool = True, caption: bool = True,
                    force_width: float | None = None, force_ref: float | None = None
                    ) -> np.ndarray:
     """Render ``scene`` offscreen with pyvista; returns the image (H, W, 3) uint8."""
+    offscreen_environment()
     pv = require("pyvista", "render", "the pyvista renderer")
     R = scene.radius
     width, height = int(size[0]), int(size[1])
     plotter = pv.Plotter(off_screen=True, window_size=(width, height))
     overlays: list = []
+    light_dir = _light(camera)
     try:
         plotter.set_background(COLORS["background"])
         c = np.array([camera.centre[0], camera.centre[1], 0.0])
@@ -56,6 +135,9 @@ def render_pyvista(scene: Scene, camera: Camera, size: tuple[int, int] = (1280, 
         plotter.add_mesh(plane, color=COLORS["surface"], ambient=0.35, diffuse=0.7,
                          specular=0.0)
         if scene.n_cells:
+            plotter.add_mesh(_shadow_mesh(pv, scene, light_dir), color="black",
+                             opacity=SHADOW_ALPHA, ambient=1.0, diffuse=0.0, specular=0.0,
+                             lighting=False)
             plotter.add_mesh(_cells_mesh(pv, scene), scalars="rgb", rgb=True,
                              smooth_shading=True, ambient=0.25, diffuse=0.75, specular=0.45,
                              specular_power=40.0)
@@ -74,8 +156,9 @@ def render_pyvista(scene: Scene, camera: Camera, size: tuple[int, int] = (1280, 
             segments.point_data["radius"] = np.repeat(0.5 * scale * scene.force, 2)
             tubes = segments.tube(scalars="radius", absolute=True, n_sides=12, capping=True)
             # The forces act between the centres, inside the cells: draw them in an
-            # overlay layer with the same camera so that they stay visible.
-            overlay = pv.Renderer(plotter)
+            # overlay layer with the same camera so that they stay visible (no border:
+            # pyvista's renderers draw a white one by default).
+            overlay = pv.Renderer(plotter, border=False)
             overlay.SetLayer(1)
             overlay.SetActiveCamera(plotter.renderer.GetActiveCamera())
             overlay.InteractiveOff()
@@ -86,21 +169,6 @@ def render_pyvista(scene: Scene, camera: Camera, size: tuple[int, int] = (1280, 
             plotter.renderer.RemoveActor(actor)
             overlay.AddActor(actor)
             overlays.append(overlay)
-        if scale_bar:
-            ref = force_ref if force_ref is not None else force_reference(
-                scene.force if drawn else None)
-            _scale_bar(pv, plotter, camera, R, scale if drawn else None, ref)
-        if caption:
-            plotter.add_text(scene.caption(), position=(int(0.02 * width), int(0.95 * height)),
-                             font_size=max(9, int(0.012 * height)), color=COLORS["text"])
-        if legend:
-            entries = [["horizontal, abs(nz) < 0.5", COLORS["horizontal"]],
-                       ["vertical, abs(nz) > 0.5", COLORS["vertical"]]]
-            if drawn:
-                entries.append(["contact force", COLORS["force"]])
-            plotter.add_legend(entries, bcolor=(0.0, 0.0, 0.0), background_opacity=0.35,
-                               border=False, loc="lower left",
-                               size=(0.22, 0.04 * len(entries)), face="rectangle")
         if camera.view == "top":
             plotter.enable_parallel_projection()
             top = max(scene.height(), 2 * R)
@@ -115,21 +183,48 @@ def render_pyvista(scene: Scene, camera: Camera, size: tuple[int, int] = (1280, 
             plotter.camera.focal_point = focal
             plotter.camera.up = (0.0, 0.0, 1.0)
             plotter.camera.view_angle = angle
-        plotter.camera.clipping_range = (1e-3 * r, 100.0 * r + 1e3)
-        # A key light from the upper left (as in the matplotlib renderer) and a soft
-        # headlight to fill the shadowed sides.
+        dist = float(np.linalg.norm(np.subtract(plotter.camera.position, plotter.camera.focal_point)))
+        plotter.camera.clipping_range = (0.05 * dist, 3.0 * dist + 30.0 * r)
+        # A key light from the upper left (as in the matplotlib renderer; the shadows
+        # fall away from it) and a soft headlight to fill the shadowed sides.
         plotter.remove_all_lights()
-        towards_light = _light(camera)
-        plotter.add_light(pv.Light(position=tuple(c + 100.0 * r * towards_light),
+        plotter.add_light(pv.Light(position=tuple(c + 100.0 * r * light_dir),
                                    focal_point=tuple(c), intensity=0.85, positional=False))
         plotter.add_light(pv.Light(light_type="headlight", intensity=0.4))
         plotter.enable_anti_aliasing("ssaa")
         image = plotter.screenshot(return_img=True)
+        px_per_um = _px_per_um(plotter, camera, width, height)
     finally:
         for overlay in overlays:
             overlay.close()
         plotter.close()
-    return np.ascontiguousarray(image[..., :3]).astype(np.uint8)
+    image = np.ascontiguousarray(image[..., :3]).astype(np.uint8)
+    if not (caption or legend or scale_bar):
+        return image
+    ref = force_ref if force_ref is not None else force_reference(scene.force if drawn else None)
+    return _annotate(image, Annotations(
+        width, height, caption=scene.caption() if caption else "", legend=legend,
+        scale_bar=scale_bar, px_per_um=px_per_um, perspective=camera.view != "top",
+        force_px_per_pn=scale * px_per_um if drawn else None, force_ref=ref if drawn else 0.0,
+        force_label=scene.force_label))
+
+
+def _annotate(image: np.ndarray, notes: Annotations) -> np.ndarray:
+    """``image`` with the 2D annotations drawn over it (matplotlib, Agg)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    h, w = image.shape[:2]
+    fig = Figure(figsize=(w / 100.0, h / 100.0), dpi=100)
+    canvas = FigureCanvasAgg(fig)
+    ax = fig.add_axes((0.0, 0.0, 1.0, 1.0))
+    ax.set_axis_off()
+    ax.imshow(image, extent=(0, w, 0, h), interpolation="nearest", origin="upper")
+    ax.set_xlim(0, w)
+    ax.set_ylim(0, h)
+    draw_annotations(fig, notes)
+    canvas.draw()
+    return np.asarray(canvas.buffer_rgba())[..., :3].copy()
 
 
 def _aim(scene: Scene, camera: Camera, aspect: float) -> tuple[np.ndarray, float]:
@@ -154,33 +249,3 @@ def _aim(scene: Scene, camera: Camera, aspect: float) -> tuple[np.ndarray, float
     screen, _ = turned.project(np.concatenate([rim, top]))
     half_y = max(np.abs(screen[:, 1]).max(), np.abs(screen[:, 0]).max() / aspect) * 1.06
     return focal, float(np.degrees(2.0 * np.arctan(half_y)))
-
-
-def _scale_bar(pv, plotter, camera: Camera, R: float, width_per_pn: float | None,
-               force_ref: float) -> None:
-    c = np.array([camera.centre[0], camera.centre[1], 0.0])
-    r = camera.half_width
-    thick = width_per_pn * force_ref if width_per_pn and force_ref else 0.25 * R
-    if camera.view == "top":
-        length = nice_number(0.36 * r, "below")
-        centre = c + np.array([0.72 * r, -0.88 * r, 0.0])
-        box = pv.Box(bounds=(centre[0] - 0.5 * length, centre[0] + 0.5 * length,
-                             centre[1] - 0.5 * thick, centre[1] + 0.5 * thick, 0.0, 0.05 * R))
-        label_at = centre + np.array([0.0, 0.6 * R, 0.1 * R])
-    else:
-        right, _, f = camera.basis()
-        toward = np.array([-f[0], -f[1], 0.0])
-        toward /= max(np.linalg.norm(toward), 1e-12)
-        side = np.array([right[0], right[1], 0.0])
-        side /= max(np.linalg.norm(side), 1e-12)
-        length = nice_number(0.3 * r, "below")
-        centre = c + 1.02 * r * toward + 0.55 * r * side
-        corners = np.array([centre - 0.5 * length * side, centre + 0.5 * length * side])
-        box = pv.Tube(pointa=corners[0] + [0, 0, 0.5 * thick],
-                      pointb=corners[1] + [0, 0, 0.5 * thick], radius=0.5 * thick, n_sides=16)
-        label_at = centre + np.array([0.0, 0.0, 0.8 * R])
-    plotter.add_mesh(box, color="white", ambient=0.6, diffuse=0.4)
-    label = f"{length:g} µm" + (f" / {force_ref:g} pN" if width_per_pn and force_ref else "")
-    plotter.add_point_labels(np.array([label_at]), [label], text_color="white",
-                             font_size=18, point_size=0, shape=None, show_points=False,
-                             always_visible=True)

@@ -44,6 +44,8 @@ COLORS = {
     "text": (1.0, 1.0, 1.0),
 }
 VIEWS = ("top", "perspective")
+#: The legend's name for the forces drawn on imported data.
+IMPORTED_FORCE_LABEL = "model contact force, from overlaps"
 
 
 def pair_forces(cells: dict[str, np.ndarray], params: ModelParams, vectors: bool = False
@@ -110,7 +112,10 @@ class Scene:
     """One frame to draw.
 
     ``position`` (N, 3) [µm], ``director`` (N, 3), ``length`` (N,) [µm]; ``pairs``
-    (M, 2) and ``force`` (M,) [pN] when forces are drawn.
+    (M, 2) and ``force`` (M,) [pN] when forces are drawn.  ``label`` is a second caption
+    line (``imported from cells.csv (segmentation CSV)``); ``force_label`` names the
+    forces in the legend (for imported data: the model's contact law applied to the
+    overlaps of the imported cells, not a measured force).
     """
 
     position: np.ndarray
@@ -121,6 +126,7 @@ class Scene:
     pairs: np.ndarray | None = None
     force: np.ndarray | None = None
     label: str = ""
+    force_label: str = "contact force"
     vertical: np.ndarray = field(init=False)
 
     def __post_init__(self) -> None:
@@ -154,8 +160,12 @@ class Scene:
         if forces:
             pairs, force = pair_forces(cells, params)
         t = traj.time(k)
+        from ..io.formats.provenance import imported_from, source_label
+
+        source = imported_from(traj.meta, traj.params_dict)
         return cls(cells["position"], cells["director"], cells["length"], params.radius, t,
-                   pairs, force)
+                   pairs, force, label=source_label(source),
+                   force_label=IMPORTED_FORCE_LABEL if source else "contact force")
 
     @property
     def n_cells(self) -> int:
@@ -167,7 +177,7 @@ class Scene:
         nv = int(self.vertical.sum())
         cells = "1 cell" if self.n_cells == 1 else f"{self.n_cells} cells"
         return (f"t = {when}   {cells}, {nv} vertical"
-                + (f"   {self.label}" if self.label else ""))
+                + (f"\n{self.label}" if self.label else ""))
 
     def centre(self) -> np.ndarray:
         """In-plane centre of the colony (2,) [µm]."""
