@@ -181,3 +181,118 @@ def test_camera_and_helpers():
     image = render_scene(scene, view="top", size=(200, 200), legend=False)
     frac = colour_fractions(image)
     assert frac["red"] > 0 and frac["blue"] > 0
+
+
+# --- issue 13: faceting, annotations, pyvista, imported data ----------------------------
+
+def _founder_scene():
+    return Scene(np.array([[0.0, 0.0, 0.8]]), np.array([[1.0, 0.0, 0.0]]), np.array([2.0]), 0.8)
+
+
+def test_tessellation_follows_the_size_on_screen():
+    from verticalization.viz.mpl import FACET_PX, MAX_QUADS, tessellation
+
+    sizes = [2.0, 10.0, 40.0, 150.0]
+    arounds = [tessellation(r, 1)[0] for r in sizes]
+    assert arounds == sorted(arounds) and arounds[0] == 8 and arounds[-1] >= 200
+    for r, n in zip(sizes[1:3], arounds[1:3]):
+        assert 2 * np.pi * r / n <= FACET_PX * 1.01          # facets at most FACET_PX wide
+    assert arounds[-1] == 256                                # the cap on one cell
+    n_around, n_cap = tessellation(30.0, 2000)               # many cells: the budget holds
+    assert 2000 * n_around * (2 * n_cap + 1) <= MAX_QUADS * 1.05
+
+
+def test_a_founder_cell_is_smooth_not_faceted():
+    """Across the founder cell (filling a third of a 1000 px image) the shading changes
+    by a few levels from pixel to pixel; the old fixed 40 x 10 mesh made 16-24 level
+    steps at every facet edge (docs/img/render_founder_*.png)."""
+    scene = _founder_scene()
+    image = render_scene(scene, size=(1000, 1000), legend=False, caption=False,
+                         scale_bar=False).astype(float)
+    col = image[:, 500, :]
+    blue = np.flatnonzero((col[:, 2] > 1.3 * col[:, 0]) & (col[:, 2] > 60))
+    assert len(blue) > 250
+    steps = np.abs(np.diff(col[blue[5]:blue[-5]], axis=0)).max(axis=1)
+    assert steps.max() <= 8 and np.percentile(steps, 99) <= 5, steps.max()
+
+
+def test_annotations_centre_the_label_and_key_the_force_separately():
+    from matplotlib.figure import Figure
+    from matplotlib.patches import Rectangle
+
+    from verticalization.viz.annotate import Annotations, draw_annotations
+
+    fig = Figure(figsize=(8, 6), dpi=100)
+    draw_annotations(fig, Annotations(800, 600, caption="t = 1 h", px_per_um=20.0,
+                                      perspective=True, force_px_per_pn=0.05, force_ref=100.0))
+    ax = fig.axes[-1]
+    texts = {t.get_text(): t for t in ax.texts}
+    bars = [p for p in ax.patches if isinstance(p, Rectangle)]
+    white = [p for p in bars if tuple(p.get_facecolor()[:3]) == (1.0, 1.0, 1.0)]
+    assert len(white) == 1
+    bar = white[0]
+    label = texts["5 µm"]                                    # 0.18 * 800 / 20 = 7.2 -> 5
+    assert bar.get_width() == pytest.approx(5 * 20.0)
+    assert label.get_position()[0] == pytest.approx(bar.get_x() + 0.5 * bar.get_width())
+    assert label.get_ha() == "center"
+    assert "100 pN" in texts and not any("/" in t for t in texts)   # a key of its own
+    key = [p for p in bars if p is not bar][0]
+    assert key.get_height() == pytest.approx(100.0 * 0.05)      # the band width of 100 pN
+    assert "scale bar: at the depth of the colony centre" in texts
+    legend = ax.get_legend()
+    assert [t.get_text() for t in legend.get_texts()][0] == "horizontal  |n$_z$| < 0.5"
+    from matplotlib.colors import to_rgb
+
+    assert all(to_rgb(t.get_color()) == (1.0, 1.0, 1.0) for t in legend.get_texts())
+    top = Figure(figsize=(8, 6), dpi=100)
+    draw_annotations(top, Annotations(800, 600, px_per_um=20.0))
+    assert not any("depth" in t.get_text() for t in top.axes[-1].texts)
+
+
+def test_imported_frames_are_labelled_and_their_forces_named(mixed_run, tmp_path):
+    from verticalization.io.formats import export, import_csv
+    from verticalization.viz.scene import IMPORTED_FORCE_LABEL
+
+    csv = export(mixed_run, tmp_path / "cells.csv", frames=[-1])
+    imported = import_csv(csv, tmp_path / "imported.h5")
+    with Trajectory(imported) as traj:
+        scene = Scene.from_trajectory(traj, -1, forces=True)
+    assert scene.caption().splitlines()[1] == f"imported from {csv} (segmentation CSV)"
+    assert scene.force_label == IMPORTED_FORCE_LABEL
+    with Trajectory(mixed_run) as traj:
+        own = Scene.from_trajectory(traj, -1, forces=True)
+    assert len(own.caption().splitlines()) == 1 and own.force_label == "contact force"
+
+
+def test_pyvista_forces_leave_no_white_border_and_cells_cast_shadows(mixed_run):
+    pytest.importorskip("pyvista")
+    image = render_frame(mixed_run, frame=-1, view="top", forces=True, backend="pyvista",
+                         size=(300, 300), legend=False, caption=False, scale_bar=False)
+    border = np.concatenate([image[0], image[-1], image[:, 0], image[:, -1]]).astype(int)
+    assert np.all(border.min(axis=1) < 200), "a white frame around the image"
+    # A shadow: one lone cell, lit from the upper left, darkens the surface below right.
+    scene = _founder_scene()
+    camera = Camera.frame(scene, "top")
+    lit = render_scene(scene, camera, backend="pyvista", size=(300, 300), legend=False,
+                       caption=False, scale_bar=False).astype(float)
+    from verticalization.viz.pv import SHADOW_ALPHA
+
+    surface = lit[10, 10].sum()
+    row = lit[150 + 55, :, :].sum(axis=1)           # just below the cell's lower edge
+    assert row.min() < (1 - 0.7 * SHADOW_ALPHA) * surface
+
+
+def test_pyvista_without_a_display_prints_no_x_warning(mixed_run, tmp_path):
+    pytest.importorskip("pyvista")
+    import os
+    import subprocess
+    import sys
+
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY",
+                                                             "VTK_DEFAULT_OPENGL_WINDOW")}
+    code = ("from verticalization.viz import render_frame; import sys; "
+            f"render_frame({str(mixed_run)!r}, backend='pyvista', size=(64, 64))")
+    done = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
+                          text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert "bad X server" not in done.stderr and "WARN" not in done.stderr, done.stderr

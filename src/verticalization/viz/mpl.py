@@ -6,7 +6,7 @@ Blinn–Phong shaded (ambient, diffuse and a specular highlight from one light) 
 far to near.  Each cell casts a soft shadow on the surface (its stadium projected along
 the light), which is what makes a perspective view read as cells standing on a
 surface.  The tessellation follows the cells' size on screen (:func:`tessellation`):
-facets about 4 pixels wide, so that a founder cell filling the image is as smooth as
+facets about 2.5 pixels wide, so that a founder cell filling the image is as smooth as
 a thousand small ones.  Contact forces are yellow bands between the cell centres, their
 width proportional to the force.  Caption, legend, scale bar and force key are the 2D
 annotations of :mod:`.annotate`.
@@ -22,7 +22,7 @@ from .scene import COLORS, Camera, Scene, capsule_mesh, nice_number, stadium
 __all__ = ["render_matplotlib", "tessellation"]
 
 #: Width of a facet on screen [px] and the most quads a frame may hold.
-FACET_PX = 4.0
+FACET_PX = 2.5
 MAX_QUADS = 150_000
 
 
