@@ -185,6 +185,14 @@ CASES = [
     ("theory plot into a missing folder", ["theory", "plot", "--out", "{d}/a/t.png"],
      "does not exist"),
     ("params into a missing folder", ["params", "--out", "{d}/a/p.toml"], "does not exist"),
+    ("continuum plot into a missing folder", ["continuum", "--t-end", "1", "--plot",
+                                              "{d}/a/p.png"], "does not exist"),
+    ("continuum curvature onto an existing file", ["continuum", "curvature", "--out",
+                                                   "{d}/existing.png"], "already exists"),
+    ("continuum phase diagram onto an existing file", ["continuum", "phase-diagram", "--out",
+                                                       "{d}/existing.png"], "--overwrite"),
+    ("continuum animation into a missing folder", ["continuum", "--t-end", "1", "--animate",
+                                                   "{d}/a/v.gif"], "does not exist"),
 ]
 
 

@@ -51,8 +51,9 @@ def test_csv_import_with_mapped_columns(tmp_path):
             (2, -1.0, 0.5, 1.5, 0.0, 0.0, 1.0, 3.0, 2),
             (2, 3.0, 0.5, 0.8, 0.6, 0.8, 0.0, 2.6, 1)]
     src = write_cells(tmp_path / "seg.csv", rows)
-    out = import_csv(src, tmp_path / "seg.h5", columns=COLUMNS, time_unit="min", radius=0.8,
-                     doubling_time=1800.0)
+    with pytest.warns(DataWarning, match="2 frames over 2 min, 2 min apart"):
+        out = import_csv(src, tmp_path / "seg.h5", columns=COLUMNS, time_unit="min",
+                         radius=0.8, doubling_time=1800.0)
     with Trajectory(out) as traj:
         np.testing.assert_array_equal(traj.times, [0.0, 120.0])
         assert traj.params.radius == 0.8 and traj.params.doubling_time == 1800.0
@@ -78,7 +79,8 @@ def test_csv_import_defaults_delimiters_and_comments(tmp_path):
             "30\t1\t0\t0.77\t0\t1\t0\t1.2\tbar\n")
     src = tmp_path / "seg.tsv"
     src.write_text(text)
-    out = import_csv(src, tmp_path / "seg.h5")
+    with pytest.warns(DataWarning, match="a span under 5 min is implausible"):   # 30 s in all
+        out = import_csv(src, tmp_path / "seg.h5")
     with Trajectory(out) as traj:
         np.testing.assert_array_equal(traj.times, [0.0, 30.0])
         assert [traj.frame(k)["id"].tolist() for k in range(2)] == [[0], [1]]  # one per row
@@ -86,7 +88,7 @@ def test_csv_import_defaults_delimiters_and_comments(tmp_path):
         np.testing.assert_array_equal(traj.frame(1)["length"], [1.2])
     src = tmp_path / "seg_semicolon.csv"
     src.write_text(text.replace("\t", ";"))
-    with Trajectory(import_csv(src, tmp_path / "semi.h5")) as traj:
+    with pytest.warns(DataWarning), Trajectory(import_csv(src, tmp_path / "semi.h5")) as traj:
         assert traj.n_frames == 2
 
 

@@ -27,7 +27,7 @@ from ..continuum import (
     verticalizable_fraction,
 )
 from ..errors import ConfigError
-from ._common import OneLineGroup
+from ._common import OneLineGroup, check_output
 
 __all__ = ["command", "summarize"]
 
@@ -142,6 +142,7 @@ def summarize(solution) -> dict:
 @click.option("--dt", type=float, default=None, help="time step [T] (default from dx)")
 @click.option("--edge", type=click.Choice(["vof", "enthalpy"]), default="vof",
               show_default=True, help="treatment of the moving edge")
+@click.option("--overwrite", is_flag=True, help="replace an existing --plot / --animate file")
 @click.option("--refine/--no-refine", default=True, show_default=True,
               help="estimate the discretisation error of c* from runs at 2 dx and 4 dx "
                    "(about 30 %% more time)")
@@ -164,6 +165,9 @@ def command(ctx: click.Context, **opts) -> None:
     cfg = SolverConfig(geometry=opts["geometry"], dx=opts["dx"], dt=opts["dt"],
                        t_end=opts["t_end"], vertical_transport=opts["vertical_transport"],
                        edge=opts["edge"])
+    for key, what in (("plot", "figure"), ("animation", "animation")):
+        if opts[key]:                            # before the work: refused, nothing is run
+            check_output(opts[key], opts["overwrite"], what)
     solution = ContinuumSolver(params, cfg).run()
     result = summarize(solution)
     result["units"] = units_of(opts.get("preset"))
@@ -247,8 +251,9 @@ def _floats(text: str, name: str) -> list[float]:
 @click.option("--dx", type=float, default=None,
               help="grid spacing [L] (default 0.1 sqrt(gamma/alpha))")
 @click.option("--json", "as_json", is_flag=True, help="print the classification as JSON")
+@click.option("--overwrite", is_flag=True, help="replace an existing --out file")
 @click.pass_context
-def phase_diagram(ctx, out, ratios, xis, t_end, dx, as_json):
+def phase_diagram(ctx, out, ratios, xis, t_end, dx, as_json, overwrite):
     """Classify (alpha/beta, xi) runs; draw the phase diagram.
 
     Each point is simulated and classified; the analytic phase boundaries are overlaid.
@@ -259,10 +264,12 @@ def phase_diagram(ctx, out, ratios, xis, t_end, dx, as_json):
     from ..continuum.plots import phase_diagram_figure, save
 
     base = _params(ctx.obj["continuum"])
+    ratio_list, xi_list = _floats(ratios, "ratios"), _floats(xis, "xis")
+    check_output(out, overwrite, "figure")
     L = base.length_scale
     cfg = SolverConfig(dx=0.1 * L if dx is None else dx,
                        t_end=30.0 / base.alpha if t_end is None else t_end, n_snapshots=3)
-    diagram = PhaseDiagram(_floats(ratios, "ratios"), _floats(xis, "xis"), cfg).compute(base)
+    diagram = PhaseDiagram(ratio_list, xi_list, cfg).compute(base)
     save(phase_diagram_figure(diagram), out)
     if as_json:
         click.echo(json.dumps(dict(diagram.to_dict(), out=out), indent=2))
@@ -273,12 +280,14 @@ def phase_diagram(ctx, out, ratios, xis, t_end, dx, as_json):
 
 @command.command("curvature")
 @click.option("--out", type=click.Path(dir_okay=False), required=True, help="figure to write")
-def curvature(out):
+@click.option("--overwrite", is_flag=True, help="replace an existing --out file")
+def curvature(out, overwrite):
     """Draw Supplementary Fig. 14 (pressure against extent).
 
     The pressure at the origin versus the colony's extent, on a sphere and on a plane.
     """
     from ..continuum.plots import curvature_figure, save
 
+    check_output(out, overwrite, "figure")
     save(curvature_figure(), out)
     click.echo(f"wrote {out}")
