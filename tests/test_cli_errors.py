@@ -159,7 +159,7 @@ CASES = [
      "'zero' is not a number"),
     ("original negative radius", ["import", "original", "{d}/orig_cols.txt", "--radius-um",
                                   "-1", "--doubling-time", "35min", "--out", "{d}/o.h5"],
-     "radius_um"),
+     "--radius-um -1.0 is out of range"),
     ("original doubling time without unit", ["import", "original", "{d}/orig_cols.txt",
                                              "--radius-um", "0.8", "--doubling-time", "35",
                                              "--out", "{d}/o.h5"], "unit"),
@@ -258,3 +258,24 @@ def test_group_help_lists_whole_summaries():
                  "continuum"):
         line = summary_line(root.get_command(None, name))
         assert len(line) <= 64 and line.endswith("."), (name, line)
+
+
+@pytest.mark.parametrize("argv, expected", [
+    (["import", "original", "{d}/orig_cols.txt", "--radius-um", "-1", "--doubling-time",
+      "35min", "--out", "{d}/o.h5"], "--radius-um -1.0 is out of range"),
+    (["import", "original", "{d}/orig_cols.txt", "--radius-um", "0.8", "--doubling-time",
+      "35min", "--division-length", "1", "--out", "{d}/o.h5"], "--division-length 1.0"),
+    (["import", "original", "{d}/orig_cols.txt", "--radius-um", "0.8", "--doubling-time",
+      "35min", "--stiffness-pa", "0", "--out", "{d}/o.h5"], "--stiffness-pa 0.0"),
+    (["import", "csv", "{d}/ok.csv", "--radius-um", "-1", "--out", "{d}/o.h5"],
+     "--radius-um -1.0"),
+    (["import", "csv", "{d}/ok.csv", "--l0", "0", "--out", "{d}/o.h5"], "--l0 0.0"),
+    (["movie", "{d}/run.h5", "--fps", "0", "--out", "{d}/m.gif"], "--fps 0.0"),
+])
+def test_messages_use_option_names(files, argv, expected):
+    """`--radius-um -1`, not `radius_um=-1.0`: the user typed options, not Python."""
+    result = CliRunner().invoke(cli, [a.replace("{d}", str(files)) for a in argv])
+    assert result.exit_code == 2 and expected in result.stderr, result.stderr
+    assert not any(f"{name}=" in result.stderr
+                   for name in ("radius_um", "radius", "stiffness", "fps", "l0",
+                                "division_length", "overwrite"))

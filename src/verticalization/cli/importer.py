@@ -74,9 +74,16 @@ def import_csv_command(path, out, columns, time_unit, radius_um, doubling_time, 
 
     CELLS.csv has one row per cell per time point (time, centre, orientation, length).
     """
+    import math
+
+    from ..errors import ConfigError
     from ..io.formats import import_csv, parse_columns
 
     parse_columns(columns)
+    for option, value in (("--radius-um", radius_um), ("--l0", l0)):
+        if value is not None and not (math.isfinite(value) and value > 0):
+            raise ConfigError(f"{option} {value!r} is out of range: allowed a positive length "
+                              f"in µm")
     check_input(path, "segmentation file")
     check_output(out, overwrite, "trajectory file")
     _run_with_warnings(import_csv, path, out, columns=columns, time_unit=time_unit,

@@ -46,7 +46,7 @@ def render_movie(source, out: str | os.PathLike, view: str = "top", forces: bool
         raise ConfigError(f"movie file {out} must end in .mp4 or .gif, not "
                           f"{suffix or 'no extension'!s}")
     if not (isinstance(fps, (int, float)) and np.isfinite(fps) and 0 < fps <= 120):
-        raise ConfigError(f"fps={fps!r} is out of range: allowed 0 < fps <= 120")
+        raise ConfigError(f"--fps {fps!r} is out of range: allowed above 0, at most 120")
     if suffix == ".mp4":
         imageio = require("imageio.v2", "render", "writing MP4 movies")
         require("imageio_ffmpeg", "render", "writing MP4 movies")

@@ -137,15 +137,18 @@ def original_params(radius: float, doubling_time: float, division_length: float 
     """The ``code-compat`` parameters in physical units for the given R [µm], doubling
     time [s], division length [R] and E0 [Pa]: every field is scaled by the unit in its
     documentation (µm by R, s by 1/<alpha>, Pa by E0, pN/µm by E0 R, Pa s by E0/<alpha>)."""
-    for name, value, low in (("radius_um", radius, 0.0), ("doubling_time", doubling_time, 0.0),
-                             ("division_length", division_length, 2.0)):
+    # Messages name the command's options (the Python arguments map one to one).
+    for option, value, low, unit in (("--radius-um", radius, 0.0, "µm"),
+                                     ("--doubling-time", doubling_time, 0.0, "s"),
+                                     ("--division-length", division_length, 2.0, "R")):
         if isinstance(value, bool) or not isinstance(value, (int, float)) or \
                 not math.isfinite(value) or value <= low:
-            raise ConfigError(f"{name}={value!r} is out of range: allowed {low:g} < {name}")
+            raise ConfigError(f"{option} {value!r} is out of range: allowed above {low:g} "
+                              f"{unit}".rstrip())
     e0 = stiffness_from_young(450.0, 0.49) if stiffness is None else stiffness
     if isinstance(e0, bool) or not isinstance(e0, (int, float)) or not math.isfinite(e0) \
             or e0 <= 0:
-        raise ConfigError(f"stiffness={e0!r} Pa is out of range: allowed 0 < stiffness")
+        raise ConfigError(f"--stiffness-pa {e0!r} is out of range: allowed above 0 Pa")
     reduced = preset("code-compat", division_length=float(division_length))
     l0 = reduced.l0 * radius
     alpha = growth_rate_from_doubling_time(doubling_time, radius, l0)

@@ -253,7 +253,7 @@ def _read(path: Path, columns, time_unit, delimiter, unit_tolerance, radius) -> 
     if time_unit is not None and time_unit not in _TIME_UNITS:
         raise ConfigError(f"time unit {time_unit!r} is not known: allowed s, min, h")
     if not (isinstance(radius, (int, float)) and math.isfinite(radius) and radius > 0):
-        raise ConfigError(f"radius={radius!r} µm must be a positive, finite cell radius")
+        raise ConfigError(f"--radius-um {radius!r} must be a positive, finite cell radius [µm]")
     header, rows, line_of = _read_rows(path, delimiter)
     where = {name: i for i, name in enumerate(header)}
 
