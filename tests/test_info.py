@@ -195,3 +195,16 @@ def test_imported_data_is_labelled_as_imported(tmp_path):
     assert data["seed"] is None
     assert data["imported"]["kind"] == "segmentation CSV"
     assert data["imported"]["given"] == {"radius": 0.8, "doubling_time": 1800.0, "l0": 1.5}
+
+
+def test_original_program_import_is_labelled(tmp_path):
+    from verticalization.io.formats import import_original
+
+    src = tmp_path / "pack-line.txt"
+    src.write_text("0.0 2\n0 0 1 1 0 0 2 1 1 0 0 0\n3 0 1 1 0 0 2 1 1 0 0 0\n"
+                   "0.5 2\n0 0 1 1 0 0 2.5 1 1 0 0 0 1\n3.2 0 1 1 0 0 2.5 1 1 0 0 0 2\n")
+    out = import_original(src, tmp_path / "orig.h5", radius=0.8, doubling_time=2100.0)
+    text = CliRunner().invoke(info_command, [str(out)]).stdout
+    assert f"imported from {src} (original program)" in text.splitlines()[0]
+    assert "R = 0.8 µm, doubling time 35 min, division length 4.5 R" in text
+    assert "seed" not in text and "contact law" not in text and "checkpoint" not in text

@@ -238,7 +238,7 @@ def _floats(text: str, name: str) -> list[float]:
     try:
         return [float(x) for x in text.split(",") if x.strip()]
     except ValueError:
-        raise ConfigError(f"--{name}={text!r} must be a comma-separated list of numbers") \
+        raise ConfigError(f"--{name} {text!r} must be a comma-separated list of numbers") \
             from None
 
 

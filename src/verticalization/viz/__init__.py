@@ -56,8 +56,9 @@ def render_scene(scene: Scene, camera: Camera | None = None, view: str = "top",
     camera = Camera.frame(scene, view) if camera is None else camera
     size = DEFAULT_SIZE[camera.view] if size is None else size
     if len(size) != 2 or min(int(size[0]), int(size[1])) < 16 or max(size) > 10000:
-        raise ConfigError(f"image size {size!r} is not allowed: give width and height in "
-                          f"pixels, 16 to 10000")
+        shown = "x".join(str(v) for v in size) if len(size) == 2 else repr(size)
+        raise ConfigError(f"--size {shown} is not allowed: width and height must each be 16 "
+                          f"to 10000 pixels")
     if backend == "pyvista":
         from .pv import render_pyvista
 
