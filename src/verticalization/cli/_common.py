@@ -17,8 +17,8 @@ from ..errors import ConfigError
 from ..io.formats._source import check_input_file, check_new_dir, check_new_file
 from ..io.formats._source import choose  # noqa: F401 - re-exported for the commands
 
-__all__ = ["FullSummaries", "OneLineCommand", "OneLineGroup", "summary_line", "check_input", "check_output", "check_output_dir",
-           "choose", "duration_option"]
+__all__ = ["FullSummaries", "OneLineCommand", "OneLineGroup", "summary_line", "check_input",
+           "check_output", "check_output_dir", "choose", "duration_option"]
 
 
 def _one_line(ctx_name: str, exc: click.UsageError) -> ConfigError:

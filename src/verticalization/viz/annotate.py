@@ -100,7 +100,8 @@ def draw_annotations(fig, notes: Annotations) -> None:
             va="bottom", fontsize=font, path_effects=halo, **text_kw)
     if notes.perspective:
         ax.text(right, bottom - 0.4 * font * px_per_pt, "scale bar: at the depth of the "
-                "colony centre", ha="right", va="top", fontsize=0.7 * font, path_effects=halo, **text_kw)
+                "colony centre", ha="right", va="top", fontsize=0.7 * font, path_effects=halo,
+                **text_kw)
     if notes.force_px_per_pn and notes.force_ref:
         band = notes.force_ref * notes.force_px_per_pn
         key_len = 3.0 * font * px_per_pt

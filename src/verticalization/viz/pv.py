@@ -183,7 +183,8 @@ def render_pyvista(scene: Scene, camera: Camera, size: tuple[int, int] = (1280, 
             plotter.camera.focal_point = focal
             plotter.camera.up = (0.0, 0.0, 1.0)
             plotter.camera.view_angle = angle
-        dist = float(np.linalg.norm(np.subtract(plotter.camera.position, plotter.camera.focal_point)))
+        dist = float(np.linalg.norm(np.subtract(plotter.camera.position,
+                                                plotter.camera.focal_point)))
         plotter.camera.clipping_range = (0.05 * dist, 3.0 * dist + 30.0 * r)
         # A key light from the upper left (as in the matplotlib renderer; the shadows
         # fall away from it) and a soft headlight to fill the shadowed sides.
