@@ -409,3 +409,20 @@ def test_duplicate_ids_name_both_lines(tmp_path):
                    "0,3,0,0.8,1,0,0,2,2\n0,6,0,0.8,1,0,0,2,1\n")
     with pytest.raises(ConfigError, match="lines 3 and 5: id 1 appears twice"):
         import_csv(src, tmp_path / "seg.h5")
+
+
+def test_original_directors_rounded_at_print_precision_import_silently(tmp_path):
+    rng = np.random.default_rng(5)
+    d = rng.normal(size=(30, 3))
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    lines = ["0.0 30"] + [f"{3.0 * k} 0 1 {a:.5f} {b:.5f} {c:.5f} 2 1 0 0 0 0"
+                          for k, (a, b, c) in enumerate(d)]
+    src = tmp_path / "rounded.txt"
+    src.write_text("\n".join(lines) + "\n")
+    assert np.abs(np.linalg.norm(np.round(d, 5), axis=1) - 1).max() > 1e-6  # warned before
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", DataWarning)
+        out = import_original(src, tmp_path / "o.h5", radius=0.8, doubling_time=2100.0)
+    with Trajectory(out) as traj:
+        np.testing.assert_allclose(np.linalg.norm(traj.frame(0)["director"], axis=1), 1.0,
+                                   rtol=1e-14)

@@ -29,6 +29,8 @@ The program's cells carry no stable ids: every cell record gets its own id, and
 ``parent``, ``birth_time`` and ``contact_torque`` are unknown (-1, NaN).  A last frame cut
 short (a run that was killed while writing) is dropped with a :class:`DataWarning`; any
 other malformed line raises :class:`~verticalization.errors.ConfigError` naming the line.
+Directors that are unit vectors to the rounding of their printed digits are normalised
+silently; larger deviations (up to 5 %) with a warning.
 """
 
 from __future__ import annotations
@@ -45,7 +47,7 @@ import numpy as np
 from ...errors import ConfigError
 from ...params import ModelParams, growth_rate_from_doubling_time, preset, stiffness_from_young
 from ._source import atomic_output
-from .segmentation import DataWarning, unknown_fields
+from .segmentation import DataWarning, _decimals_bound, unknown_fields
 
 __all__ = ["ORIGINAL_COLUMNS", "read_original", "original_params", "import_original"]
 
@@ -111,6 +113,12 @@ def read_original(path: str | os.PathLike) -> list[tuple[float, np.ndarray]]:
                 raise ConfigError(f"{path}, line {k}: {bad!r} is not a number") from None
             if not np.all(np.isfinite(values[j, :len(parts)])):
                 raise ConfigError(f"{path}, line {k}: non-finite value in {' '.join(parts)!r}")
+            # A director unit to the rounding of its printed digits is normalised here,
+            # silently (as in the CSV importer); larger deviations are left to the check of
+            # import_original, which warns or refuses.
+            norm = float(np.linalg.norm(values[j, 3:6]))
+            if norm > 0 and abs(norm - 1.0) <= math.sqrt(3.0) * _decimals_bound(parts[3:6]):
+                values[j, 3:6] /= norm
         if cut:
             got = sum(1 for _, parts in body if len(parts) in (12, 13))
             warnings.warn(f"{where}: the last frame (t = {t:g}) is incomplete ({got} of {n} "
