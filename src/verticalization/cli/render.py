@@ -1,10 +1,12 @@
 """``verticalization render RUN.h5``: draw one frame as a PNG image.
 
 Cells are spherocylinders, blue when horizontal (``|n_z| < 0.5``) and red when vertical,
-on a brown surface; ``--forces`` adds the cell-cell contact forces as yellow bands between
-the cell centres (width proportional to the force, recomputed from the frame with the
-engine's kernels) and a scale bar gives the length and, with forces, the force of its
-thickness (the paper's Fig. 1b and Supplementary Video 3).
+on a brown surface with their shadows; ``--forces`` adds the cell-cell contact forces as
+yellow bands between the cell centres (width proportional to the force, recomputed from
+the frame with the engine's kernels) and a force key beside the length scale bar (the
+paper's Fig. 1b and Supplementary Video 3).  In a perspective view the scale bar holds at
+the depth of the colony centre.  Imported data are labelled as imported, and their forces
+as the model's, computed from the overlaps of the imported cells.
 """
 
 from __future__ import annotations

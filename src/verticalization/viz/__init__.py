@@ -2,8 +2,10 @@
 
 Horizontal cells (``|n_z| < 0.5``) are blue, vertical cells red, the surface brown;
 optional yellow bands between the centres of touching cells show the contact forces
-(width proportional to the force), and a scale bar gives the length (and the force of
-its thickness) — as in the paper's Fig. 1b and Supplementary Video 3.
+(width proportional to the force, with a key of a round force), and a scale bar gives the
+length (in a perspective view: at the depth of the colony centre) — as in the paper's
+Fig. 1b and Supplementary Video 3.  Caption, legend, scale bar and force key are the same
+2D annotations (:mod:`.annotate`) for both renderers.
 
 Two renderers draw the same :class:`~.scene.Scene` through the same
 :class:`~.scene.Camera`:
