@@ -2,8 +2,10 @@
 
 Horizontal cells (``|n_z| < 0.5``) are blue, vertical cells red, the surface brown;
 optional yellow bands between the centres of touching cells show the contact forces
-(width proportional to the force), and a scale bar gives the length (and the force of
-its thickness) — as in the paper's Fig. 1b and Supplementary Video 3.
+(width proportional to the force, with a key of a round force), and a scale bar gives the
+length (in a perspective view: at the depth of the colony centre) — as in the paper's
+Fig. 1b and Supplementary Video 3.  Caption, legend, scale bar and force key are the same
+2D annotations (:mod:`.annotate`) for both renderers.
 
 Two renderers draw the same :class:`~.scene.Scene` through the same
 :class:`~.scene.Camera`:
@@ -56,8 +58,9 @@ def render_scene(scene: Scene, camera: Camera | None = None, view: str = "top",
     camera = Camera.frame(scene, view) if camera is None else camera
     size = DEFAULT_SIZE[camera.view] if size is None else size
     if len(size) != 2 or min(int(size[0]), int(size[1])) < 16 or max(size) > 10000:
-        raise ConfigError(f"image size {size!r} is not allowed: give width and height in "
-                          f"pixels, 16 to 10000")
+        shown = "x".join(str(v) for v in size) if len(size) == 2 else repr(size)
+        raise ConfigError(f"--size {shown} is not allowed: width and height must each be 16 "
+                          f"to 10000 pixels")
     if backend == "pyvista":
         from .pv import render_pyvista
 
@@ -85,19 +88,16 @@ def render_frame(source, frame: int = -1, view: str = "top", forces: bool = Fals
     the cell-cell contact forces (recomputed from the frame's state with the engine's
     kernels).  Returns the image (H, W, 3) uint8.
     """
-    from ..io import Trajectory
-    from ..io.formats._source import atomic_output, check_new_file
+    from ..io.formats._source import atomic_output, check_new_file, open_source
 
     _check(view, backend)
-    if out is not None:
-        if Path(out).suffix.lower() != ".png":
-            raise ConfigError(f"image file {out} must end in .png")
-        check_new_file(out, overwrite, "image file")  # before the work, not after
-    if isinstance(source, Trajectory):
-        scene = Scene.from_trajectory(source, frame, forces)
-    else:
-        with Trajectory(source) as traj:
-            scene = Scene.from_trajectory(traj, frame, forces)
+    if out is not None and Path(out).suffix.lower() != ".png":
+        raise ConfigError(f"image file {out} must end in .png")
+    with open_source(source) as traj:
+        Scene.check_frame(traj, frame)           # the input first, then the output,
+        if out is not None:                      # both before the work
+            check_new_file(out, overwrite, "image file")
+        scene = Scene.from_trajectory(traj, frame, forces)
     image = render_scene(scene, None, view, backend, size, **options)
     if out is not None:
         with atomic_output(out, overwrite, "image file") as tmp:
