@@ -19,6 +19,7 @@ try:
     __version__ = version("verticalization")
 except PackageNotFoundError:  # pragma: no cover - running from a source tree
     __version__ = "0.0.0+unknown"
+from .sweeps import sweep  # noqa: F401 - verticalization.sweep(...) (docs/sweep.md)
 
 
 

@@ -77,7 +77,7 @@ def _table(report: dict) -> str:
 @click.option("--seed", type=int, default=0, show_default=True,
               help="Seed of the null models' random rotations.")
 def command(paths, as_json, plots_dir, window, facilitation_time, seed) -> None:
-    """Measure the paper's observables on the trajectory files PATHS."""
+    """Measure the paper's observables on the trajectory files PATHS (or sweep directories)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -87,6 +87,9 @@ def command(paths, as_json, plots_dir, window, facilitation_time, seed) -> None:
     window_s = parse_duration(window, "--window")
     tf = None if facilitation_time is None else parse_duration(facilitation_time,
                                                                "--facilitation-time")
+    from ..sweeps import is_sweep_dir, trajectories  # a sweep directory: its finished runs
+
+    paths = [t for p in paths for t in (trajectories(p) if is_sweep_dir(p) else [p])]
     runs = [RunData.from_trajectory(p) for p in paths]
     report = analyze(runs, window=window_s, facilitation_time=tf, seed=seed,
                      plots_dir=plots_dir)

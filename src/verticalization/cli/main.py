@@ -33,7 +33,7 @@ def _register() -> None:
     from importlib import import_module
 
     for name in ("run", "info", "continuum", "theory", "analyze", "params", "render", "movie",
-                 "export", "importer"):
+                 "export", "importer", "sweep", "figure", "reproduce"):
         try:
             module = import_module(f"verticalization.cli.{name}")
         except ModuleNotFoundError as exc:
