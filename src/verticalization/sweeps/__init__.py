@@ -106,7 +106,8 @@ def run_sweep(spec, out: str | os.PathLike, *, scheduler: str = "local",
         with (directory / "sweep.log").open("a", encoding="utf-8") as fh:
             for name, err in invalid:
                 fh.write(f"{now()} sweep: {name} failed: {err}\n")
-    options = {**s.slurm, **{k: v for k, v in (slurm or {}).items() if v not in (None, [], ())}}
+    options = {"log_directory": str(directory / "slurm-logs"), **s.slurm,
+               **{k: v for k, v in (slurm or {}).items() if v not in (None, [], ())}}
     if jobs:
         execute(directory, jobs, counts, len(s.points), scheduler=scheduler, workers=workers,
                 slurm=options, progress=progress, log_interval=log_interval)

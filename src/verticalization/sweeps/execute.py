@@ -56,7 +56,8 @@ def run_point(point_dir: str, cfg) -> dict[str, Any]:
     d = Path(point_dir)
     path = d / TRAJECTORY
     write_point(d, status="running", error=None, started=now(), finished=None,
-                host=socket.gethostname(), pid=os.getpid(), version=__version__)
+                host=socket.gethostname(), pid=os.getpid(), version=__version__,
+                slurm_job_id=os.environ.get("SLURM_JOB_ID"))
     t0 = time.perf_counter()
     action = "started"
     try:

@@ -123,7 +123,11 @@ def _alive(record: dict[str, Any]) -> bool:
         return False
     except PermissionError:
         return True
-    return True
+    try:  # a zombie (killed, not yet reaped) is not running
+        stat = Path(f"/proc/{record['pid']}/stat").read_text()
+        return stat.rsplit(")", 1)[1].split()[0] != "Z"
+    except (OSError, IndexError):
+        return True
 
 
 def sweep_status(directory: str | os.PathLike, names: list[str] | None = None

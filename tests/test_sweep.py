@@ -1,0 +1,262 @@
+"""Parameter sweeps: sweep files, the directory layout, local Dask execution, resuming a
+killed sweep bit-identically, failures isolated, ``sweep status`` and ``analyze DIR``."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+import verticalization
+from verticalization import ConfigError
+from verticalization.cli.main import cli
+from verticalization.io import EVENT_KINDS, Trajectory
+from verticalization.sweeps import load_sweep, parse_sweep, sweep_status
+from verticalization.sweeps.layout import read_point
+
+pytest.importorskip("distributed")
+
+SWEEP = """\
+preset = "paper"
+[run]
+t_end = "3h"
+frame_interval = "10min"
+[grid]
+l0 = [1.0, 2.0]
+seed = [1, 2]
+[[points]]
+l0 = -1.0
+seed = 1
+"""
+
+
+def invoke(args, code=0):
+    result = CliRunner().invoke(cli, args)
+    assert result.exit_code == code, (result.output, result.exception)
+    return result
+
+
+# --- sweep files --------------------------------------------------------------------------
+def test_grid_points_ranges_and_names():
+    spec = parse_sweep({"preset": "paper", "run": {"t_end": "3h"},
+                        "grid": {"l0": [0.8, 1], "seed": "1..3", "t_end": ["2h"]},
+                        "points": [{"l0": 2.5, "seed": 7}]})
+    names = [n for n, _ in spec.points]
+    assert len(names) == 7 and names[0] == "l0=0.8_seed=1_t_end=2h" and names[-1] == \
+        "l0=2.5_seed=7"
+    assert spec.points[5][1] == {"l0": 1, "seed": 3, "t_end": "2h"}
+    cfg = spec.resolve(spec.points[0][1], "x.h5")
+    assert (cfg.params.l0, cfg.seed, cfg.t_end, cfg.out) == (0.8, 1, 7200.0, "x.h5")
+    # a value a parameter does not allow fails only when that point is resolved
+    bad = parse_sweep({"grid": {"l0": [-1.0, 1.0]}})
+    with pytest.raises(ConfigError, match="l0=-1.0 is out of range"):
+        bad.resolve(bad.points[0][1], "x.h5")
+
+
+@pytest.mark.parametrize("data, match", [
+    ({"grid": {"l00": [1.0]}}, "unknown parameter 'l00'.*did you mean 'l0'"),
+    ({"grid": {"seed": "3..1"}}, "empty range"),
+    ({"grid": {"l0": []}}, "empty list"),
+    ({"grid": {"out": ["a.h5"]}}, "out cannot vary"),
+    ({"run": {"out": "a.h5"}}, r"\[run\] out is not used in a sweep"),
+    ({"slurm": {"partiton": "x"}}, "did you mean 'partition'"),
+    ({"gird": {}}, "did you mean 'grid'"),
+    ({"grid": {"l0": [1, 1.0000000001]}, "points": [{"l0": 1.0}]}, None),
+])
+def test_bad_sweep_files_are_one_clear_line(data, match):
+    if match is None:  # 1 and 1.0 name the same directory and are the same point: kept once
+        assert [n for n, _ in parse_sweep(data).points] == ["l0=1", "l0=1.0000000001"]
+        return
+    with pytest.raises(ConfigError, match=match):
+        parse_sweep(data)
+
+
+def test_sweep_file_errors_from_the_command_line(tmp_path):
+    path = tmp_path / "s.toml"
+    path.write_text("[grid]\nl0 = [1.0]\neta9 = [1]\n")
+    result = invoke(["sweep", str(path), "--out", str(tmp_path / "out")], code=2)
+    assert result.output.startswith("error: ") and "unknown parameter 'eta9'" in result.output
+    assert not (tmp_path / "out").exists()
+    result = invoke(["sweep", "status", str(tmp_path)], code=2)
+    assert "not a sweep directory" in result.output
+
+
+# --- a local sweep --------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def local_sweep(tmp_path_factory):
+    root = tmp_path_factory.mktemp("sweep")
+    (root / "s.toml").write_text(SWEEP)
+    out = root / "out"
+    result = invoke(["sweep", str(root / "s.toml"), "--out", str(out), "--workers", "2",
+                     "--log-interval", "0s"], code=1)
+    return root, out, result
+
+
+def test_local_sweep_completes_and_isolates_the_invalid_point(local_sweep):
+    root, out, result = local_sweep
+    assert "failed: l0=-1_seed=1: l0=-1.0 is out of range: allowed 0 < l0" in result.output
+    assert "4 done, 1 failed" in result.output
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert [p["name"] for p in manifest["points"]] == [
+        "l0=1_seed=1", "l0=1_seed=2", "l0=2_seed=1", "l0=2_seed=2", "l0=-1_seed=1"]
+    assert manifest["sweep_files"] == [SWEEP]
+    for name in ("l0=1_seed=2", "l0=2_seed=1"):
+        rec = read_point(out / name)
+        assert rec["status"] == "done" and rec["error"] is None and rec["wall_time"] > 0
+        assert rec["version"] == verticalization.__version__
+        assert rec["resolved"]["params"]["l0"] == float(name[3]) and \
+            rec["resolved"]["run"]["seed"] == int(name[-1])
+        with Trajectory(out / name / "run.h5") as traj:
+            assert traj.params.l0 == float(name[3]) and traj.seed == int(name[-1])
+            assert traj.times[-1] == 3 * 3600.0 and traj.n_frames == 19
+    log = (out / "sweep.log").read_text()
+    assert "l0=-1_seed=1 failed" in log and "4/5 done" in log
+    # status, as JSON with the keys of the issue
+    status = json.loads(invoke(["sweep", "status", str(out), "--json"]).output)
+    assert status["counts"] == {"done": 4, "running": 0, "pending": 0, "failed": 1}
+    bad = [p for p in status["points"] if p["status"] == "failed"]
+    assert len(bad) == 1 and bad[0]["params"] == {"l0": -1.0, "seed": 1}
+    assert "l0=-1.0 is out of range" in bad[0]["error"] and bad[0]["path"] is None
+    for p in status["points"]:
+        assert set(p) >= {"params", "status", "path", "error", "wall_time"}
+    text = invoke(["sweep", "status", str(out)]).output
+    assert "4 done, 0 running, 0 pending, 1 failed" in text
+
+
+def test_analyze_groups_a_sweep_directory_by_l0(local_sweep):
+    _, out, _ = local_sweep
+    report = json.loads(invoke(["analyze", str(out), "--json"]).output)
+    assert [g["l0_um"] for g in report["groups"]] == [1.0, 2.0]
+    assert [g["n_runs"] for g in report["groups"]] == [2, 2]
+    assert sorted(report["groups"][1]["seeds"]) == [1, 2]
+
+
+def test_rerun_skips_finished_points_and_python_api_returns_a_table(local_sweep):
+    root, out, _ = local_sweep
+    before = {p: (p.stat().st_mtime_ns, p.read_bytes()) for p in out.glob("*/run.h5")}
+    table = verticalization.sweep(root / "s.toml", out, progress=False)
+    assert {p: (p.stat().st_mtime_ns, p.read_bytes()) for p in out.glob("*/run.h5")} == before
+    assert list(table["point"])[:2] == ["l0=1_seed=1", "l0=1_seed=2"]
+    assert list(table["status"]) == ["done"] * 4 + ["failed"]
+    assert (table["t_end"].iloc[:4] == 3 * 3600.0).all()
+    assert (table["n_cells"].iloc[:4] > 1).all() and table["error"].iloc[4].startswith("l0=")
+
+
+# --- killed and resumed -------------------------------------------------------------------
+KILL_SWEEP = """\
+preset = "paper"
+[run]
+frame_interval = "10min"
+[[points]]
+l0 = 2.0
+seed = 1
+t_end = "3h"
+[[points]]
+l0 = 1.0
+seed = 3
+t_end = "4.5h"
+"""
+FAST, SLOW = "l0=2_seed=1_t_end=3h", "l0=1_seed=3_t_end=4.5h"
+
+
+def assert_same_run(a_path, b_path):
+    """Frames (all fields, bit for bit), event tables and last checkpoints agree."""
+    with Trajectory(a_path) as a, Trajectory(b_path) as b:
+        assert a.n_frames == b.n_frames
+        np.testing.assert_array_equal(a.times, b.times)
+        for k in range(a.n_frames):
+            fa, fb = a.frame(k), b.frame(k)
+            for name in fa:
+                assert np.array_equal(fa[name], fb[name]), (k, name)
+        for kind in EVENT_KINDS:
+            ea, eb = a.events(kind), b.events(kind)
+            for col in ea:
+                assert np.array_equal(ea[col], eb[col]), (kind, col)
+        ca, cb = a.checkpoint(), b.checkpoint()
+        assert ca[0] == cb[0]
+        for name in ca[1]:
+            assert np.array_equal(ca[1][name], cb[1][name]), name
+
+
+def test_sigkill_mid_sweep_then_rerun_is_bit_identical(tmp_path):
+    spec = tmp_path / "kill.toml"
+    spec.write_text(KILL_SWEEP)
+    killed, reference = tmp_path / "killed", tmp_path / "reference"
+    cmd = [sys.executable, "-c", "from verticalization.cli.main import main; main()", "sweep",
+           str(spec), "--workers", "2", "--quiet"]
+    child = subprocess.Popen(cmd + ["--out", str(killed)], stdout=subprocess.DEVNULL,
+                             stderr=subprocess.DEVNULL, start_new_session=True)
+    try:
+        deadline = time.monotonic() + 120
+        seen = None
+        while time.monotonic() < deadline:
+            fast, slow = read_point(killed / FAST) or {}, read_point(killed / SLOW) or {}
+            if fast.get("status") == "done" and (killed / SLOW / "run.h5").exists():
+                seen = seen or time.monotonic()
+                if time.monotonic() - seen > 1.5:  # frames and checkpoints of SLOW written
+                    break
+            if slow.get("status") == "done":
+                pytest.fail("the slow point ended before the sweep could be killed")
+            time.sleep(0.05)
+        else:
+            pytest.fail("the sweep did not get going within 2 minutes")
+        os.killpg(child.pid, signal.SIGKILL)  # the driver, its scheduler and its workers
+        child.wait(timeout=30)
+    finally:
+        if child.poll() is None:
+            os.killpg(child.pid, signal.SIGKILL)
+            child.wait()
+    assert read_point(killed / SLOW)["status"] == "running"
+    status = sweep_status(killed)
+    assert status["counts"]["done"] == 1 and status["counts"]["pending"] == 1
+    assert [p["interrupted"] for p in status["points"]] == [False, True]
+    fast_file = killed / FAST / "run.h5"
+    fast_bytes, fast_mtime = fast_file.read_bytes(), fast_file.stat().st_mtime_ns
+    # rerun the same command: the finished point is untouched, the killed one resumes
+    subprocess.run(cmd + ["--out", str(killed)], check=True, timeout=300)
+    assert fast_file.read_bytes() == fast_bytes and fast_file.stat().st_mtime_ns == fast_mtime
+    assert read_point(killed / SLOW)["action"] == "resumed"
+    # ... and both equal the runs of a sweep that was never interrupted
+    subprocess.run(cmd + ["--out", str(reference)], check=True, timeout=300)
+    for name in (FAST, SLOW):
+        assert read_point(reference / name)["status"] == "done"
+        assert_same_run(reference / name / "run.h5", killed / name / "run.h5")
+
+
+def test_failed_points_are_retried_only_when_asked(tmp_path):
+    spec = {"run": {"t_end": "1h"}, "grid": {"l0": [2.0], "eta1": ["fast", 2e5]}}
+    table = verticalization.sweep(spec, tmp_path, progress=False)
+    assert list(table["status"]) == ["failed", "done"]
+    assert "eta1" in table["error"][0] and "fast" in table["error"][0]
+    # a point that failed while running (here: its record says so) is skipped on a rerun...
+    done = tmp_path / "l0=2_eta1=200000"
+    rec = read_point(done)
+    (done / "point.json").write_text(json.dumps({**rec, "status": "failed",
+                                                 "error": "RuntimeError: planted"}))
+    mtime = (done / "run.h5").stat().st_mtime_ns
+    table = verticalization.sweep(spec, tmp_path, progress=False)
+    assert list(table["status"]) == ["failed", "failed"] and table["error"][1] == \
+        "RuntimeError: planted"
+    # ... and run again (resumed: already complete, so left as it was) with retry_failed
+    table = verticalization.sweep(spec, tmp_path, progress=False, retry_failed=True)
+    assert list(table["status"]) == ["failed", "done"]
+    assert (done / "run.h5").stat().st_mtime_ns == mtime
+    assert read_point(done)["action"] == "resumed"
+
+
+def test_an_existing_scheduler_address(tmp_path):
+    from distributed import LocalCluster
+
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
+                      dashboard_address=None) as cluster:
+        table = verticalization.sweep({"run": {"t_end": "1h"}, "grid": {"l0": [2.0]}},
+                                      tmp_path, scheduler=cluster.scheduler_address,
+                                      progress=False)
+    assert list(table["status"]) == ["done"] and table["t_end"][0] == 3600.0
