@@ -1,0 +1,102 @@
+"""The paper's figures, one command each (``verticalization figure NAME``), and the report.
+
+:data:`FIGURES` lists every figure of the paper this package knows about; the ones it
+cannot make yet carry the reason (a capability still being built) instead of a drawing.
+:func:`make_figure` runs the missing simulations through the sweep layer, draws the
+figure (PDF, PNG), writes its numbers (CSV) and its comparison with the paper
+(``NAME.md``).  :func:`verticalization.figures.report.reproduce` does all of them and
+writes the report.  See ``docs/figures.md``.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Any
+
+from ..errors import ConfigError, did_you_mean
+from .base import SIZES, Context, Figure, Statement, markdown_table
+
+__all__ = ["FIGURES", "SIZES", "Context", "make_figure", "figure_names"]
+
+
+def _registry() -> dict[str, Figure]:
+    from . import panels as p
+
+    figs = [
+        Figure("1c", "Verticality kymograph with onset and edge; P(n_z)", p.fig_1c),
+        Figure("2a", "Reorientation pressure p_r against l, with the theory p_t", p.fig_2a),
+        Figure("2b", "Reorientation torque log tau_r against l, with tau ~ l^2", p.fig_2b),
+        Figure("2c", "Mean reorientation length and mean length against l0", p.fig_2c),
+        Figure("2d", "Mean avalanche size against l0, with the null model", p.fig_2d),
+        Figure("4b", "Expansion speed against l0, agent-based and continuum", p.fig_4b),
+        Figure("s3", "Compression and peeling thresholds of a single cell (theory)", p.fig_s3,
+               needs_runs=False),
+        Figure("s8", "Pair correlations P(dr, dt)/dr of reorientation events", p.fig_s8),
+        Figure("s9", "Avalanche size distributions", p.fig_s9),
+        Figure("s11", "Phase diagram of the continuum model with the fitted biofilms",
+               p.fig_s11),
+        Figure("s13", "Continuum-parameter fit p_int against phi_int", p.fig_s13),
+        Figure("s2", "Full 3D against quasi-3D", unavailable=(
+            "needs full-3D runs at the paper's size (hours of growth with detached cells "
+            "kept): waits for the stiff integrator (issue 10)")),
+        Figure("s5", "Per-event traces of force and n_z", unavailable=(
+            "needs per-event force traces recorded by the engine (issue 11)")),
+        Figure("s6", "Reorientation pressure with the contact-force distribution",
+               unavailable="needs the engine's per-contact records (issue 11)"),
+        Figure("s14", "Biofilms on curved surfaces", unavailable=(
+            "needs curved substrates in the engine (issue 14)")),
+        Figure("3", "Continuum profiles and the interior isobaricity", unavailable=(
+            "not drawn yet: the adapter for Fig. 3 (RadialProfiles with the continuum "
+            "solution) is not written in this round")),
+        Figure("s4", "Modes of a compressed line of cells", unavailable=(
+            "not drawn yet: the adapter for theory.cell_line is not written in this round")),
+        Figure("s10", "Surface pressure by radius", unavailable=(
+            "not drawn yet: the adapter for PressureField is not written in this round")),
+        Figure("s12", "Force per area and pressure against length", unavailable=(
+            "not drawn yet: the adapter for PressureVsLength is not written in this round")),
+    ]
+    return {f.name: f for f in figs}
+
+
+FIGURES: dict[str, Figure] = _registry()
+
+
+def figure_names(available_only: bool = False) -> list[str]:
+    return [n for n, f in FIGURES.items() if f.available or not available_only]
+
+
+def get_figure(name: str) -> Figure:
+    key = name.lower().removeprefix("fig").removeprefix(".").strip()
+    if key not in FIGURES:
+        raise ConfigError(f"figure {name!r} is not known{did_you_mean(key, FIGURES, 0.5)}: "
+                          f"allowed {', '.join(FIGURES)}")
+    fig = FIGURES[key]
+    if not fig.available:
+        raise ConfigError(f"figure {key} is not available yet: {fig.unavailable}")
+    return fig
+
+
+def make_figure(name: str, runs: str | os.PathLike, out: str | os.PathLike,
+                size: str = "quick", *, ctx: Context | None = None, scheduler: str = "local",
+                workers: int | None = None, progress: bool | None = None,
+                checkpoint_wall: str | None = None) -> dict[str, Any]:
+    """Make one figure: ``{"name", "files", "statements", "table"}`` (``table``: the
+    Markdown comparison, also written to ``OUT/NAME.md``)."""
+    fig = get_figure(name)
+    out_dir = Path(out)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    if ctx is None:
+        ctx = Context(runs, size, scheduler=scheduler, workers=workers, progress=progress,
+                      checkpoint_wall=checkpoint_wall)
+    if fig.needs_runs:
+        ctx.ensure()
+    files, statements = fig.draw(ctx, out_dir)
+    table = f"# Figure {fig.name}: {fig.title}\n\n" + markdown_table(statements)
+    md = out_dir / f"{fig.name}.md"
+    md.write_text(table, encoding="utf-8")
+    return {"name": fig.name, "title": fig.title, "files": [*files, str(md)],
+            "statements": statements, "table": table}
+
+
+__all__ += ["Statement", "get_figure"]

@@ -1,0 +1,199 @@
+"""What every figure shares: the sizes, the runs they need, the analysis cache and the outputs.
+
+A figure is a function of (a sweep directory, a size).  :func:`sweep_spec` is the one
+sweep every agent-based figure of a size asks for (a grid of ``l0`` x ``seed`` x
+``t_end``, so that several figures and both sizes share one directory without a clash);
+:class:`Context` runs what is missing through :mod:`verticalization.sweeps`, reads the
+finished runs and computes the analyses once per group of replicates (equal l0);
+:func:`save` writes a figure as PDF and PNG, :func:`write_csv` the numbers behind it and
+:class:`Statement` one row of the comparison with the paper.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import os
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+
+from ..errors import ConfigError
+
+__all__ = ["SIZES", "sweep_spec", "Context", "Statement", "Figure", "save", "write_csv",
+           "mean_sem"]
+
+#: The ensembles of ``--size``: l0 values [µm], seeds, simulated time.  ``paper`` is the
+#: Supplement's ensemble (ten biofilms per l0, l0 from 0.8 to 2.5 µm, 8 h).
+SIZES: dict[str, dict[str, Any]] = {
+    "quick": {"l0": [1.0, 1.5, 2.0], "seeds": [1, 2], "t_end": "5h"},
+    "paper": {"l0": [0.8, 1.0, 1.2, 1.5, 2.0, 2.5], "seeds": list(range(1, 11)),
+              "t_end": "8h"},
+}
+
+
+def check_size(size: str) -> dict[str, Any]:
+    if size not in SIZES:
+        raise ConfigError(f"--size={size!r} is not allowed: use {' or '.join(SIZES)}")
+    return SIZES[size]
+
+
+def sweep_spec(size: str, checkpoint_wall: str | None = None) -> dict[str, Any]:
+    """The sweep (a mapping for :func:`verticalization.sweeps.run_sweep`) of a size."""
+    s = check_size(size)
+    run: dict[str, Any] = {"frame_interval": "10min"}
+    if checkpoint_wall:
+        run["checkpoint_wall"] = checkpoint_wall
+    return {"preset": "paper", "run": run,
+            "grid": {"l0": list(s["l0"]), "seed": list(s["seeds"]), "t_end": [s["t_end"]]}}
+
+
+def mean_sem(values) -> tuple[float, float]:
+    """Mean and standard error of the mean (NaN SEM for fewer than two values)."""
+    v = np.asarray([x for x in values if x is not None and math.isfinite(x)], float)
+    if v.size == 0:
+        return math.nan, math.nan
+    return float(v.mean()), float(v.std(ddof=1) / math.sqrt(v.size)) if v.size > 1 else math.nan
+
+
+@dataclass
+class Statement:
+    """One quantitative statement of the paper next to our measurement.
+
+    ``agree``: "yes", "no" or "unresolved" (the data cannot decide), decided by the
+    figure from our numbers and the criterion written in ``criterion``."""
+
+    statement: str
+    source: str
+    paper: str
+    ours: str
+    agree: str
+    criterion: str
+    note: str = ""
+
+
+@dataclass
+class Figure:
+    """A figure of the paper: ``draw(ctx, out_dir) -> (files, statements)``, or a reason
+    why it is not available yet."""
+
+    name: str
+    title: str
+    draw: Callable[["Context", Path], tuple[list[str], list[Statement]]] | None = None
+    needs_runs: bool = True
+    unavailable: str | None = None
+
+    @property
+    def available(self) -> bool:
+        return self.draw is not None and self.unavailable is None
+
+
+class Context:
+    """The runs of a sweep directory for one size and their analyses, computed once.
+
+    ``ensure()`` runs the missing state points (``scheduler``, ``workers`` as for
+    ``verticalization sweep``); ``groups`` are ``(l0, runs, report, objects)`` in order of
+    l0, from :func:`verticalization.analysis.report.analyze_group`; ``fit`` is the
+    continuum fit across the groups (None if it cannot be made)."""
+
+    def __init__(self, runs_dir: str | os.PathLike, size: str, scheduler: str = "local",
+                 workers: int | None = None, progress: bool | None = None,
+                 checkpoint_wall: str | None = None, seed: int = 0) -> None:
+        self.runs_dir = Path(runs_dir)
+        self.size = size
+        self.spec = sweep_spec(size, checkpoint_wall)
+        self.scheduler, self.workers, self.progress = scheduler, workers, progress
+        self.seed = seed
+        self._groups = None
+        self._fit: Any = False
+        self.status: dict[str, Any] | None = None
+
+    def ensure(self) -> dict[str, Any]:
+        if self.status is None:
+            from ..sweeps import run_sweep
+
+            self.status = run_sweep(self.spec, self.runs_dir, scheduler=self.scheduler,
+                                    workers=self.workers, progress=self.progress)
+        return self.status
+
+    @property
+    def groups(self):
+        if self._groups is None:
+            from ..analysis.data import RunData, group_runs
+            from ..analysis.report import analyze_group
+
+            status = self.ensure()
+            paths = [p["path"] for p in status["points"] if p["status"] == "done"]
+            if not paths:
+                raise ConfigError(f"no finished runs in {self.runs_dir} for --size {self.size}")
+            runs = [RunData.from_trajectory(p) for p in paths]
+            self.runs = runs
+            self._groups = []
+            for g in group_runs(runs):
+                rep, objs = analyze_group(g, seed=self.seed)
+                self._groups.append((float(g[0].l0), g, rep, objs))
+        return self._groups
+
+    @property
+    def fit(self):
+        if self._fit is False:
+            from ..analysis.continuum_fit import ContinuumFit
+
+            groups = self.groups
+            try:
+                self._fit = ContinuumFit().compute([r for _, g, _, _ in groups for r in g])
+            except ConfigError:
+                self._fit = None
+        return self._fit
+
+    def group(self, l0: float):
+        """The group whose l0 is nearest ``l0``."""
+        return min(self.groups, key=lambda g: abs(g[0] - l0))
+
+    def wall_times(self) -> dict[str, float | None]:
+        return {p["name"]: p["wall_time"] for p in self.ensure()["points"]}
+
+
+def save(fig, out_dir: Path, name: str) -> list[str]:
+    """``fig`` as ``NAME.pdf`` and ``NAME.png`` (150 dpi) in ``out_dir``; closes it."""
+    import matplotlib.pyplot as plt
+
+    out_dir.mkdir(parents=True, exist_ok=True)
+    files = []
+    for ext in ("pdf", "png"):
+        path = out_dir / f"{name}.{ext}"
+        fig.savefig(path, dpi=150)
+        files.append(str(path))
+    plt.close(fig)
+    return files
+
+
+def write_csv(path: Path, header: list[str], rows) -> str:
+    """Rows of numbers (None and NaN written empty) as a CSV file with ``header``."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with path.open("w", newline="", encoding="utf-8") as fh:
+        w = csv.writer(fh)
+        w.writerow(header)
+        for row in rows:
+            w.writerow(["" if v is None or (isinstance(v, float) and not math.isfinite(v))
+                        else (f"{v:.10g}" if isinstance(v, float) else v) for v in row])
+    return str(path)
+
+
+def fmt(value: float, err: float | None = None, spec: str = ".3g") -> str:
+    """``value ± err`` (``err`` NaN or None: the value alone, marked as without error)."""
+    if value is None or not math.isfinite(value):
+        return "not measurable"
+    if err is None or not math.isfinite(err):
+        return f"{format(value, spec)} (no error: fewer than 2 runs)"
+    return f"{format(value, spec)} ± {format(err, spec)}"
+
+
+def markdown_table(statements: list[Statement]) -> str:
+    head = ("| statement | source | paper | ours | agree | criterion |\n"
+            "|---|---|---|---|---|---|\n")
+    rows = [f"| {s.statement} | {s.source} | {s.paper} | {s.ours} | {s.agree}"
+            f"{' (' + s.note + ')' if s.note else ''} | {s.criterion} |" for s in statements]
+    return head + "\n".join(rows) + "\n"

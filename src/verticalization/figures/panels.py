@@ -1,0 +1,468 @@
+"""The figures of the paper, drawn from engine runs (through :class:`~.base.Context`) and the
+theory: thin adapters over the analysis objects' ``plot`` methods.
+
+Every ``fig_*`` returns ``(files, statements)``: the PDF, PNG and CSV it wrote and its
+rows of the comparison with the paper.  The paper's side of a statement is quoted from its
+text (the source names the figure and the passage); our side is measured here, with its
+uncertainty, and the verdict follows the criterion written next to it.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from .base import Context, Statement, fmt, mean_sem, save, write_csv
+
+H = 3600.0
+
+
+def _plt():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _slope(x, y, w=None) -> tuple[float, float]:
+    """Least-squares slope and its standard error (NaN with fewer than 3 points)."""
+    x, y = np.asarray(x, float), np.asarray(y, float)
+    ok = np.isfinite(x) & np.isfinite(y)
+    x, y = x[ok], y[ok]
+    if x.size < 3 or np.ptp(x) == 0:
+        return math.nan, math.nan
+    A = np.vstack([x, np.ones_like(x)]).T
+    coef, res, *_ = np.linalg.lstsq(A, y, rcond=None)
+    dof = x.size - 2
+    s2 = float(np.sum((y - A @ coef) ** 2)) / dof
+    cov = s2 * np.linalg.inv(A.T @ A)
+    return float(coef[0]), float(math.sqrt(cov[0, 0]))
+
+
+def _title(ax, text: str) -> None:
+    """Put ``text`` before the title an analysis plot gave the axes (if any)."""
+    old = ax.get_title()
+    ax.set_title(f"{text}: {old}" if old else text, fontsize=8)
+
+
+def _verdict(value: float, err: float, test) -> str:
+    if not (math.isfinite(value) and math.isfinite(err)):
+        return "unresolved"
+    return test(value, err)
+
+
+def _sign(v: float, e: float) -> str:
+    return "yes" if v > 2 * e else ("no" if v < -2 * e else "unresolved")
+
+
+def _all(pairs) -> str:
+    """"yes" if every (difference, SE) is > 2 SE, "no" if one is < -2 SE, else unresolved."""
+    if not pairs or any(not (math.isfinite(d) and math.isfinite(e)) for d, e in pairs):
+        return "unresolved"
+    if any(d < -2 * e for d, e in pairs):
+        return "no"
+    return "yes" if all(d > 2 * e for d, e in pairs) else "unresolved"
+
+
+def _within(rel, err, tol: float) -> str:
+    rel, err = np.asarray(rel, float), np.nan_to_num(np.asarray(err, float), nan=0.0)
+    ok = np.isfinite(rel)
+    if ok.any() and np.any(np.abs(rel[ok]) > tol + 2 * err[ok]):
+        return "no"
+    return "yes" if ok.all() and ok.size else "unresolved"
+
+
+def _pooled_events(ctx: Context):
+    from ..analysis.reorientation import ReorientationEvents
+
+    sets = [objs["events"] for _, _, _, objs in ctx.groups if "events" in objs]
+    return ReorientationEvents.combine(sets) if sets else None
+
+
+def _by_l0(ctx: Context, key: str):
+    return np.array([math.nan if rep.get(key) is None else float(rep[key])
+                     for _, _, rep, _ in ctx.groups])
+
+
+def _fit_groups(ctx: Context) -> dict[float, dict]:
+    fit = ctx.fit
+    return {} if fit is None else {float(g["l0_um"]): g for g in fit.groups}
+
+
+# --- Fig. 1c ----------------------------------------------------------------------------
+def fig_1c(ctx: Context, out: Path):
+    from ..params import preset
+
+    l0, runs, rep, objs = ctx.group(preset("paper").l0)
+    plt = _plt()
+    f, axes = plt.subplots(1, 2, figsize=(9.0, 3.6), constrained_layout=True,
+                           gridspec_kw={"width_ratios": [1.5, 1]})
+    objs["kymograph"].plot(axes[0])
+    _title(axes[0], f"a  vertical fraction, l0 = {l0:g} µm, {len(runs)} run(s)")
+    objs["orientation"].plot(axes[1])
+    _title(axes[1], "b  P(n_z) of surface cells")
+    files = save(f, out, "1c")
+    k = objs["kymograph"]
+    r = 0.5 * (k.r_edges[1:] + k.r_edges[:-1])
+    t = 0.5 * (k.t_edges[1:] + k.t_edges[:-1]) / 60.0
+    rows = [(float(ti), float(ri), float(k.fraction[i, j]), float(k.edge_radius[i]))
+            for i, ti in enumerate(t) for j, ri in enumerate(r)]
+    files.append(write_csv(out / "1c.csv", ["time_min", "radius_um", "vertical_fraction",
+                                            "edge_radius_um"], rows))
+    onset, sem = rep["onset_time_min"], rep["onset_time_sem_min"]
+    frame_min = float(np.median(np.diff(runs[0].times))) / 60.0 if runs[0].n_frames > 1 \
+        else math.nan
+    # onsets are frame times: the SEM over runs can be 0; the error used is
+    # max(SEM, frame interval / 2)
+    err = max(sem if sem is not None and math.isfinite(sem) else 0.0, frame_min / 2.0)
+    st = [Statement(
+        "Cells near the centre begin to reorient after about three hours",
+        "main text, 'Biofilm radius and vertical ordering spread linearly over time' "
+        "(Fig. 1c, experiment; Fig. 1d, model)", "about 180 min",
+        f"onset {fmt(onset, sem, '.0f')} min (SEM over {len(runs)} runs; frames every "
+        f"{frame_min:g} min; l0 = {l0:g} µm)",
+        _verdict(onset if onset is not None else math.nan, err,
+                 lambda v, e: "yes" if 120 <= v + 2 * e and v - 2 * e <= 240 else "no"),
+        "onset ± 2 max(SEM, half a frame interval) overlaps 2-4 h ('about three hours')")]
+    return files, st
+
+
+# --- Fig. 2a, 2b ------------------------------------------------------------------------
+def _fig_2ab(ctx: Context, out: Path, kind: str):
+    ev = _pooled_events(ctx)
+    name = "2a" if kind == "pressure" else "2b"
+    if ev is None or ev.n_events == 0:
+        return [], [Statement(f"Fig. {name}", f"Fig. {name}", "-", "no reorientation events",
+                              "unresolved", "needs events")]
+    plt = _plt()
+    f, ax = plt.subplots(figsize=(5.0, 3.8), constrained_layout=True)
+    ev.plot(ax, kind)
+    ax.set_title(f"{name}  all events, {ev.n_events} from {len(ctx.runs)} runs "
+                 f"(l0 = {', '.join(f'{g[0]:g}' for g in ctx.groups)} µm)", fontsize=8,
+                 loc="left")
+    files = save(f, out, name)
+    edges = ev.length_edges
+    centres = 0.5 * (edges[1:] + edges[:-1])
+    from ..theory.plots import threshold_curves_closed
+
+    params = ctx.runs[0].params
+    theory = threshold_curves_closed(params, np.maximum(centres, 0.05))
+    if kind == "pressure":
+        rows = zip(centres, ev.mean_pressure_by_length, theory["p_cf"])
+        files.append(write_csv(out / "2a.csv", ["length_um", "mean_p_r_pN_per_um",
+                                                "theory_p_t_pN_per_um"], rows))
+        s, se = _slope(ev.lengths, ev.pressures)
+        short = np.flatnonzero(np.isfinite(ev.mean_pressure_by_length))
+        ratio = (ev.mean_pressure_by_length[short[0]] / theory["p_cf"][short[0]]
+                 if short.size else math.nan)
+        st = [Statement("<p_r> increases with cell length l", "main text, 'Mechanical "
+                        "instabilities cause cell verticalization' (Fig. 2a)", "increases",
+                        f"slope d p_r/d l = {fmt(s, se)} pN/µm² ({ev.n_events} events)",
+                        _verdict(s, se, _sign), "slope of p_r on l (least squares over "
+                        "events) > 2 SE: yes; < -2 SE: no; else unresolved"),
+              Statement("p_t agrees with <p_r> for short cells", "main text (Fig. 2a)",
+                        "good agreement", f"<p_r>/p_t = {ratio:.2f} in the shortest "
+                        f"populated bin (l = {centres[short[0]]:.1f} µm)" if short.size
+                        else "no bin with 3 events", "unresolved" if not short.size else
+                        ("yes" if 0.5 <= ratio <= 2.0 else "no"),
+                        "ratio within a factor 2")]
+    else:
+        rows = zip(centres, ev.mean_log_torque_by_length)
+        files.append(write_csv(out / "2b.csv", ["length_um", "mean_log10_tau_r_pN_um"], rows))
+        ok = (ev.torques > 0) & np.isfinite(ev.lengths) & (ev.lengths > 0)
+        long = ok & (ev.lengths >= np.median(ev.lengths[ok])) if ok.any() else ok
+        s, se = _slope(np.log10(ev.lengths[long]), np.log10(ev.torques[long]))
+        st = [Statement("<tau_r> ~ l^2 for long cells", "main text, 'Mechanical "
+                        "instabilities cause cell verticalization' (Fig. 2b)", "exponent 2",
+                        f"exponent {fmt(s, se, '.2f')} (events with l above the median, "
+                        f"{int(long.sum())})",
+                        _verdict(s, se, lambda v, e: "yes" if abs(v - 2) <= 2 * e else "no"),
+                        "|exponent - 2| <= 2 SE (log-log least squares)")]
+    return files, st
+
+
+def fig_2a(ctx, out):
+    return _fig_2ab(ctx, out, "pressure")
+
+
+def fig_2b(ctx, out):
+    return _fig_2ab(ctx, out, "torque")
+
+
+# --- Fig. 2c, 2d ------------------------------------------------------------------------
+def fig_2c(ctx: Context, out: Path):
+    plt = _plt()
+    l0 = np.array([g[0] for g in ctx.groups])
+    lr, lh = _by_l0(ctx, "mean_reorientation_length_um"), _by_l0(ctx, "mean_horizontal_length_um")
+    se = np.array([float(np.nanstd(o["events"].lengths, ddof=1) /
+                         math.sqrt(o["events"].n_events)) if "events" in o and
+                   o["events"].n_events > 1 else math.nan for _, _, _, o in ctx.groups])
+    f, axes = plt.subplots(1, 2, figsize=(9.0, 3.6), constrained_layout=True)
+    axes[0].errorbar(l0, lr, yerr=se, fmt="o-", color="#c8373d", capsize=3,
+                     label=r"$\langle\ell_r\rangle$")
+    axes[0].plot(l0, lh, "o-", color="0.5", label=r"$\langle\ell\rangle$")
+    axes[0].set_xlabel(r"initial cell cylinder length $\ell_0$ [µm]")
+    axes[0].set_ylabel("cell cylinder length [µm]")
+    axes[0].legend(fontsize=8, frameon=False)
+    _title(axes[0], "c  mean lengths (error: SE over events)")
+    g1 = ctx.group(1.0)
+    if "events" in g1[3]:
+        g1[3]["events"].plot(axes[1], "lengths")
+    _title(axes[1], f"inset  lengths at l0 = {g1[0]:g} µm")
+    files = save(f, out, "2c")
+    share = _by_l0(ctx, "share_events_after_division")
+    n_ev = _by_l0(ctx, "n_events")
+    files.append(write_csv(out / "2c.csv", ["l0_um", "mean_l_r_um", "mean_l_r_se_um",
+                                            "mean_l_um", "n_events", "share_after_division"],
+                           zip(l0, lr, se, lh, n_ev, share)))
+    verdict = _all([(b - a, e) for a, b, e in zip(lr, lh, se) if math.isfinite(a)])
+    st = [Statement("<l_r> is substantially smaller than <l> for all l0",
+                    "main text, 'Cell division can trigger verticalization' (Fig. 2c)",
+                    "<l_r> < <l> at every l0",
+                    "; ".join(f"l0 {a:g}: {fmt(b, e, '.2f')} vs {c:.2f} µm"
+                              for a, b, e, c in zip(l0, lr, se, lh)),
+                    verdict, "<l> - <l_r> > 2 SE at every l0 with events")]
+    sh = [(a, s, n) for a, s, n in zip(l0, share, n_ev) if math.isfinite(s) and n > 0]
+    if sh:
+        a, s, n = min(sh, key=lambda x: abs(x[0] - 1.0))
+        e = math.sqrt(s * (1 - s) / n) if n > 1 else math.nan
+        st.append(Statement("Most reorientation events occur immediately after cell division "
+                            "(cell lengths like the experiments')", "main text (Fig. 2c)",
+                            "most (> 1/2)", f"{fmt(s, e, '.2f')} within 5 min of birth at "
+                            f"l0 = {a:g} µm ({int(n)} events)",
+                            _verdict(s, e, lambda v, e_: "yes" if v - 2 * e_ > 0.5 else
+                                     ("no" if v + 2 * e_ < 0.5 else "unresolved")),
+                            "share ± 2 binomial SE above 1/2"))
+    return files, st
+
+
+def fig_2d(ctx: Context, out: Path):
+    plt = _plt()
+    l0 = np.array([g[0] for g in ctx.groups])
+    n, n0 = _by_l0(ctx, "mean_avalanche_size"), _by_l0(ctx, "mean_avalanche_size_null")
+    se = np.array([float(np.std(o["avalanches"].sizes, ddof=1) /
+                         math.sqrt(o["avalanches"].sizes.size)) if "avalanches" in o and
+                   o["avalanches"].sizes.size > 1 else math.nan for _, _, _, o in ctx.groups])
+    f, axes = plt.subplots(1, 2, figsize=(9.0, 3.6), constrained_layout=True)
+    axes[0].errorbar(l0, n, yerr=se, fmt="o", color="#c8373d", capsize=3, label="model")
+    axes[0].plot(l0, n0, "o", color="0.5", mfc="none", label="null model")
+    axes[0].set_xlabel(r"initial cell cylinder length $\ell_0$ [µm]")
+    axes[0].set_ylabel(r"mean avalanche size $\langle N\rangle$")
+    axes[0].legend(fontsize=8, frameon=False)
+    _title(axes[0], "d  mean avalanche size (error: SE over avalanches)")
+    top = ctx.groups[-1]
+    if "avalanches" in top[3]:
+        top[3]["avalanches"].plot_events(top[3]["events"], axes[1])
+    _title(axes[1], f"inset  events by avalanche, l0 = {top[0]:g} µm, run 1")
+    files = save(f, out, "2d")
+    files.append(write_csv(out / "2d.csv", ["l0_um", "mean_N", "mean_N_se", "mean_N_null"],
+                           zip(l0, n, se, n0)))
+    s, sse = _slope(l0, n)
+    st = [Statement("The mean avalanche size increases with cell length", "main text, "
+                    "'Cooperative verticalization' (Fig. 2d)", "increases",
+                    f"d<N>/d l0 = {fmt(s, sse)} per µm over {l0.size} l0 values",
+                    _verdict(s, sse, _sign),
+                    "slope of <N> on l0 (least squares) > 2 SE: yes; < -2 SE: no; else "
+                    "unresolved")]
+    d = [(a, b, c, e) for a, b, c, e in zip(l0, n, n0, se) if math.isfinite(b)]
+    st.append(Statement("Avalanches are larger than in the null model", "Fig. 2d, Supplementary "
+                        "Fig. 8 text ('significantly increased compared to the null model')",
+                        "<N> > <N>_null", "; ".join(f"l0 {a:g}: {fmt(b, e, '.2f')} vs {c:.2f}"
+                                                   for a, b, c, e in d) or "no avalanches",
+                        _all([(b - c, e) for _, b, c, e in d]),
+                        "<N> - <N>_null > 2 SE at every l0: yes; < -2 SE at one: no; else "
+                        "unresolved (SE of the model's mean only)"))
+    return files, st
+
+
+# --- Fig. 4b ----------------------------------------------------------------------------
+def fig_4b(ctx: Context, out: Path):
+    plt = _plt()
+    l0 = np.array([g[0] for g in ctx.groups])
+    c, cse = _by_l0(ctx, "expansion_speed_um_per_h"), _by_l0(ctx, "expansion_speed_sem")
+    fg = _fit_groups(ctx)
+    wave = np.array([fg.get(a, {}).get("c_wave_um_per_s", math.nan) * H for a in l0])
+    slow = np.array([fg.get(a, {}).get("c_slow_um_per_s", math.nan) * H for a in l0])
+    f, ax = plt.subplots(figsize=(5.0, 3.8), constrained_layout=True)
+    ax.errorbar(l0, c, yerr=cse, fmt="o", color="k", capsize=3, label="agent-based model")
+    ax.plot(l0, wave, "--", color="k", lw=1.0, label="continuum, travelling wave")
+    ax.plot(l0, slow, ":", color="0.4", lw=1.0, label="continuum, eq. 2")
+    ax.set_xlabel(r"initial cell cylinder length $\ell_0$ [µm]")
+    ax.set_ylabel(r"expansion speed $c^*$ [µm/h]")
+    ax.legend(fontsize=8, frameon=False)
+    _title(ax, "b  expansion speed (error: SEM over runs)")
+    files = save(f, out, "4b")
+    files.append(write_csv(out / "4b.csv", ["l0_um", "c_abm_um_per_h", "c_abm_sem",
+                                            "c_continuum_wave_um_per_h",
+                                            "c_continuum_slow_um_per_h"],
+                           zip(l0, c, cse, wave, slow)))
+    s, se = _slope(l0, c)
+    rel = (wave - c) / c
+    rel_e = np.abs(wave / c ** 2) * cse
+    st = [Statement("The expansion speed increases with cell length", "main text, 'Cell "
+                    "length controls biofilm expansion' (Fig. 4b)", "increases (saturating)",
+                    f"dc*/d l0 = {fmt(s, se)} µm/h per µm",
+                    _verdict(s, se, _sign), "slope of c* on l0 (least squares) > 2 SE: yes; "
+                    "< -2 SE: no; else unresolved"),
+          Statement("Agent-based and continuum expansion speeds agree to within a few percent",
+                    "main text (Fig. 4b)", "within a few percent",
+                    "; ".join(f"l0 {a:g}: {100 * r:+.0f} ± {100 * e:.0f} %" for a, r, e in
+                              zip(l0, rel, rel_e)),
+                    _within(rel, rel_e, 0.05),
+                    "|c_wave - c_ABM|/c_ABM <= 5 % + 2 SE (SEM of c_ABM only; the fit's "
+                    "errors are not propagated) at every l0: yes; beyond at one: no; a "
+                    "missing continuum speed: unresolved")]
+    return files, st
+
+
+# --- Supplementary Figs. 8, 9 ------------------------------------------------------------
+def fig_s8(ctx: Context, out: Path):
+    plt = _plt()
+    picks = [ctx.group(1.0), ctx.group(2.0)]
+    f, axes = plt.subplots(2, 3, figsize=(11.0, 6.6), constrained_layout=True)
+    rows, st = [], []
+    for row, (l0, runs, rep, objs) in zip(axes, picks):
+        if "correlation" not in objs:
+            continue
+        corr = objs["correlation"]
+        corr.plot(row[0], "data", colorbar=False)
+        corr.plot(row[1], "null")
+        corr.plot_profile(row[2])
+        for ax in row[:2]:
+            ax.set_xlim(0, 10)
+            ax.set_ylim(0, 30)
+        _title(row[0], f"l0 = {l0:g} µm")
+        _title(row[1], f"l0 = {l0:g} µm")
+        for t, a, b in zip(corr.profile_times, corr.near_profile, corr.near_profile_null):
+            rows.append((l0, float(t) / 60.0, float(a), float(b)))
+        peak, peak0 = float(np.nanmax(corr.near_profile)), float(np.nanmax(
+            corr.near_profile_null))
+        st.append(Statement("The pair probability at the peak is significantly higher than in "
+                            "the null model", "Supplementary Fig. 8 text", "increased",
+                            f"l0 {l0:g}: peak {peak:.3g} vs null {peak0:.3g}; t_f = "
+                            f"{fmt(rep.get('facilitation_time_min') or math.nan)} min",
+                            "yes" if peak > peak0 else "no",
+                            "peak of the near-pair profile above the null's (no error "
+                            "estimate: unresolved in strength)"))
+    files = save(f, out, "s8")
+    files.append(write_csv(out / "s8.csv", ["l0_um", "dt_min", "near_profile",
+                                            "near_profile_null"], rows))
+    return files, st
+
+
+def fig_s9(ctx: Context, out: Path):
+    plt = _plt()
+    picks = [ctx.group(1.0), ctx.group(2.0)]
+    f, axes = plt.subplots(1, 2, figsize=(9.0, 3.6), constrained_layout=True)
+    rows, parts = [], []
+    for ax, (l0, runs, rep, objs) in zip(axes, picks):
+        if "avalanches" not in objs:
+            continue
+        av = objs["avalanches"]
+        av.plot(ax)
+        _title(ax, f"l0 = {l0:g} µm, {len(runs)} runs")
+        rows += [(l0, int(s), float(p)) for s, p in zip(av.size_values, av.size_distribution)]
+        parts.append(f"l0 {l0:g}: scale {av.exponential_scale:.2f} cells "
+                     f"({av.sizes.size} avalanches)")
+    files = save(f, out, "s9")
+    files.append(write_csv(out / "s9.csv", ["l0_um", "N", "P_N"], rows))
+    st = [Statement("Avalanche sizes decay roughly exponentially for all l0",
+                    "main text and Supplementary Fig. 9", "roughly exponential",
+                    "; ".join(parts) or "no avalanches", "unresolved",
+                    "no goodness-of-fit test is made: compare the points with the "
+                    "exponential lines by eye")]
+    return files, st
+
+
+# --- Supplementary Figs. 11, 13 -----------------------------------------------------------
+def fig_s13(ctx: Context, out: Path):
+    fit = ctx.fit
+    if fit is None:
+        return [], [Statement("continuum fit", "Supplementary Fig. 13a", "-",
+                              "the fit could not be made", "unresolved", "-")]
+    plt = _plt()
+    f, ax = plt.subplots(figsize=(5.0, 3.8), constrained_layout=True)
+    fit.plot(ax)
+    _title(ax, "a  interior pressure against footprint fraction")
+    files = save(f, out, "s13")
+    files.append(write_csv(out / "s13.csv", ["l0_um", "phi_int", "p_int_pN_per_um", "rho_t",
+                                             "alpha_per_h", "beta_per_h", "xi"],
+                           [(g["l0_um"], g["phi_int"], g["p_int"], g["rho_t"],
+                             g.get("alpha_per_s", math.nan) * H,
+                             g.get("beta_per_s", math.nan) * H, g["xi"]) for g in fit.groups]))
+    st = [Statement("Linear 'Hooke's law' p_int = lambda (phi_int - phi_0) fitted across l0",
+                    "Supplementary Fig. 13a (values plotted, not stated in the text)",
+                    "no number in the text",
+                    f"lambda_phi = {fmt(fit.lambda_phi, fit.lambda_phi_se)} pN/µm, phi_0 = "
+                    f"{fmt(fit.phi_0, fit.phi_0_se)} ({fit.fit_points})", "unresolved",
+                    "nothing to compare with")]
+    return files, st
+
+
+def fig_s11(ctx: Context, out: Path):
+    from ..continuum.theory import phase
+
+    plt = _plt()
+    fg = _fit_groups(ctx)
+    xi = np.linspace(0.0, 1.0, 101)
+    f, ax = plt.subplots(figsize=(5.0, 3.8), constrained_layout=True)
+    ax.fill_between(xi, 0, 1 - xi, color="tab:blue", alpha=0.15, lw=0)
+    ax.fill_between(xi, 1 - xi, 1, color="tab:orange", alpha=0.15, lw=0)
+    ax.fill_between(xi, 1, 1.6, color="tab:red", alpha=0.12, lw=0)
+    ax.plot(xi, 1 - xi, "k-", lw=1)
+    ax.axhline(1.0, color="k", lw=1)
+    ax.text(0.05, 0.15, "isobaric", fontsize=8)
+    ax.text(0.6, 0.75, "non-isobaric", fontsize=8)
+    ax.text(0.3, 1.3, "no steady front", fontsize=8)
+    rows, parts, verdicts = [], [], []
+    for l0, g in sorted(fg.items()):
+        a, b, x = g.get("alpha_per_s", math.nan), g.get("beta_per_s", math.nan), g["xi"]
+        if not all(map(math.isfinite, (a, b, x))):
+            continue
+        ax.plot(x, a / b, "o", color="k", ms=4)
+        ax.annotate(f"{l0:g}", (x, a / b), fontsize=7, xytext=(3, 3), textcoords="offset points")
+        ph = phase(a, b, x)
+        rows.append((l0, a * H, b * H, x, a / b, ph))
+        parts.append(f"l0 {l0:g}: alpha/beta = {a / b:.2f}, 1 - xi = {1 - x:.2f} ({ph})")
+        verdicts.append(ph == "isobaric")
+    ax.set_xlim(0, 1)
+    ax.set_ylim(0, 1.6)
+    ax.set_xlabel(r"footprint ratio $\xi$")
+    ax.set_ylabel(r"$\alpha / \beta$")
+    _title(ax, "a  phase diagram; points: agent-based fits by l0 [µm]")
+    files = save(f, out, "s11")
+    files.append(write_csv(out / "s11.csv", ["l0_um", "alpha_per_h", "beta_per_h", "xi",
+                                             "alpha_over_beta", "phase"], rows))
+    st = [Statement("The agent-based biofilms are in the isobaric regime alpha < beta (1 - xi)",
+                    "main text, 'Continuum model' (Fig. 3, Supplementary Fig. 11a)",
+                    "isobaric", "; ".join(parts) or "no fitted point",
+                    "unresolved" if not verdicts else ("yes" if all(verdicts) else "no"),
+                    "phase of the fitted (alpha, beta, xi) of every l0 (no error propagated)")]
+    return files, st
+
+
+# --- Supplementary Fig. 3 (theory only) ---------------------------------------------------
+def fig_s3(ctx: Context | None, out: Path):
+    from ..params import preset
+    from ..theory.plots import plot_thresholds, threshold_curves_closed
+
+    params = preset("paper")
+    fig = plot_thresholds(params)
+    files = save(fig, out, "s3")
+    ls = np.linspace(0.2, 6.0, 59) * params.radius
+    c = threshold_curves_closed(params, ls)
+    files.append(write_csv(out / "s3.csv", ["length_um", "p_t_pN_per_um", "tau_t_pN_um"],
+                           zip(ls, c["p_cf"], c["tau_cf"])))
+    long = ls >= 2.0 * params.radius
+    ok = long & (c["tau_cf"] > 0)
+    s, se = _slope(np.log10(ls[ok]), np.log10(c["tau_cf"][ok]))
+    st = [Statement("Peeling threshold tau_t ~ l^2 for delta_0 << l", "main text, 'Mechanical "
+                    "instabilities' and Supplementary Fig. 4", "exponent 2",
+                    f"log-log slope of the closed form over l >= 2R: {s:.2f}",
+                    "yes" if abs(s - 2) < 0.2 else "no",
+                    "|slope - 2| < 0.2 (a closed form: no statistical error)")]
+    return files, st
