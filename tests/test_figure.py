@@ -1,0 +1,128 @@
+"""``verticalization figure`` and ``reproduce``: every available figure is drawn from runs the
+sweep layer makes, with its CSV and its comparison table; unavailable figures say why; the
+report is Markdown plus a self-contained HTML page."""
+
+from __future__ import annotations
+
+import csv
+import json
+import re
+import time
+
+import pytest
+from click.testing import CliRunner
+
+from verticalization.cli.main import cli
+from verticalization.figures import FIGURES, SIZES, figure_names
+from verticalization.figures.base import Statement, markdown_table
+
+pytest.importorskip("distributed")
+
+# A tiny ensemble for the default test run: two l0, two seeds, 4 h.
+TINY = {"l0": [1.0, 2.0], "seeds": [1, 2], "t_end": "4h"}
+
+
+def invoke(args, code=0):
+    result = CliRunner().invoke(cli, args)
+    assert result.exit_code == code, (result.output, result.exception)
+    return result
+
+
+def test_unavailable_figures_say_why_and_never_draw(tmp_path):
+    out = invoke(["figure", "--list"]).output
+    for name in ("s2", "s5", "s6", "s14"):
+        assert not FIGURES[name].available
+        assert re.search(rf"^\s*{name}  .*not available: .*issue 1[014]", out, re.M), out
+        result = invoke(["figure", name, "--runs", str(tmp_path / "r"), "--out",
+                         str(tmp_path / "o")], code=2)
+        assert "not available yet" in result.output
+    assert not (tmp_path / "r").exists() and not (tmp_path / "o").exists()
+    result = invoke(["figure", "2x", "--runs", "r", "--out", "o"], code=2)
+    assert "figure '2x' is not known" in result.output
+    result = invoke(["reproduce", "--size", "huge", "--out", str(tmp_path / "x")], code=2)
+    assert "--size='huge' is not allowed" in result.output
+
+
+def test_markdown_table_rows():
+    s = Statement("a", "Fig. 1", "1", "2 ± 1", "yes", "crit", "note")
+    md = markdown_table([s])
+    assert md.splitlines()[2] == "| a | Fig. 1 | 1 | 2 ± 1 | yes (note) | crit |"
+
+
+def test_theory_figure_needs_no_runs(tmp_path):
+    res = invoke(["figure", "s3", "--runs", str(tmp_path / "runs"), "--out",
+                  str(tmp_path / "fig"), "--quiet"])
+    assert not (tmp_path / "runs").exists()
+    for ext in ("pdf", "png", "csv", "md"):
+        assert (tmp_path / "fig" / f"s3.{ext}").stat().st_size > 0
+    assert "tau_t ~ l^2" in res.output and "| yes |" in res.output
+
+
+@pytest.fixture(scope="module")
+def tiny_reproduction(tmp_path_factory):
+    mp = pytest.MonkeyPatch()
+    mp.setitem(SIZES, "tiny", TINY)
+    out = tmp_path_factory.mktemp("repro")
+    t0 = time.perf_counter()
+    result = CliRunner().invoke(cli, ["reproduce", "--size", "tiny", "--out", str(out),
+                                      "--workers", "2", "--quiet"])
+    wall = time.perf_counter() - t0
+    yield out, result, wall
+    mp.undo()
+
+
+def test_reproduce_makes_every_available_figure_with_its_table(tiny_reproduction):
+    out, result, _ = tiny_reproduction
+    assert result.exit_code == 0, (result.output, result.exception)
+    names = figure_names(available_only=True)
+    assert {"1c", "2a", "2b", "2c", "2d", "4b", "s8", "s9", "s11", "s13"} <= set(names)
+    for name in names:
+        for ext in ("pdf", "png", "csv", "md"):
+            assert (out / "figures" / f"{name}.{ext}").stat().st_size > 0, (name, ext)
+        table = (out / "figures" / f"{name}.md").read_text()
+        rows = [r for r in table.splitlines() if r.startswith("| ") and "statement" not in r]
+        assert rows, name
+        for row in rows:
+            assert row.split("|")[5].strip().split()[0] in ("yes", "no", "unresolved"), row
+    # the runs: one sweep shared by the figures, four state points, all done
+    status = json.loads(invoke(["sweep", "status", str(out / "runs"), "--json"]).output)
+    assert status["counts"]["done"] == 4 and len(status["points"]) == 4
+    assert {p["name"] for p in status["points"]} == {
+        f"l0={a}_seed={s}_t_end=4h" for a in (1, 2) for s in (1, 2)}
+    # the numbers behind Fig. 2c are the analysis' own
+    rows = list(csv.DictReader((out / "figures" / "2c.csv").open()))
+    assert [float(r["l0_um"]) for r in rows] == [1.0, 2.0]
+    assert all(float(r["mean_l_r_um"]) < float(r["mean_l_um"]) for r in rows)
+    report = (out / "report.md").read_text()
+    for name in names:
+        assert f"### Figure {name}:" in report and f"figures/{name}.png" in report
+    for name in ("s2", "s5", "s6", "s14"):
+        assert f"- **{name}**" in report
+    assert "## Provenance" in report and "seeds [1, 2]" in report and "commit" in report
+    assert re.search(r"\d+ statements agree, \d+ disagree, \d+ are unresolved", report)
+    page = (out / "report.html").read_text()
+    assert page.count("data:image/png;base64,") == len(names)
+    assert 'src="figures/' not in page and "<table>" in page
+    prov = json.loads((out / "provenance.json").read_text())
+    assert prov["size"] == "tiny" and prov["counts"]["done"] == 4
+    assert set(prov["run_wall_time_s"]["per_point"]) == {p["name"] for p in status["points"]}
+
+
+def test_rerun_reuses_the_runs(tiny_reproduction, tmp_path):
+    out, _, _ = tiny_reproduction
+    runs = sorted((out / "runs").glob("*/run.h5"))
+    before = [(p.stat().st_mtime_ns, p.stat().st_size) for p in runs]
+    invoke(["figure", "2d", "--runs", str(out / "runs"), "--out", str(tmp_path), "--size",
+            "tiny", "--quiet"])
+    assert [(p.stat().st_mtime_ns, p.stat().st_size) for p in runs] == before
+    assert (tmp_path / "2d.png").exists() and "null model" in (tmp_path / "2d.md").read_text()
+
+
+@pytest.mark.slow
+def test_reproduce_quick_runs_in_under_ten_minutes(tmp_path):
+    t0 = time.perf_counter()
+    invoke(["reproduce", "--size", "quick", "--out", str(tmp_path), "--quiet"])
+    wall = time.perf_counter() - t0
+    assert wall < 600.0, f"reproduce --size quick took {wall:.0f} s"
+    for name in figure_names(available_only=True):
+        assert (tmp_path / "figures" / f"{name}.png").exists()
