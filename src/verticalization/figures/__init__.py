@@ -51,10 +51,8 @@ def _registry() -> dict[str, Figure]:
             "solution) is not written in this round")),
         Figure("s4", "Modes of a compressed line of cells", unavailable=(
             "not drawn yet: the adapter for theory.cell_line is not written in this round")),
-        Figure("s10", "Surface pressure by radius", unavailable=(
-            "not drawn yet: the adapter for PressureField is not written in this round")),
-        Figure("s12", "Force per area and pressure against length", unavailable=(
-            "not drawn yet: the adapter for PressureVsLength is not written in this round")),
+        Figure("s10", "Surface pressure by radius", p.fig_s10),
+        Figure("s12", "Force per area and pressure against length", p.fig_s12),
     ]
     return {f.name: f for f in figs}
 

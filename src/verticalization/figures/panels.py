@@ -466,3 +466,53 @@ def fig_s3(ctx: Context | None, out: Path):
                     "yes" if abs(s - 2) < 0.2 else "no",
                     "|slope - 2| < 0.2 (a closed form: no statistical error)")]
     return files, st
+
+
+# --- Supplementary Figs. 10a, 12 ------------------------------------------------------------
+def fig_s10(ctx: Context, out: Path):
+    l0, runs, rep, objs = ctx.group(1.2)
+    if "pressure_field" not in objs:
+        return [], [Statement("pressure field", "Supplementary Fig. 10a", "-", "runs without "
+                              "forces", "unresolved", "-")]
+    pf = objs["pressure_field"]
+    plt = _plt()
+    f, ax = plt.subplots(figsize=(5.2, 3.8), constrained_layout=True)
+    pf.plot(ax)
+    _title(ax, f"a  l0 = {l0:g} µm, {len(runs)} runs, last 30 min")
+    files = save(f, out, "s10")
+    r = 0.5 * (pf.r_edges[1:] + pf.r_edges[:-1])
+    files.append(write_csv(out / "s10.csv", ["radius_um", "mean_pressure_pN_per_um"],
+                           zip(r, pf.mean_pressure)))
+    st = [Statement("Surface pressure is heterogeneous from cell to cell; its average varies "
+                    "with r", "Supplementary Fig. 10a (plotted only)", "no number in the text",
+                    f"<p> from {np.nanmin(pf.mean_pressure):.3g} to "
+                    f"{np.nanmax(pf.mean_pressure):.3g} pN/µm over r (l0 = {l0:g} µm)",
+                    "unresolved", "nothing to compare with")]
+    return files, st
+
+
+def fig_s12(ctx: Context, out: Path):
+    l0, runs, rep, objs = ctx.group(1.2)
+    if "pressure_length" not in objs:
+        return [], [Statement("pressure against length", "Supplementary Fig. 12", "-",
+                              "runs without forces", "unresolved", "-")]
+    pvl = objs["pressure_length"]
+    plt = _plt()
+    f, axes = plt.subplots(1, 2, figsize=(9.0, 3.6), constrained_layout=True)
+    pvl.plot(axes[0], "force")
+    pvl.plot(axes[1], "pressure")
+    _title(axes[0], f"a  force per footprint area, l0 = {l0:g} µm")
+    _title(axes[1], f"b  force per footprint perimeter, l0 = {l0:g} µm")
+    files = save(f, out, "s12")
+    files.append(write_csv(out / "s12.csv", ["projected_length_um", "mean_f_h_pN_per_um2",
+                                             "mean_p_h_pN_per_um", "count_h"],
+                           zip(pvl.length_centres, pvl.mean_f_h, pvl.mean_p_h, pvl.count_h)))
+    sp, sf = pvl.slope_p, pvl.slope_f
+    st = [Statement("In the mixed interior the in-plane force on a cell scales with its "
+                    "footprint's perimeter, not its area", "Supplementary Note, 'Defining "
+                    "pressure' (Supplementary Fig. 12)", "p independent of l; f is not",
+                    f"relative slopes: p {sp:+.3f} /µm, f {sf:+.3f} /µm (l0 = {l0:g} µm)",
+                    "unresolved" if not (math.isfinite(sp) and math.isfinite(sf)) else
+                    ("yes" if abs(sp) < abs(sf) else "no"),
+                    "|slope of p| < |slope of f| (no error estimate from the analysis)")]
+    return files, st
