@@ -75,7 +75,8 @@ def test_reproduce_makes_every_available_figure_with_its_table(tiny_reproduction
     out, result, _ = tiny_reproduction
     assert result.exit_code == 0, (result.output, result.exception)
     names = figure_names(available_only=True)
-    assert {"1c", "2a", "2b", "2c", "2d", "4b", "s3", "s8", "s9", "s10", "s11", "s12", "s13"} <= set(names)
+    assert {"1c", "2a", "2b", "2c", "2d", "4b", "s3", "s8", "s9", "s10", "s11", "s12",
+            "s13"} <= set(names)
     for name in names:
         for ext in ("pdf", "png", "csv", "md"):
             assert (out / "figures" / f"{name}.{ext}").stat().st_size > 0, (name, ext)
