@@ -47,6 +47,8 @@ def test_markdown_table_rows():
     s = Statement("a", "Fig. 1", "1", "2 ± 1", "yes", "crit", "note")
     md = markdown_table([s])
     assert md.splitlines()[2] == "| a | Fig. 1 | 1 | 2 ± 1 | yes (note) | crit |"
+    md = markdown_table([Statement("|x|", "s", "p", "o", "no", "|a - b| < 1")])
+    assert md.splitlines()[2] == r"| \|x\| | s | p | o | no | \|a - b\| < 1 |"
 
 
 def test_theory_figure_needs_no_runs(tmp_path):
@@ -76,7 +78,7 @@ def test_reproduce_makes_every_available_figure_with_its_table(tiny_reproduction
     assert result.exit_code == 0, (result.output, result.exception)
     names = figure_names(available_only=True)
     assert {"1c", "2a", "2b", "2c", "2d", "4b", "s3", "s8", "s9", "s10", "s11", "s12",
-            "s13"} <= set(names)
+            "s13", "3"} <= set(names)
     for name in names:
         for ext in ("pdf", "png", "csv", "md"):
             assert (out / "figures" / f"{name}.{ext}").stat().st_size > 0, (name, ext)
@@ -84,7 +86,9 @@ def test_reproduce_makes_every_available_figure_with_its_table(tiny_reproduction
         rows = [r for r in table.splitlines() if r.startswith("| ") and "statement" not in r]
         assert rows, name
         for row in rows:
-            assert row.split("|")[5].strip().split()[0] in ("yes", "no", "unresolved"), row
+            cells = re.split(r"(?<!\\)\|", row)
+            assert len(cells) == 8, row
+            assert cells[5].strip().split()[0] in ("yes", "no", "unresolved"), row
     # the runs: one sweep shared by the figures, four state points, all done
     status = json.loads(invoke(["sweep", "status", str(out / "runs"), "--json"]).output)
     assert status["counts"]["done"] == 4 and len(status["points"]) == 4

@@ -46,9 +46,7 @@ def _registry() -> dict[str, Figure]:
                unavailable="needs the engine's per-contact records (issue 11)"),
         Figure("s14", "Biofilms on curved surfaces", unavailable=(
             "needs curved substrates in the engine (issue 14)")),
-        Figure("3", "Continuum profiles and the interior isobaricity", unavailable=(
-            "not drawn yet: the adapter for Fig. 3 (RadialProfiles with the continuum "
-            "solution) is not written in this round")),
+        Figure("3", "Continuum profiles and the interior isobaricity", p.fig_3),
         Figure("s4", "Modes of a compressed line of cells", unavailable=(
             "not drawn yet: the adapter for theory.cell_line is not written in this round")),
         Figure("s10", "Surface pressure by radius", p.fig_s10),

@@ -194,6 +194,10 @@ def fmt(value: float, err: float | None = None, spec: str = ".3g") -> str:
 def markdown_table(statements: list[Statement]) -> str:
     head = ("| statement | source | paper | ours | agree | criterion |\n"
             "|---|---|---|---|---|---|\n")
-    rows = [f"| {s.statement} | {s.source} | {s.paper} | {s.ours} | {s.agree}"
-            f"{' (' + s.note + ')' if s.note else ''} | {s.criterion} |" for s in statements]
+    def cell(text: str) -> str:
+        return str(text).replace("|", "\\|")
+
+    rows = [f"| {cell(s.statement)} | {cell(s.source)} | {cell(s.paper)} | {cell(s.ours)} | "
+            f"{s.agree}{' (' + cell(s.note) + ')' if s.note else ''} | {cell(s.criterion)} |"
+            for s in statements]
     return head + "\n".join(rows) + "\n"

@@ -424,7 +424,8 @@ def fig_s11(ctx: Context, out: Path):
         if not all(map(math.isfinite, (a, b, x))):
             continue
         ax.plot(x, a / b, "o", color="k", ms=4)
-        ax.annotate(f"{l0:g}", (x, a / b), fontsize=7, xytext=(3, 3), textcoords="offset points")
+        ax.annotate(f"{l0:g}", (x, a / b), fontsize=7, textcoords="offset points",
+                    xytext=(4, 4 if len(rows) % 2 == 0 else -10))
         ph = phase(a, b, x)
         rows.append((l0, a * H, b * H, x, a / b, ph))
         parts.append(f"l0 {l0:g}: alpha/beta = {a / b:.2f}, 1 - xi = {1 - x:.2f} ({ph})")
@@ -515,4 +516,56 @@ def fig_s12(ctx: Context, out: Path):
                     "unresolved" if not (math.isfinite(sp) and math.isfinite(sf)) else
                     ("yes" if abs(sp) < abs(sf) else "no"),
                     "|slope of p| < |slope of f| (no error estimate from the analysis)")]
+    return files, st
+
+
+# --- Fig. 3 -------------------------------------------------------------------------------
+def fig_3(ctx: Context, out: Path):
+    """(b) radial densities of the agent-based runs; (c) the continuum model solved with the
+    parameters fitted to those runs (radial geometry), and whether its interior is isobaric."""
+    from ..continuum import ContinuumParams
+    from ..continuum.measure import FrontProfile
+    from ..continuum.params import SolverConfig
+    from ..continuum.solver import ContinuumSolver
+    from ..errors import ConfigError
+
+    l0, runs, rep, objs = ctx.group(1.2)
+    g = _fit_groups(ctx).get(l0, {})
+    plt = _plt()
+    f, axes = plt.subplots(1, 2, figsize=(9.0, 3.6), constrained_layout=True)
+    objs["profiles"].plot(axes[0])
+    _title(axes[0], f"b  agent-based, l0 = {l0:g} µm, {len(runs)} runs")
+    st, rows, prof = [], [], None
+    vals = [g.get(k, math.nan) for k in ("alpha_per_s", "beta_per_s", "xi",
+                                         "gamma_um2_per_s", "rho_0", "rho_t")]
+    try:
+        if not all(isinstance(v, float) and math.isfinite(v) for v in vals):
+            raise ConfigError("the continuum fit of this l0 is incomplete")
+        a, b, xi, gam, r0, rt = vals
+        params = ContinuumParams(alpha=a, beta=b, xi=xi, gamma=gam, rho0=r0, rho_t=rt)
+        sol = ContinuumSolver(params, SolverConfig(geometry="radial", n_snapshots=5)).run()
+        prof = FrontProfile().compute(sol)
+        prof.plot(axes[1])
+        # the fitted parameters are in µm and s: densities in 1/µm², lengths in µm
+        axes[1].set_ylabel(r"density $\rho$ [µm$^{-2}$]")
+        axes[1].set_xlabel(r"shifted radius $\tilde r = r - r_i$ [µm]")
+        _title(axes[1], "c  continuum, fitted parameters (radial)")
+        rows = list(zip(sol.x, sol.rho_h[-1], sol.rho_v[-1], sol.rho_h[-1] + xi * sol.rho_v[-1]))
+    except ConfigError as exc:
+        axes[1].text(0.5, 0.5, f"no continuum solution:\n{exc}", ha="center", va="center",
+                     transform=axes[1].transAxes, fontsize=8)
+        axes[1].set_axis_off()
+    files = save(f, out, "3")
+    files.append(write_csv(out / "3.csv", ["x", "rho_h", "rho_v", "rho_tot"], rows))
+    if prof is not None:
+        st.append(Statement(
+            "Total density and surface pressure are constant in the mixed interior "
+            "(isobaric), provided alpha < beta (1 - xi)", "main text, 'Continuum model' (Fig. 3)",
+            "isobaric", f"continuum with the fit of l0 = {l0:g} µm: max |rho_tot/rho_t - 1| in "
+            f"the interior = {prof.interior_excess:.2g}; alpha/beta = {vals[0] / vals[1]:.2f}, "
+            f"1 - xi = {1 - vals[2]:.2f}", "yes" if prof.is_isobaric else "no",
+            "FrontProfile: |rho_tot/rho_t - 1| <= 1e-3 in every interior cell"))
+    else:
+        st.append(Statement("Interior isobaricity", "main text (Fig. 3)", "isobaric",
+                            "no continuum solution", "unresolved", "needs the continuum fit"))
     return files, st

@@ -14,6 +14,7 @@ import base64
 import html
 import os
 import platform
+import re
 import socket
 import subprocess
 import sys
@@ -119,7 +120,8 @@ def _html(markdown: str, base: Path) -> str:
     body, in_table, in_list = [], False, False
     for line in markdown.splitlines():
         if line.startswith("|"):
-            cells = [html.escape(c.strip()) for c in line.strip("|").split("|")]
+            cells = [html.escape(c.strip().replace("\\|", "|"))
+                     for c in re.split(r"(?<!\\)\|", line.strip()[1:-1])]
             if set("".join(cells)) <= set("-"):
                 continue
             if not in_table:
