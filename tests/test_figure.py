@@ -51,13 +51,24 @@ def test_markdown_table_rows():
     assert md.splitlines()[2] == r"| \|x\| | s | p | o | no | \|a - b\| < 1 |"
 
 
-def test_theory_figure_needs_no_runs(tmp_path):
+def test_theory_figures_need_no_runs(tmp_path):
+    res = invoke(["figure", "s4", "--runs", str(tmp_path / "runs"), "--out",
+                  str(tmp_path / "fig"), "--quiet"])
+    assert "tau_t ~ l^2" in res.output and "| yes |" in res.output
     res = invoke(["figure", "s3", "--runs", str(tmp_path / "runs"), "--out",
                   str(tmp_path / "fig"), "--quiet"])
+    assert "large mode number" in res.output
     assert not (tmp_path / "runs").exists()
-    for ext in ("pdf", "png", "csv", "md"):
-        assert (tmp_path / "fig" / f"s3.{ext}").stat().st_size > 0
-    assert "tau_t ~ l^2" in res.output and "| yes |" in res.output
+    for name in ("s3", "s4"):
+        for ext in ("pdf", "png", "csv", "md"):
+            assert (tmp_path / "fig" / f"{name}.{ext}").stat().st_size > 0
+    rows = list(csv.DictReader((tmp_path / "fig" / "s3.csv").open()))
+    # the discrete line of model cells: F_c rises from q -> 0 to q = pi (its lowest mode
+    # is the longest), the continuum form falls: both from theory.cell_line
+    for l in ("1", "2"):
+        sel = [r for r in rows if float(r["length_um"]) == float(l)]
+        assert float(sel[0]["F_c_discrete_pN"]) < float(sel[-1]["F_c_discrete_pN"])
+        assert float(sel[0]["F_c_continuum_pN"]) > float(sel[-1]["F_c_continuum_pN"])
 
 
 @pytest.fixture(scope="module")
@@ -77,8 +88,8 @@ def test_reproduce_makes_every_available_figure_with_its_table(tiny_reproduction
     out, result, _ = tiny_reproduction
     assert result.exit_code == 0, (result.output, result.exception)
     names = figure_names(available_only=True)
-    assert {"1c", "2a", "2b", "2c", "2d", "4b", "s3", "s8", "s9", "s10", "s11", "s12",
-            "s13", "3"} <= set(names)
+    assert {"1c", "2a", "2b", "2c", "2d", "4b", "s3", "s4", "s8", "s9", "s10", "s11",
+            "s12", "s13", "3"} <= set(names)
     for name in names:
         for ext in ("pdf", "png", "csv", "md"):
             assert (out / "figures" / f"{name}.{ext}").stat().st_size > 0, (name, ext)

@@ -30,7 +30,9 @@ def _registry() -> dict[str, Figure]:
         Figure("2c", "Mean reorientation length and mean length against l0", p.fig_2c),
         Figure("2d", "Mean avalanche size against l0, with the null model", p.fig_2d),
         Figure("4b", "Expansion speed against l0, agent-based and continuum", p.fig_4b),
-        Figure("s3", "Compression and peeling thresholds of a single cell (theory)", p.fig_s3,
+        Figure("s3", "Critical loads of a compressed line of cells against mode (theory)",
+               p.fig_s3, needs_runs=False),
+        Figure("s4", "Compression and peeling thresholds of a single cell (theory)", p.fig_s4,
                needs_runs=False),
         Figure("s8", "Pair correlations P(dr, dt)/dr of reorientation events", p.fig_s8),
         Figure("s9", "Avalanche size distributions", p.fig_s9),
@@ -47,8 +49,6 @@ def _registry() -> dict[str, Figure]:
         Figure("s14", "Biofilms on curved surfaces", unavailable=(
             "needs curved substrates in the engine (issue 14)")),
         Figure("3", "Continuum profiles and the interior isobaricity", p.fig_3),
-        Figure("s4", "Modes of a compressed line of cells", unavailable=(
-            "not drawn yet: the adapter for theory.cell_line is not written in this round")),
         Figure("s10", "Surface pressure by radius", p.fig_s10),
         Figure("s12", "Force per area and pressure against length", p.fig_s12),
     ]

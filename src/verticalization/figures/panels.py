@@ -446,17 +446,17 @@ def fig_s11(ctx: Context, out: Path):
     return files, st
 
 
-# --- Supplementary Fig. 3 (theory only) ---------------------------------------------------
-def fig_s3(ctx: Context | None, out: Path):
+# --- Supplementary Fig. 4 (theory only): single-cell thresholds ---------------------------
+def fig_s4(ctx: Context | None, out: Path):
     from ..params import preset
     from ..theory.plots import plot_thresholds, threshold_curves_closed
 
     params = preset("paper")
     fig = plot_thresholds(params)
-    files = save(fig, out, "s3")
+    files = save(fig, out, "s4")
     ls = np.linspace(0.2, 6.0, 59) * params.radius
     c = threshold_curves_closed(params, ls)
-    files.append(write_csv(out / "s3.csv", ["length_um", "p_t_pN_per_um", "tau_t_pN_um"],
+    files.append(write_csv(out / "s4.csv", ["length_um", "p_t_pN_per_um", "tau_t_pN_um"],
                            zip(ls, c["p_cf"], c["tau_cf"])))
     long = ls >= 2.0 * params.radius
     ok = long & (c["tau_cf"] > 0)
@@ -568,4 +568,64 @@ def fig_3(ctx: Context, out: Path):
     else:
         st.append(Statement("Interior isobaricity", "main text (Fig. 3)", "isobaric",
                             "no continuum solution", "unresolved", "needs the continuum fit"))
+    return files, st
+
+
+# --- Supplementary Fig. 3 (theory only): compressed line of cells --------------------------
+def fig_s3(ctx: Context | None, out: Path):
+    """Critical load against mode (phase per cell q) for a line of model cells: the
+    Supplement's continuum form, the discrete line of model cells, one tilted cell, and the
+    shape ``(q/pi)²`` of Euler buckling (which needs no parameter when normalised)."""
+    from ..params import preset
+    from ..theory import cell_line as cl
+    from ..theory import closed_forms as cf
+    from ..theory.model_cell import ModelCell
+
+    params = preset("paper")
+    base = ModelCell.from_params(params, eps=0.0)
+    R = base.R
+    q = np.linspace(0.02, math.pi, 200)
+    plt = _plt()
+    f, axes = plt.subplots(1, 2, figsize=(9.0, 3.6), constrained_layout=True)
+    rows, st = [], []
+    for ax, l in zip(axes, (1.0, 2.0)):
+        k_z = cf.vertical_stiffness(l, R, base.E_cyl, base.S_cyl)
+        b3 = cf.rotational_stiffness(l, R, base.E_cyl, base.E_sph, base.S_cyl, base.S_sph)
+        if not b3 > 0:
+            ax.text(0.5, 0.5, f"l = {l:g} µm: b3 <= 0, a single cell is unstable unloaded",
+                    ha="center", transform=ax.transAxes, fontsize=8)
+            continue
+        co = cl.continuum_coefficients(l, R, k_z, b3)
+        cont = cl.continuum_critical_load(q / co["spacing"], co["lambda1"], co["lambda2"],
+                                          co["c1"], co["c2"], co["c3"])
+        disc = cl.discrete_critical_loads(q, l, R, k_z, b3)
+        one = cl.single_cell_critical_load(l, R, b3)
+        # each curve normalised by its own value at q = pi (Euler's kappa q² then needs no
+        # kappa); the tilted cell by the discrete line's
+        ax.plot(q, cont / cont[-1], "-", color="tab:purple",
+                label=f"line of cells, continuum form ({cont[-1]:.3g} pN at pi)")
+        ax.plot(q, disc / disc[-1], "-", color="k",
+                label=f"line of model cells, discrete ({disc[-1]:.3g} pN at pi)")
+        ax.axhline(one / disc[-1], color="0.5", ls=":", label="one tilted cell")
+        ax.plot(q, (q / math.pi) ** 2, "--", color="tab:green", label=r"Euler rod, $q^2$")
+        ax.set_ylim(0, 1.5)
+        ax.set_xlabel("phase per cell $q$ [rad]")
+        ax.set_ylabel(r"critical load $F_c(q) / F_c(\pi)$")
+        _title(ax, f"cell cylinder length l = {l:g} µm")
+        ax.legend(fontsize=7, frameon=False)
+        rows += [(l, float(a), float(b), float(c), one) for a, b, c in zip(q, cont, disc)]
+        q_c, _ = cl.first_unstable_mode(cont, q)
+        q_d, _ = cl.first_unstable_mode(disc, q)
+        st.append(Statement(
+            "A compressed line of cells first becomes unstable at a large mode number (unlike "
+            "Euler buckling, lowest mode)", "Supplementary Fig. 3b caption and Supplementary "
+            "'Cell line instability'", "large mode number (cell scale)",
+            f"l = {l:g} µm: first unstable q = {q_c:.2f} (continuum form), {q_d:.2f} "
+            f"(discrete line of model cells); one tilted cell at {one / disc.min():.2f} x the "
+            f"lowest band load", "yes" if q_c > 0.5 * math.pi else "no",
+            "continuum form's first unstable phase per cell above pi/2",
+            "the discrete line is lowest at q -> 0" if q_d < 0.5 * math.pi else ""))
+    files = save(f, out, "s3")
+    files.append(write_csv(out / "s3.csv", ["length_um", "q_rad", "F_c_continuum_pN",
+                                            "F_c_discrete_pN", "F_single_cell_pN"], rows))
     return files, st
