@@ -10,16 +10,17 @@ import subprocess
 import sys
 import time
 
-import numpy as np
 import pytest
 from click.testing import CliRunner
 
 import verticalization
 from verticalization import ConfigError
 from verticalization.cli.main import cli
-from verticalization.io import EVENT_KINDS, Trajectory
+from verticalization.io import Trajectory
 from verticalization.sweeps import load_sweep, parse_sweep, sweep_status
 from verticalization.sweeps.layout import read_point
+
+from test_resume import assert_same_run  # frames, events and checkpoints, bit for bit
 
 pytest.importorskip("distributed")
 
@@ -164,25 +165,6 @@ seed = 3
 t_end = "4.5h"
 """
 FAST, SLOW = "l0=2_seed=1_t_end=3h", "l0=1_seed=3_t_end=4.5h"
-
-
-def assert_same_run(a_path, b_path):
-    """Frames (all fields, bit for bit), event tables and last checkpoints agree."""
-    with Trajectory(a_path) as a, Trajectory(b_path) as b:
-        assert a.n_frames == b.n_frames
-        np.testing.assert_array_equal(a.times, b.times)
-        for k in range(a.n_frames):
-            fa, fb = a.frame(k), b.frame(k)
-            for name in fa:
-                assert np.array_equal(fa[name], fb[name]), (k, name)
-        for kind in EVENT_KINDS:
-            ea, eb = a.events(kind), b.events(kind)
-            for col in ea:
-                assert np.array_equal(ea[col], eb[col]), (kind, col)
-        ca, cb = a.checkpoint(), b.checkpoint()
-        assert ca[0] == cb[0]
-        for name in ca[1]:
-            assert np.array_equal(ca[1][name], cb[1][name]), name
 
 
 def test_sigkill_mid_sweep_then_rerun_is_bit_identical(tmp_path):
