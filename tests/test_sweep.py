@@ -242,3 +242,26 @@ def test_an_existing_scheduler_address(tmp_path):
                                       tmp_path, scheduler=cluster.scheduler_address,
                                       progress=False)
     assert list(table["status"]) == ["done"] and table["t_end"][0] == 3600.0
+
+
+def test_a_point_running_in_another_live_process_is_not_started_twice(tmp_path):
+    import socket
+
+    spec = {"run": {"t_end": "1h"}, "grid": {"l0": [2.0]}}
+    other = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"])
+    try:
+        point = tmp_path / "l0=2"
+        point.mkdir()
+        (point / "point.json").write_text(json.dumps({
+            "name": "l0=2", "status": "running", "host": socket.gethostname(),
+            "pid": other.pid}))
+        table = verticalization.sweep(spec, tmp_path, progress=False)
+        assert list(table["status"]) == ["running"] and not (point / "run.h5").exists()
+        assert "is being run by process" in (tmp_path / "sweep.log").read_text()
+    finally:
+        other.kill()
+        other.wait()
+    # its process gone, the point was interrupted: the next sweep runs it
+    assert sweep_status(tmp_path)["points"][0]["interrupted"]
+    table = verticalization.sweep(spec, tmp_path, progress=False)
+    assert list(table["status"]) == ["done"]

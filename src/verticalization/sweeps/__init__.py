@@ -19,8 +19,8 @@ from pathlib import Path
 from typing import Any, Mapping
 
 from ..errors import ConfigError
-from .layout import (STATUSES, TRAJECTORY, is_sweep_dir, read_point, sweep_status,
-                     trajectories, update_manifest, write_point)
+from .layout import (STATUSES, TRAJECTORY, is_sweep_dir, read_point, running_here,
+                     sweep_status, trajectories, update_manifest, write_point)
 from .spec import SweepSpec, load_sweep, parse_sweep
 
 __all__ = ["sweep", "run_sweep", "SweepSpec", "load_sweep", "parse_sweep", "sweep_status",
@@ -38,13 +38,13 @@ def _spec(spec: SweepSpec | Mapping[str, Any] | str | os.PathLike) -> SweepSpec:
 
 
 def _prepare(spec: SweepSpec, directory: Path, retry_failed: bool):
-    """Write the manifest and each point's record; returns (jobs, counts, invalid)."""
+    """Write the manifest and each point's record; returns (jobs, counts, notes: (point, line for the log))."""
     from .. import __version__
     from ..config import config_dict
 
     directory.mkdir(parents=True, exist_ok=True)
     update_manifest(directory, spec.points, spec.source, __version__)
-    jobs, invalid = [], []
+    jobs, notes = [], []
     counts = {s: 0 for s in STATUSES}
     for name, values in spec.points:
         d = directory / name
@@ -56,7 +56,7 @@ def _prepare(spec: SweepSpec, directory: Path, retry_failed: bool):
             write_point(d, name=name, params=values, status="failed", error=str(exc),
                         resolved=None, version=__version__, wall_time=None)
             counts["failed"] += 1
-            invalid.append((name, str(exc)))
+            notes.append((name, str(exc)))
             continue
         status = rec.get("status")
         if status == "done" and (d / TRAJECTORY).exists():
@@ -67,7 +67,7 @@ def _prepare(spec: SweepSpec, directory: Path, retry_failed: bool):
                 err = (f"{d} holds a finished run of other parameters than this sweep file "
                        f"gives the point {name} (was the sweep file changed?): move it away "
                        f"or use another --out")
-                invalid.append((name, err))
+                notes.append((name, err))
                 counts["failed"] += 1
                 continue
             counts["done"] += 1
@@ -75,12 +75,17 @@ def _prepare(spec: SweepSpec, directory: Path, retry_failed: bool):
         if status == "failed" and not retry_failed:
             counts["failed"] += 1
             continue
+        if running_here(rec):  # another sweep on this machine is running it now
+            counts["running"] += 1
+            notes.append((name, f"is being run by process {rec['pid']} (another sweep of "
+                                  f"this directory): not started a second time"))
+            continue
         write_point(d, name=name, params=values, status="pending", error=None,
                     resolved=config_dict(cfg), version=__version__,
                     wall_time=rec.get("wall_time"))
         counts["pending"] += 1
         jobs.append((name, cfg))
-    return jobs, counts, invalid
+    return jobs, counts, notes
 
 
 def run_sweep(spec, out: str | os.PathLike, *, scheduler: str = "local",
@@ -99,13 +104,14 @@ def run_sweep(spec, out: str | os.PathLike, *, scheduler: str = "local",
     directory = Path(out).absolute()
     if directory.exists() and not directory.is_dir():
         raise ConfigError(f"--out {directory} is a file: give a directory for the sweep")
-    jobs, counts, invalid = _prepare(s, directory, retry_failed)
-    if invalid:
+    jobs, counts, notes = _prepare(s, directory, retry_failed)
+    if notes:
         from .layout import now
 
         with (directory / "sweep.log").open("a", encoding="utf-8") as fh:
-            for name, err in invalid:
-                fh.write(f"{now()} sweep: {name} failed: {err}\n")
+            for name, err in notes:
+                fh.write(f"{now()} sweep: {name} "
+                         f"{err if err.startswith('is being run') else 'failed: ' + err}\n")
     options = {"log_directory": str(directory / "slurm-logs"), **s.slurm,
                **{k: v for k, v in (slurm or {}).items() if v not in (None, [], ())}}
     if jobs:

@@ -29,7 +29,7 @@ from typing import Any
 
 from ..errors import ConfigError
 
-__all__ = ["STATUSES", "TRAJECTORY", "read_point", "write_point", "read_manifest",
+__all__ = ["STATUSES", "TRAJECTORY", "read_point", "running_here", "write_point", "read_manifest",
            "update_manifest", "sweep_status", "trajectories", "is_sweep_dir", "now"]
 
 STATUSES = ("done", "running", "pending", "failed")
@@ -111,6 +111,14 @@ def update_manifest(directory: Path, points: list[tuple[str, dict[str, Any]]], s
     data["updated"] = now()
     _write_json(directory / MANIFEST, data)
     return data
+
+
+def running_here(record: dict[str, Any]) -> bool:
+    """Whether a "running" record's process is alive on this host (so it must not be
+    started a second time)."""
+    return (record.get("status") == "running" and record.get("host") == socket.gethostname()
+            and isinstance(record.get("pid"), int) and record["pid"] != os.getpid()
+            and _alive(record))
 
 
 def _alive(record: dict[str, Any]) -> bool:
