@@ -183,11 +183,13 @@ def write_csv(path: Path, header: list[str], rows) -> str:
 
 
 def fmt(value: float, err: float | None = None, spec: str = ".3g") -> str:
-    """``value ± err`` (``err`` NaN or None: the value alone, marked as without error)."""
+    """``value ± err``; ``err`` None: the value alone; NaN: marked as without error."""
     if value is None or not math.isfinite(value):
         return "not measurable"
-    if err is None or not math.isfinite(err):
-        return f"{format(value, spec)} (no error: fewer than 2 runs)"
+    if err is None:
+        return format(value, spec)
+    if not math.isfinite(err):
+        return f"{format(value, spec)} (no error: too few runs or events)"
     return f"{format(value, spec)} ± {format(err, spec)}"
 
 

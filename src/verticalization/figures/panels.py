@@ -310,7 +310,8 @@ def fig_4b(ctx: Context, out: Path):
                     "< -2 SE: no; else unresolved"),
           Statement("Agent-based and continuum expansion speeds agree to within a few percent",
                     "main text (Fig. 4b)", "within a few percent",
-                    "; ".join(f"l0 {a:g}: {100 * r:+.0f} ± {100 * e:.0f} %" for a, r, e in
+                    "; ".join(f"l0 {a:g}: {100 * r:+.0f} ± {100 * e:.0f} %" if math.isfinite(r)
+                              else f"l0 {a:g}: no continuum wave speed" for a, r, e in
                               zip(l0, rel, rel_e)),
                     _within(rel, rel_e, 0.05),
                     "|c_wave - c_ABM|/c_ABM <= 5 % + 2 SE (SEM of c_ABM only; the fit's "
@@ -341,10 +342,11 @@ def fig_s8(ctx: Context, out: Path):
             rows.append((l0, float(t) / 60.0, float(a), float(b)))
         peak, peak0 = float(np.nanmax(corr.near_profile)), float(np.nanmax(
             corr.near_profile_null))
-        st.append(Statement("The pair probability at the peak is significantly higher than in "
-                            "the null model", "Supplementary Fig. 8 text", "increased",
+        st.append(Statement("The pair probability at the peak is higher than in the null "
+                            "model", "Supplementary Fig. 8 text ('significantly increased "
+                            "compared to the null model')", "increased",
                             f"l0 {l0:g}: peak {peak:.3g} vs null {peak0:.3g}; t_f = "
-                            f"{fmt(rep.get('facilitation_time_min') or math.nan)} min",
+                            f"{fmt(rep.get('facilitation_time_min') or math.nan, None)} min",
                             "yes" if peak > peak0 else "no",
                             "peak of the near-pair profile above the null's (no error "
                             "estimate: unresolved in strength)"))
