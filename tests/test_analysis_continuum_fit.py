@@ -88,7 +88,20 @@ def test_fit_recovers_planted_pressure_density_relation():
     assert g_a["xi"] == pytest.approx(xi)
     assert abs(g_a["mu_per_um"]) < 0.15            # flat interior rho_h (but for rounding)
     assert g_a["drag_per_cell"] == pytest.approx(cell_drag(groups[0].params, L))
-    assert g_a["alpha_per_s"] == pytest.approx(groups[0].params.mean_growth_rate)
+    # alpha is the cell-number rate log 2 / t_d (35 min: 1.19/h), not the volume rate
+    prm = groups[0].params
+    assert g_a["alpha_per_s"] == pytest.approx(math.log(2.0) / prm.doubling_time, rel=1e-9)
+    assert g_a["alpha_volume_per_s"] == pytest.approx(prm.mean_growth_rate)
+    # the continuum chain, from the planted numbers: gamma = lambda_phi A_h / drag, eq. 2
+    gamma = lam * ah_a / cell_drag(prm, L)
+    assert g_a["gamma_um2_per_s"] == pytest.approx(gamma, rel=1e-9)
+    phi0 = phi_a - 30.0 / lam
+    c2 = math.sqrt(2 * g_a["alpha_per_s"] * gamma) * math.sqrt(1 - phi0 / phit_a)
+    assert g_a["c_slow_um_per_s"] == pytest.approx(c2, rel=1e-9)
+    # the pressure reading of rho_t: phi_t = phi_0 + p_t / lambda_phi
+    assert g_a["phi_t_pressure"] == pytest.approx(phi0 + g_a["p_t"] / lam, rel=1e-9)
+    # two groups: a line through two points, flagged
+    assert any("two points" in n for n in fit.notes)
     assert "phi" in fit.plot().get_xlabel()
 
 
@@ -149,3 +162,28 @@ def test_cell_drag_of_a_resting_cell():
     assert b == pytest.approx(2 * a, rel=0.02)
     assert stadium_area(np.array([1.0]), np.array([[1.0, 0, 0]]), R)[0] == \
         pytest.approx(2 * R + math.pi * R**2)
+
+
+def test_continuum_chain_in_si_units_catches_a_unit_error(monkeypatch):
+    """The predicted c* recomputed in SI units (N, m, s) from the planted colony: a unit
+    error anywhere in the chain (pN/µm vs pN µm, µm² vs m², per-cell vs per-area
+    friction, volume vs number rate) changes it by powers of ten or by a factor 1.2."""
+    import verticalization.analysis.continuum_fit as cfm
+
+    groups = group(1.0, 0.35, 30.0) + group(2.0, 0.5, 45.0)
+    opts = dict(peak_window=2.5, expansion={"window": (0.0, 1200.0), "min_points": 2},
+                n_boot=0)
+    g = ContinuumFit(**opts).compute(groups).groups[0]
+    (phi_a, phit_a, ah_a) = _expected(groups[0].frame(0))
+    (phi_b, _, _) = _expected(groups[2].frame(0))
+    lam_si = (45.0 - 30.0) * 1e-12 / 1e-6 / (phi_b - phi_a)            # N/m
+    phi0 = phi_a - 30.0 / ((45.0 - 30.0) / (phi_b - phi_a))
+    zeta_si = cell_drag(groups[0].params, L) * 1e-12 / 1e-6              # N s/m
+    gamma_si = lam_si * ah_a * 1e-12 / zeta_si                           # m²/s
+    alpha = math.log(2.0) / (35.0 * 60.0)                                # 1/s
+    c_si = math.sqrt(2 * alpha * gamma_si) * math.sqrt(1 - phi0 / phit_a)
+    assert g["c_slow_um_per_s"] * 1e-6 == pytest.approx(c_si, rel=1e-9)
+    # Plant a unit error (a drag in pN s/nm instead of pN s/µm): it is caught.
+    monkeypatch.setattr(cfm, "cell_drag", lambda params, length: zeta_si * 1e12 * 1e-3 / 1e-6)
+    bad = ContinuumFit(**opts).compute(groups).groups[0]
+    assert bad["c_slow_um_per_s"] * 1e-6 != pytest.approx(c_si, rel=0.1)

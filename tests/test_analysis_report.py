@@ -42,9 +42,24 @@ def test_report_of_an_engine_run(engine_run):
     assert rep["mean_horizontal_length_um"] == pytest.approx(1.8, abs=0.6)
     assert rep["n_events"] > 0
     assert 0.95 < rep["mean_reorientation_length_um"] < rep["mean_horizontal_length_um"]
-    assert 0.0 <= rep["share_events_after_division"] <= 1.0
-    assert rep["mean_avalanche_size"] >= 1.0
-    assert 0.0 < rep["xi"] < 1.0
+    # l0 = 1 µm: "most reorientation events occur immediately after cell division"
+    assert rep["share_events_after_division"] > 0.5
+    # t_f: measured with an error, or unresolved with a reason, never a bare number
+    status = rep["facilitation_time_status"]
+    assert status in ("measured", "unresolved")
+    if status == "measured":
+        assert rep["facilitation_time_sem_min"] > 0 and rep["mean_avalanche_size"] is not None
+    else:
+        assert rep["facilitation_time_min"] is None and rep["facilitation_time_reason"]
+        assert rep["mean_avalanche_size"] is None
+    assert rep["n_near_pairs_tied"] >= 0
+    # Avalanches only merge as t_f grows: the mean size cannot decrease along the table.
+    sizes = [row["mean_size"] for row in rep["avalanche_table"]]
+    assert [row["t_f_min"] for row in rep["avalanche_table"]] == [0.5, 1, 2, 3, 5]
+    assert all(b >= a - 1e-12 for a, b in zip(sizes, sizes[1:])) and sizes[0] >= 1.0
+    # footprint ratio of vertical (pi R²) to horizontal interior cells of length ~1-2 µm
+    assert 0.3 < rep["xi"] < 0.6
+    assert rep["alpha_per_h"] == pytest.approx(math.log(2) / (35 / 60), rel=1e-9)
     json.dumps(rep, allow_nan=False)                          # JSON-safe
 
 
@@ -76,6 +91,14 @@ def test_analyze_command_json_and_plots(engine_run, tmp_path):
         assert expected in names
     text = CliRunner().invoke(cli, ["analyze", str(engine_run)])
     assert text.exit_code == 0 and "expansion speed" in text.output
+    assert "avalanches against t_f" in text.output
+    # --plots never replaces existing files without --overwrite
+    again = CliRunner().invoke(cli, ["analyze", str(engine_run), "--plots", str(plots)])
+    assert again.exit_code == 2 and "--overwrite" in again.output
+    again = CliRunner().invoke(cli, ["analyze", str(engine_run), "--plots", str(plots),
+                                     "--overwrite", "--event-bin", "30s",
+                                     "--facilitation-time", "2min"])
+    assert again.exit_code == 0, again.output
 
 
 def test_analyze_command_errors_are_one_line(tmp_path):
@@ -105,4 +128,46 @@ def test_report_of_imaged_data_without_forces_or_ids():
     assert any("id" in note for note in rep["notes"])
     assert any("force" in note for note in rep["notes"])
     assert rep["onset_time_min"] is not None and rep["onset_time_min"] >= 180.0
-    assert math.isfinite(rep["xi"]) or rep["xi"] is None
+    # vertical cells have the footprint pi R², horizontal ones 2 R l + pi R² (l = 1.5 µm)
+    assert rep["xi"] == pytest.approx(math.pi * 0.8**2 / (2 * 0.8 * 1.5 + math.pi * 0.8**2),
+                                      rel=1e-9)
+
+
+def _imaged_frames(seed=0, n_frames=7):
+    rng = np.random.default_rng(seed)
+    frames, times = [], np.arange(n_frames) * 1800.0
+    for t in times:
+        n = int(20 + 10 * t / 3600.0)
+        r = (3.0 + 2.0 * t / 3600.0) * np.sqrt(rng.uniform(0, 1, n))
+        phi = rng.uniform(0, 2 * np.pi, n)
+        d = np.stack([np.cos(phi), np.sin(phi), np.zeros(n)], axis=1)
+        pos = np.stack([r * np.cos(phi), r * np.sin(phi), np.full(n, 0.77)], axis=1)
+        frames.append({"position": pos, "director": d, "length": np.full(n, 1.5)})
+    return times, frames
+
+
+def test_groups_by_full_parameters_with_unique_labels_and_files(tmp_path):
+    """Two groups sharing l0 but not eta1 get different labels and plot names; the same
+    run given twice is dropped (not pooled as a replicate); plots never overwrite."""
+    from verticalization.analysis.report import plot_paths
+    from verticalization.errors import ConfigError
+
+    a, b = preset("paper", l0=1.0), preset("paper", l0=1.0, eta1=1.0e5)
+    runs = [RunData(*_imaged_frames(s), 0.8, params=p, seed=s, name=f"{tag}{s}")
+            for p, tag in ((a, "a"), (b, "b")) for s in (1, 2)]
+    dup = RunData(*_imaged_frames(1), 0.8, params=a, seed=1, name="a1-copy")
+    warnings = []
+    rep = analyze(runs + [dup], plots_dir=tmp_path, warn=warnings.append)
+    labels = [g["label"] for g in rep["groups"]]
+    assert len(labels) == 2 and labels[0] != labels[1]
+    assert all(lab.startswith("l0 = 1 µm") for lab in labels)
+    assert any("eta1" in lab for lab in labels)
+    assert [g["n_runs"] for g in rep["groups"]] == [2, 2]      # the copy is not pooled
+    assert len(warnings) >= 1 and "a1-copy" in warnings[0] and "same run" in warnings[0]
+    assert any("a1-copy" in n for n in rep["notes"])
+    names = sorted(p.name for p in tmp_path.glob("*_kymograph.png"))
+    assert len(names) == 2 and names[0] != names[1]
+    assert {p.name for p in plot_paths(labels, tmp_path)} >= set(names)
+    with pytest.raises(ConfigError, match="overwrite"):
+        analyze(runs, plots_dir=tmp_path, warn=warnings.append)
+    analyze(runs, plots_dir=tmp_path, overwrite=True, warn=warnings.append)

@@ -208,7 +208,11 @@ def test_vertical_transport_changes_nonisobaric_solution_by_a_few_percent(non_ru
 
 
 def test_reading_results_before_compute_fails_clearly():
-    with pytest.raises(ConfigError, match="before compute"):
+    # the same base class and error as every analysis of verticalization.analysis
+    from verticalization.analysis.base import Analysis, NotComputedError
+
+    assert isinstance(FrontSpeed(), Analysis)
+    with pytest.raises(NotComputedError, match="before compute"):
         FrontSpeed().speed
 
 

@@ -13,15 +13,12 @@ j of a copy rotated by a uniform random angle about the colony centre (the
 centre at each event's time), normalised by their number N (N - 1) per copy.
 
 Facilitation time t_f: "the time scale of the decay of P(Δr, Δt)/Δr after the
-peak".  Here: the near-pair profile ``g(Δt)``, the sum over the Δr bins
-below the division length ℓ_f of ``P/Δr`` times the bin width, minus the same
-for the null model (the excess of near pairs over chance); t_f is the decay
-time of an exponential fitted (least squares on ln g, weighted by g) from the
-peak of the excess to the last bin before it falls below ``e^-2`` of the peak.
-When fewer than three bins lie there (a peak narrower than the bins), t_f is
-the time from the peak to where the excess has fallen to 1/e of its peak value
-(log-linear interpolation between bin centres), and is then resolution
-limited.  For an excess ∝ exp(-Δt/τ), t_f = τ.
+peak".  Measured by :mod:`.facilitation` without bins: exact ties (Δt = 0,
+sisters reorienting at their common birth) counted apart, an unbinned
+maximum-likelihood fit of an exponential excess over the null model to the
+near pairs (Δr < ℓ_f) with Δt > 0, a status ("measured" or "unresolved",
+with the reason) and a standard error.  The near-pair profiles below (binned,
+data and null) are for the picture only.
 
 Avalanches: events are proximal when ``Δr < ℓ_f`` (the division length, i.e.
 the cylinder length at division ``2 l0 + 2R``) and ``Δt < t_f``; the connected
@@ -45,6 +42,7 @@ from scipy.spatial import cKDTree
 
 from ..errors import ConfigError
 from .base import Analysis, check_positive, linear_fit, new_axes, result
+from .facilitation import TIE_TOLERANCE, FacilitationFit, measure_facilitation
 from .orientation import RED
 from .reorientation import EventSet, ReorientationEvents
 
@@ -106,16 +104,23 @@ class EventCorrelation(Analysis):
     seed : seed of the rotations.
     near_distance : Δr below which pairs enter the near-pair profile [µm];
         default the runs' division length ℓ_f.
+    tie : pairs closer in time than this are exact ties [s].
+    fit : keyword arguments of :func:`.facilitation.fit_facilitation`
+        (``min_lr``, ``max_rel_err``, ``t_min``, ``min_pairs``).
 
     Results: ``r_edges`` [µm], ``t_edges`` [s], ``density`` and
     ``null_density`` (n_r, n_t; P/Δr in 1/(µm² min)), ``profile_times`` [s],
-    ``near_profile``, ``near_profile_null``, ``excess`` [1/min],
-    ``facilitation_time`` [s], ``n_pairs``, ``near_distance`` [µm].
+    ``near_profile``, ``near_profile_null``, ``excess`` [1/min] (Δt = 0 ties
+    included, for the picture), ``facilitation`` (the
+    :class:`.facilitation.FacilitationFit`), ``facilitation_time`` [s] (NaN
+    unless measured), ``facilitation_time_se`` [s], ``facilitation_status``,
+    ``n_pairs``, ``near_distance_used`` [µm].  The bins do not enter t_f.
     """
 
     def __init__(self, dr_bin: float = 0.5, dt_bin: float = 60.0, r_max: float = 20.0,
                  t_max: float = 60.0 * 60.0, n_null: int = 10, seed: int = 0,
-                 near_distance: float | None = None) -> None:
+                 near_distance: float | None = None, tie: float = TIE_TOLERANCE,
+                 fit: dict | None = None) -> None:
         self.dr_bin = check_positive("dr_bin", dr_bin, "µm")
         self.dt_bin = check_positive("dt_bin", dt_bin, "s")
         self.r_max = check_positive("r_max", r_max, "µm")
@@ -126,6 +131,8 @@ class EventCorrelation(Analysis):
         self.seed = seed
         self.near_distance = check_positive("near_distance", near_distance, "µm",
                                             allow_none=True)
+        self.tie = float(tie)
+        self.fit_options = dict(fit or {})
 
     def compute(self, data) -> "EventCorrelation":
         sets = as_event_sets(data)
@@ -172,35 +179,16 @@ class EventCorrelation(Analysis):
         self._g, self._g0 = g, g0
         self._lf = lf
         self._n_pairs = int(total)
-        self._tf = self._decay_time(0.5 * (t_edges[1:] + t_edges[:-1]), g - g0) \
-            if near.any() and total > 0 else math.nan
-        return self._done()
-
-    @staticmethod
-    def _decay_time(t: np.ndarray, excess: np.ndarray) -> float:
-        if not np.any(excess > 0):
-            return math.nan
-        i = int(np.argmax(excess))
-        peak = excess[i]
-        j = i
-        while j + 1 < excess.size and excess[j + 1] > peak * math.exp(-2.0):
-            j += 1
-        if j - i >= 2:
-            sel = slice(i, j + 1)
-            slope = linear_fit(t[sel], np.log(excess[sel]), excess[sel])[0]
-            if math.isfinite(slope) and slope < 0:
-                return float(-1.0 / slope)
-        level = peak / math.e
-        after = np.flatnonzero(excess[i:] <= level)
-        if not after.size:
-            return math.nan
-        j = i + int(after[0])
-        a, b = excess[j - 1], excess[j]
-        if a > 0 and b > 0:
-            frac = (math.log(a) - math.log(level)) / (math.log(a) - math.log(b))
+        if math.isfinite(lf) and any(len(es) >= 2 for es in sets):
+            self._fit = measure_facilitation(sets, lf if self.near_distance is not None
+                                             else None, self.t_max, self.n_null,
+                                             None if self.seed is None else self.seed + 7,
+                                             self.tie, **self.fit_options)
         else:
-            frac = (a - level) / (a - b)
-        return float(t[j - 1] + frac * (t[j] - t[j - 1]) - t[i])
+            self._fit = FacilitationFit("unresolved", reason="no pairs of events with a known "
+                                        "near-pair distance", t_max=self.t_max)
+        self._tf = self._fit.tau
+        return self._done()
 
     @result
     def r_edges(self) -> np.ndarray:
@@ -238,8 +226,23 @@ class EventCorrelation(Analysis):
 
     @result
     def facilitation_time(self) -> float:
-        """t_f [s] (NaN when the data show no excess over the null model)."""
+        """t_f [s]; NaN unless ``facilitation_status == "measured"``."""
         return self._tf
+
+    @result
+    def facilitation_time_se(self) -> float:
+        """Standard error of t_f [s]."""
+        return self._fit.tau_se if self._fit.status == "measured" else math.nan
+
+    @result
+    def facilitation_status(self) -> str:
+        """'measured' or 'unresolved' (``facilitation.reason`` says why)."""
+        return self._fit.status
+
+    @result
+    def facilitation(self) -> FacilitationFit:
+        """The unbinned fit (:class:`.facilitation.FacilitationFit`)."""
+        return self._fit
 
     @result
     def near_distance_used(self) -> float:
@@ -282,8 +285,10 @@ class EventCorrelation(Analysis):
         ax.plot(t, self._g, "o-", color=RED, ms=3, label="events")
         ax.plot(t, self._g0, "o-", color="k", ms=3, label="null model")
         if math.isfinite(self._tf):
-            ax.axvline(t[int(np.argmax(self._g - self._g0))] + self._tf / 60.0, color="0.4",
-                       ls="--", label=rf"$t_f$ = {self._tf / 60.0:.1f} min")
+            ax.axvline(self._tf / 60.0, color="0.4", ls="--",
+                       label=rf"$t_f$ = {self._tf / 60.0:.2f} min (unbinned fit)")
+        else:
+            ax.plot([], [], " ", label=r"$t_f$ unresolved")
         ax.set_xlabel(r"$\Delta t_{r,ij}$ [min]")
         ax.set_ylabel(rf"$P(\Delta t,\ \Delta r < {self._lf:.1f}$ µm$)$ [min$^{{-1}}$]")
         ax.set_yscale("log")

@@ -58,12 +58,26 @@ from ..errors import ConfigError
 from .base import (Analysis, check_fraction, check_positive, check_window, linear_fit, mean_sem,
                    new_axes, result)
 from .cells import stadium_area
-from .data import RunData, as_runs, group_runs
+from .data import RunData, as_runs, group_labels, group_runs
 from .expansion import ExpansionSpeed
 from .pressure import surface_pressure
 from .profiles import RadialProfiles, frame_layers
 
-__all__ = ["ContinuumFit", "beta_from_decay", "cell_drag", "slow_limit_speed"]
+__all__ = ["ContinuumFit", "beta_from_decay", "cell_drag", "slow_limit_speed", "number_rate"]
+
+
+def number_rate(run: RunData) -> float:
+    """The continuum model's alpha [1/s]: the cell-number growth rate ``log 2 / t_d``
+    (Supplementary "Choice of parameters for the continuum model"), with t_d the
+    run's mean doubling time from Supplementary eq. td, ``t_d = log((10R + 6 l0) /
+    (4R + 3 l0)) / <alpha_V>`` (alpha_V the mean volume growth rate); for imaged data
+    (no parameters) the volume growth rate of its ``growth_rate`` field, else NaN."""
+    params = run.params
+    if params is not None:
+        R, l0 = float(params.radius), float(params.l0)
+        t_d = math.log((10.0 * R + 6.0 * l0) / (4.0 * R + 3.0 * l0)) / run.mean_growth_rate
+        return math.log(2.0) / t_d
+    return run.mean_growth_rate
 
 
 def slow_limit_speed(alpha: float, gamma: float, rho_0: float, rho_t: float) -> float:
@@ -151,7 +165,8 @@ class ContinuumFit(Analysis):
     def __init__(self, window: tuple[float, float] | None = None,
                  duration: float = 30.0 * 60.0, interface_threshold: float = 0.2,
                  peak_window: float = 2.0, decay_depth: float = 8.0,
-                 expansion: dict | None = None, surface_tolerance: float | None = 0.25) -> None:
+                 expansion: dict | None = None, surface_tolerance: float | None = 0.25,
+                 durations=None, n_boot: int = 200, seed: int = 0) -> None:
         self.window = check_window("window", window)
         self.duration = check_positive("duration", duration, "s")
         self.interface_threshold = check_fraction("interface_threshold", interface_threshold)
@@ -159,83 +174,124 @@ class ContinuumFit(Analysis):
         self.decay_depth = check_positive("decay_depth", decay_depth, "µm")
         self.expansion = dict(expansion or {})
         self.surface_tolerance = surface_tolerance
+        if durations is None:
+            durations = (2.0 * self.duration / 3.0, self.duration, 1.5 * self.duration)
+        self.durations = tuple(sorted({check_positive("durations", float(d), "s")
+                                       for d in durations} | {self.duration}))
+        if isinstance(n_boot, bool) or not isinstance(n_boot, int) or n_boot < 0:
+            raise ConfigError(f"n_boot={n_boot!r} must be an integer >= 0")
+        self.n_boot = n_boot
+        self.seed = seed
+
+    # --- per run -------------------------------------------------------------------------
+    def _frames(self, run: RunData, xi: float, duration: float) -> dict:
+        """Per-frame interior and threshold-window quantities of one run."""
+        p_int, phi_int, phi_t, rho_t, p_t, hl, ah, r_i_all = [], [], [], [], [], [], [], []
+        window = self.window if self.window is not None and duration == self.duration \
+            else run.last_window(duration)
+        for k in run.frames_in(window):
+            k = int(k)
+            lay = frame_layers(run, k, self.surface_tolerance, 1.0, self.interface_threshold)
+            cells = run.frame(k)
+            sub = {n: cells[n][lay["keep"]] for n in ("length", "director")}
+            r, vert = lay["r"], lay["vertical"]
+            hl.append(sub["length"][~vert])
+            fp = stadium_area(sub["length"], sub["director"], run.radius)
+            ah.append(fp[~vert])
+            has_f = "force_inplane_sum" in cells
+            p = surface_pressure({**sub, "force_inplane_sum":
+                                  cells["force_inplane_sum"][lay["keep"]]}, run.radius) \
+                if has_f else np.full(r.size, np.nan)
+            r_i = lay["interface"]
+            r_i_all.append(r_i)
+            if math.isfinite(r_i) and r_i > 0:
+                inside = r < r_i
+                area = math.pi * r_i**2
+                p_int.append(float(np.mean(p[inside])) if inside.any() else math.nan)
+                phi_int.append(float(fp[inside].sum() / area))
+            if not (~vert).any():
+                continue
+            edges = np.arange(0.0, r.max() + 1.0 + 1e-9, 1.0)
+            ann = np.pi * (edges[1:] ** 2 - edges[:-1] ** 2)
+            rho_h = np.histogram(r[~vert], bins=edges)[0] / ann
+            c = 0.5 * (edges[1:] + edges[:-1])
+            r_pk = float(c[int(np.argmax(_smooth3(rho_h)))])
+            lo, hi = max(r_pk - 0.5 * self.peak_window, 0.0), r_pk + 0.5 * self.peak_window
+            sel = (r >= lo) & (r < hi)
+            area = math.pi * (hi**2 - lo**2)
+            rho_t.append(((~vert & sel).sum() + xi * (vert & sel).sum()) / area)
+            phi_t.append(float(fp[sel].sum() / area))
+            p_t.append(float(np.mean(p[sel & ~vert])) if (sel & ~vert).any() else math.nan)
+        cat = (lambda a: np.concatenate(a) if a else np.zeros(0))
+        return {"p_int": np.asarray(p_int, float), "phi_int": np.asarray(phi_int, float),
+                "phi_t": np.asarray(phi_t, float), "rho_t": np.asarray(rho_t, float),
+                "p_t": np.asarray(p_t, float), "hl": cat(hl), "ah": cat(ah),
+                "r_i": np.asarray(r_i_all, float)}
 
     # --- per group ----------------------------------------------------------------------
-    def _frames(self, runs: list[RunData], xi: float):
-        p_int, phi_int, phi_t, rho_t, p_t, hl, ah = [], [], [], [], [], [], []
-        for run in runs:
-            for k in run.frames_in(self.window or run.last_window(self.duration)):
-                k = int(k)
-                lay = frame_layers(run, k, self.surface_tolerance, 1.0, self.interface_threshold)
-                cells = run.frame(k)
-                sub = {n: cells[n][lay["keep"]] for n in ("length", "director")}
-                r, vert = lay["r"], lay["vertical"]
-                hl.append(sub["length"][~vert])
-                fp = stadium_area(sub["length"], sub["director"], run.radius)
-                ah.append(fp[~vert])
-                has_f = "force_inplane_sum" in cells
-                p = surface_pressure({**sub, "force_inplane_sum":
-                                      cells["force_inplane_sum"][lay["keep"]]}, run.radius) \
-                    if has_f else np.full(r.size, np.nan)
-                r_i = lay["interface"]
-                if math.isfinite(r_i) and r_i > 0:
-                    inside = r < r_i
-                    area = math.pi * r_i**2
-                    p_int.append(float(np.mean(p[inside])) if inside.any() else math.nan)
-                    phi_int.append(float(fp[inside].sum() / area))
-                if not (~vert).any():
-                    continue
-                edges = np.arange(0.0, r.max() + 1.0 + 1e-9, 1.0)
-                ann = np.pi * (edges[1:] ** 2 - edges[:-1] ** 2)
-                rho_h = np.histogram(r[~vert], bins=edges)[0] / ann
-                c = 0.5 * (edges[1:] + edges[:-1])
-                r_pk = float(c[int(np.argmax(_smooth3(rho_h)))])
-                lo, hi = max(r_pk - 0.5 * self.peak_window, 0.0), r_pk + 0.5 * self.peak_window
-                sel = (r >= lo) & (r < hi)
-                area = math.pi * (hi**2 - lo**2)
-                rho_t.append(((~vert & sel).sum() + xi * (vert & sel).sum()) / area)
-                phi_t.append(float(fp[sel].sum() / area))
-                p_t.append(float(np.mean(p[sel & ~vert])) if (sel & ~vert).any() else math.nan)
-        cat = (lambda a: np.concatenate(a) if a else np.zeros(0))
-        return p_int, phi_int, phi_t, rho_t, p_t, cat(hl), cat(ah)
-
-    def _group(self, runs: list[RunData]) -> dict:
+    def _group(self, runs: list[RunData], notes: list[str], label: str) -> dict:
         prof = RadialProfiles(dr=1.0, window=self.window, duration=self.duration, shift=True,
                               r_range=(-self.decay_depth - 2.0, 10.0),
                               interface_threshold=self.interface_threshold,
                               surface_tolerance=self.surface_tolerance).compute(runs)
         xi = prof.xi
         xi_used = xi if math.isfinite(xi) else 0.0
-        p_int, phi_int, phi_t, rho_t, p_t, hl, ah = self._frames(runs, xi_used)
+        per_run = {d: [self._frames(r, xi_used, d) for r in runs] for d in self.durations}
+        main = per_run[self.duration]
+        for run, fr in zip(runs, main):
+            ok = np.isfinite(fr["r_i"])
+            if not ok.any():
+                notes.append(f"{label}: {run.name} has no mixed interior in the fit window "
+                             "(run too short to verticalize): no interior point")
+            elif np.nanmean(fr["r_i"]) < self.decay_depth:
+                notes.append(f"{label}: {run.name}'s mixed interior (r_i = "
+                             f"{np.nanmean(fr['r_i']):.1f} µm) is smaller than the "
+                             f"{self.decay_depth:g} µm needed for an isobaric interior and "
+                             "the decay fit")
         sel = (prof.r < 0) & (prof.r > -self.decay_depth) & np.isfinite(prof.rho_h) & \
             (prof.rho_h > 0)
         slope = linear_fit(prof.r[sel], np.log(prof.rho_h[sel]))[0] if sel.sum() >= 2 \
             else math.nan
         speed = ExpansionSpeed(**self.expansion).compute(runs)
         c = speed.mean_speed
-        alpha = mean_sem([r.mean_growth_rate for r in runs])[0]
+        alpha = mean_sem([number_rate(r) for r in runs])[0]
+        alpha_v = mean_sem([r.mean_growth_rate for r in runs])[0]
         params = runs[0].params
+        hl = np.concatenate([fr["hl"] for fr in main])
+        ah = np.concatenate([fr["ah"] for fr in main])
         l_h = float(hl.mean()) if hl.size else math.nan
-        mean = (lambda v: mean_sem(v)[0])
         a_h = float(ah.mean()) if ah.size else math.nan
+        pool = (lambda key: np.concatenate([fr[key] for fr in main]))
+        mean = (lambda v: mean_sem(v)[0])
+        phi_int = mean(pool("phi_int"))
+        if math.isfinite(phi_int) and phi_int > 1.0:
+            notes.append(f"{label}: interior footprint fraction phi_int = {phi_int:.3f} > 1 "
+                         "(footprints overlap or the interior is mis-detected): unphysical")
         return {
-            "l0_um": runs[0].l0, "n_runs": len(runs), "xi": xi, "mu_per_um": slope,
+            "l0_um": runs[0].l0, "label": label, "n_runs": len(runs), "xi": xi,
+            "mu_per_um": slope,
             "mu_isobaric_per_um": (alpha * xi / (c * (1.0 - xi))
                                    if c > 0 and 0 < xi < 1 else math.nan),
-            "horizontal_footprint_um2": a_h, "phi_int": mean(phi_int),
-            "rho_int": mean(phi_int) / a_h, "p_int": mean(p_int), "phi_t": mean(phi_t),
-            "rho_t": mean(phi_t) / a_h, "rho_t_count": mean(rho_t), "p_t": mean(p_t),
-            "alpha_per_s": alpha,
+            "horizontal_footprint_um2": a_h, "phi_int": phi_int,
+            "rho_int": phi_int / a_h, "p_int": mean(pool("p_int")),
+            "phi_t": mean(pool("phi_t")), "rho_t": mean(pool("phi_t")) / a_h,
+            "rho_t_count": mean(pool("rho_t")), "p_t": mean(pool("p_t")),
+            "alpha_per_s": alpha, "alpha_volume_per_s": alpha_v,
             "c_measured_um_per_s": c, "c_measured_sem_um_per_s": speed.speed_error,
+            "c_measured_runs_um_per_s": np.asarray(speed.speeds, float),
             "mean_horizontal_length_um": l_h, "drag_per_cell": cell_drag(params, l_h),
-            "_points": (np.asarray(phi_int, float), np.asarray(p_int, float)),
+            "_points": (pool("phi_int"), pool("p_int")),
+            "_per_run": per_run,
         }
 
     def compute(self, data) -> "ContinuumFit":
         runs = [r for r in as_runs(data) if r.n_frames]
         if not runs:
             raise ConfigError("ContinuumFit needs at least one run with frames")
-        groups = [self._group(g) for g in group_runs(runs)]
+        notes: list[str] = []
+        grouped = group_runs(runs)
+        labels = group_labels(grouped)
+        groups = [self._group(g, notes, lab) for g, lab in zip(grouped, labels)]
         if len(groups) >= 2:
             x = np.array([g["phi_int"] for g in groups])
             y = np.array([g["p_int"] for g in groups])
@@ -247,29 +303,128 @@ class ContinuumFit(Analysis):
         ok = math.isfinite(lam) and lam != 0
         phi0 = -icpt / lam if ok else math.nan
         phi0_se = abs(icpt_se / lam) if ok else math.nan
+        n_pts = int(np.sum(np.isfinite(x) & np.isfinite(y)))
+        if kind == "groups" and n_pts == 2:
+            notes.append("the pressure-density line goes through two points (two groups): "
+                         "lambda and phi_0 have no error estimate; add a third l0")
+        elif n_pts < 2:
+            notes.append("the pressure-density fit has fewer than two points: no lambda")
+        if kind == "frames":
+            notes.append("one group only: lambda and phi_0 come from the scatter of single "
+                         "frames of one condition (poorly conditioned); the Supplement fits "
+                         "one point per l0")
+        if math.isfinite(lam) and lam <= 0:
+            notes.append(f"lambda_phi = {lam:.1f} pN/µm <= 0: the interior pressure does not "
+                         "rise with the footprint fraction; the continuum prediction is void")
         for g in groups:
-            a_h = g["horizontal_footprint_um2"]
-            lam_g = lam * a_h
-            rho0 = phi0 / a_h
-            gamma = lam_g / g["drag_per_cell"] if lam_g > 0 else math.nan
-            c, alpha, xi = g["c_measured_um_per_s"], g["alpha_per_s"], g["xi"]
-            beta = beta_from_decay(g["mu_per_um"], c, alpha, gamma, xi)
-            g.update({
-                "lambda_pN_um": lam_g, "rho_0": rho0,
-                "gamma_um2_per_s": gamma, "beta_per_s": beta,
-                "regime": _regime(alpha, beta, xi),
-                "c_slow_um_per_s": slow_limit_speed(alpha, gamma, rho0, g["rho_t"]),
-                "c_wave_um_per_s": wave_speed(alpha, beta, xi, gamma, rho0, g["rho_t"])
-                if math.isfinite(beta) and beta > 0 else math.nan,
-            })
+            g.update(self._predict(g, lam, phi0))
+        self._bootstrap(groups, len(groups) >= 2)
         self._groups = groups
+        self._notes = notes
         self._fit = (lam, lam_se, phi0, phi0_se, kind, x, y)
         return self._done()
+
+    @staticmethod
+    def _predict(g: dict, lam: float, phi0: float) -> dict:
+        """Continuum quantities of one group for the line ``p = lam (phi - phi0)``."""
+        a_h = g["horizontal_footprint_um2"]
+        lam_g = lam * a_h
+        rho0 = phi0 / a_h
+        gamma = lam_g / g["drag_per_cell"] if lam_g > 0 else math.nan
+        c, alpha, xi = g["c_measured_um_per_s"], g["alpha_per_s"], g["xi"]
+        beta = beta_from_decay(g["mu_per_um"], c, alpha, gamma, xi)
+        phi_tp = phi0 + g["p_t"] / lam if math.isfinite(lam) and lam > 0 else math.nan
+        rho_tp = phi_tp / a_h
+        wave = (lambda rt: wave_speed(alpha, beta, xi, gamma, rho0, rt)
+                if math.isfinite(beta) and beta > 0 else math.nan)
+        return {
+            "lambda_pN_um": lam_g, "rho_0": rho0, "phi_0": phi0,
+            "gamma_um2_per_s": gamma, "beta_per_s": beta,
+            "friction_per_area_pN_s_per_um3": g["drag_per_cell"] / a_h,
+            "regime": _regime(alpha, beta, xi),
+            "phi_t_pressure": phi_tp, "rho_t_pressure": rho_tp,
+            "c_slow_um_per_s": slow_limit_speed(alpha, gamma, rho0, g["rho_t"]),
+            "c_slow_pressure_um_per_s": slow_limit_speed(alpha, gamma, rho0, rho_tp),
+            "c_wave_um_per_s": wave(g["rho_t"]),
+            "c_wave_pressure_um_per_s": wave(rho_tp),
+        }
+
+    def _bootstrap(self, groups: list[dict], across: bool) -> None:
+        import warnings
+
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)  # empty windows give NaN
+            self._bootstrap_inner(groups, across)
+
+    def _bootstrap_inner(self, groups: list[dict], across: bool) -> None:
+        """Bootstrap SE and 16-84% range of eq. 2's c* (both rho_t readings): runs
+        resampled with replacement within each group and one fit window drawn from
+        ``durations`` per replicate; the line refitted each time."""
+        rng = np.random.default_rng(self.seed)
+        reps = {"c_slow": [[] for _ in groups], "c_slow_pressure": [[] for _ in groups]}
+        for _ in range(self.n_boot):
+            d = self.durations[int(rng.integers(len(self.durations)))]
+            pts, picks = [], []
+            for g in groups:
+                fr = g["_per_run"][d]
+                idx = rng.integers(len(fr), size=len(fr))
+                pick = [fr[i] for i in idx]
+                picks.append(pick)
+                pool = (lambda key: np.concatenate([f[key] for f in pick]))
+                pts.append((pool("phi_int"), pool("p_int"), pool("phi_t"), pool("p_t")))
+            if across:
+                x = np.array([np.nanmean(p[0]) if p[0].size else np.nan for p in pts])
+                y = np.array([np.nanmean(p[1]) if p[1].size else np.nan for p in pts])
+            else:
+                x, y = pts[0][0], pts[0][1]
+            with np.errstate(invalid="ignore"):
+                lam, icpt = linear_fit(x, y)[:2]
+            phi0 = -icpt / lam if math.isfinite(lam) and lam != 0 else math.nan
+            for k, (g, p) in enumerate(zip(groups, pts)):
+                a_h = g["horizontal_footprint_um2"]
+                lam_g = lam * a_h
+                gamma = lam_g / g["drag_per_cell"] if lam_g > 0 else math.nan
+                phi_t = np.nanmean(p[2]) if p[2].size else math.nan
+                p_t = np.nanmean(p[3]) if p[3].size else math.nan
+                rho_tp = (phi0 + p_t / lam) / a_h if lam > 0 else math.nan
+                reps["c_slow"][k].append(slow_limit_speed(g["alpha_per_s"], gamma,
+                                                          phi0 / a_h, phi_t / a_h))
+                reps["c_slow_pressure"][k].append(slow_limit_speed(g["alpha_per_s"], gamma,
+                                                                   phi0 / a_h, rho_tp))
+        for key, per_group in reps.items():
+            for g, values in zip(groups, per_group):
+                v = np.asarray(values, float)
+                # eq. 2 is void (NaN) where rho_t <= rho_0: count those as c* = 0
+                v = np.where(np.isnan(v), 0.0, v)
+                g[f"{key}_se_um_per_s"] = float(v.std(ddof=1)) if v.size > 1 else math.nan
+                g[f"{key}_lo_um_per_s"], g[f"{key}_hi_um_per_s"] = (
+                    (float(np.percentile(v, 16)), float(np.percentile(v, 84))) if v.size
+                    else (math.nan, math.nan))
+                g[f"{key}_void_share"] = float(np.mean(np.isnan(np.asarray(values, float))))
 
     @result
     def groups(self) -> list[dict]:
         """Per group of replicates: the measured and derived quantities (module docstring)."""
         return [{k: v for k, v in g.items() if not k.startswith("_")} for g in self._groups]
+
+    @result
+    def notes(self) -> list[str]:
+        """Unphysical or under-determined parts of the fit, one line each."""
+        return list(self._notes)
+
+    def summary(self) -> dict:
+        """The fit across groups as a JSON-ready dict (lambda_phi is the Supplement's
+        lambda in pN/µm: its density is the dimensionless footprint fraction)."""
+        self._require()
+        return {"lambda_phi_pN_per_um": self.lambda_phi, "lambda_phi_se": self.lambda_phi_se,
+                "phi_0": self.phi_0, "phi_0_se": self.phi_0_se, "fit_points": self.fit_points,
+                "notes": self.notes, "bootstrap": {"n": self.n_boot, "durations_min":
+                                                   [d / 60.0 for d in self.durations]},
+                "paper": {"lambda_chosen_pN_per_um": 360.0, "lambda_chosen_is": "Y R with "
+                          "Y = 450 Pa, R = 0.8 µm (the Supplement's second, chosen value; its "
+                          "fitted value is not printed)", "alpha_per_h_printed": 1.4,
+                          "alpha_per_h_log2_over_35min": math.log(2.0) / (35.0 / 60.0),
+                          "eta_fitted_Pa_s": 1.0e5}}
 
     @result
     def lambda_phi(self) -> float:

@@ -27,7 +27,8 @@ import numpy as np
 from ..errors import ConfigError
 from ..io import EVENT_KINDS, FRAME_FIELDS, Trajectory
 
-__all__ = ["RunData", "as_runs", "group_runs", "REQUIRED_FIELDS"]
+__all__ = ["RunData", "as_runs", "group_runs", "duplicate_runs", "group_labels",
+           "REQUIRED_FIELDS"]
 
 #: The per-cell fields every frame must carry.
 REQUIRED_FIELDS = ("position", "director", "length")
@@ -110,6 +111,9 @@ class RunData:
                 raise ConfigError(f"unknown event table {kind!r}: allowed {', '.join(EVENT_KINDS)}")
             self._events[kind] = {c: np.asarray(v) for c, v in table.items()}
         self._centres: np.ndarray | None = None
+        #: ``{"kind": "segmentation-csv" | "original-program", "source": path}`` for data
+        #: imported from outside the engine, else None.
+        self.imported: dict[str, str] | None = None
 
     # --- construction -----------------------------------------------------------------
     @classmethod
@@ -125,10 +129,16 @@ class RunData:
                 names.append(req)
         frames = [source.frame(i, names) for i in range(source.n_frames)]
         # Imported data (microscopy, other programs) has no engine event tables:
-        # the analyses then detect events from the frames.
-        events = (None if source.meta.get("imported") else
-                  {kind: source.events(kind) for kind in EVENT_KINDS})
+        # the analyses then detect events from the frames.  Nor has it model
+        # parameters or a seed that the user supplied: only the radius is kept.
+        meta = source.meta
+        kind = meta.get("imported")
         params = source.params
+        if kind:
+            out = cls(source.times, frames, params.radius, name=str(source.path))
+            out.imported = {"kind": str(kind), "source": str(meta.get("source", source.path))}
+            return out
+        events = {kind: source.events(kind) for kind in EVENT_KINDS}
         return cls(source.times, frames, params.radius, events=events, params=params,
                    seed=source.seed, name=str(source.path))
 
@@ -215,10 +225,22 @@ class RunData:
 
     @property
     def condition(self) -> str:
-        """Parameters without the seed, as a string: runs with equal conditions are replicates."""
+        """The full resolved parameter set without the seed, as a string: runs with equal
+        conditions are replicates (imaged data: equal radius and source kind)."""
         if self.params is None:
-            return f"R={self.radius:g}"
+            kind = self.imported["kind"] if self.imported else "frames"
+            return f"{kind}:R={self.radius:g}"
         return self.params.to_json()
+
+    @property
+    def source_label(self) -> str:
+        """'imported from <file> (segmentation CSV | original program)' or the run's name."""
+        if self.imported:
+            what = {"segmentation-csv": "segmentation CSV",
+                    "original-program": "original program"}.get(self.imported["kind"],
+                                                                 self.imported["kind"])
+            return f"imported from {self.imported['source']} ({what})"
+        return self.name
 
     def __repr__(self) -> str:
         return f"RunData({self.name!r}, {self.n_frames} frames, R={self.radius:g} µm)"
@@ -241,12 +263,74 @@ def as_runs(data: Any) -> list[RunData]:
                       "a trajectory path, or a list of these")
 
 
+def duplicate_runs(runs: list[RunData]) -> list[tuple[RunData, RunData]]:
+    """Pairs ``(kept, duplicate)`` of runs that are the same run: equal parameters and
+    equal seed (a copy, or a resumed duplicate), or, for imported data, the same source."""
+    seen: dict[tuple, RunData] = {}
+    out = []
+    for run in runs:
+        if run.params is not None and run.seed is not None:
+            key = ("run", run.condition, int(run.seed))
+        elif run.imported:
+            key = ("imported", os.path.realpath(run.imported["source"]))
+        else:
+            continue
+        if key in seen:
+            out.append((seen[key], run))
+        else:
+            seen[key] = run
+    return out
+
+
 def group_runs(runs: list[RunData]) -> list[list[RunData]]:
-    """Runs grouped into replicates (equal :attr:`RunData.condition`), in order of
-    increasing l0 (then of first appearance)."""
+    """Runs grouped into replicates (equal :attr:`RunData.condition`: the full parameter
+    set minus the seed), in order of increasing l0 (then of first appearance)."""
     groups: dict[str, list[RunData]] = {}
     for run in runs:
         groups.setdefault(run.condition, []).append(run)
     out = list(groups.values())
     out.sort(key=lambda g: (math.isnan(g[0].l0), g[0].l0 if not math.isnan(g[0].l0) else 0.0))
     return out
+
+
+def _fmt_value(value: Any) -> str:
+    if isinstance(value, float):
+        return f"{value:.4g}"
+    return str(value)
+
+
+def group_labels(groups: list[list[RunData]]) -> list[str]:
+    """One label per group naming what differs between the groups, e.g.
+    ``"l0 = 1 µm, eta1 = 1e+05"``; l0 always first when it is known.  Imported
+    groups are labelled by their source (:attr:`RunData.source_label`)."""
+    dicts = [g[0].params.to_dict() if g[0].params is not None else None for g in groups]
+    known = [d for d in dicts if d is not None]
+    differ: list[str] = []
+    if len(known) > 1:
+        keys = sorted({k for d in known for k in d})
+        differ = [k for k in keys if len({json_key(d.get(k)) for d in known}) > 1]
+    labels = []
+    for g, d in zip(groups, dicts):
+        if d is None:
+            names = sorted({r.source_label for r in g})
+            labels.append("; ".join(names) if len(names) <= 2 else
+                          f"{names[0]} and {len(names) - 1} more")
+            continue
+        parts = [f"l0 = {g[0].l0:g} µm"] if math.isfinite(g[0].l0) else []
+        parts += [f"{k} = {_fmt_value(d.get(k))}" for k in differ if k != "l0"]
+        labels.append(", ".join(parts) if parts else "runs")
+    # Different conditions that still print alike (e.g. values equal to 4 digits).
+    seen: dict[str, int] = {}
+    for i, lab in enumerate(labels):
+        if lab in seen:
+            seen[lab] += 1
+            labels[i] = f"{lab} (group {seen[lab]})"
+        else:
+            seen[lab] = 1
+    return labels
+
+
+def json_key(value: Any) -> str:
+    import json
+
+    return json.dumps(value, sort_keys=True, default=str)

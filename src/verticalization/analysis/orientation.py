@@ -235,12 +235,18 @@ class Verticalization(Analysis):
         """Fraction of vertical cells versus time, one line per run, onsets dashed."""
         self._require()
         ax = new_axes(ax)
+        labelled = False
         for t, n, nv, t_on in zip(self._times, self._n, self._nv, self._onsets):
             frac = np.where(n > 0, nv / np.maximum(n, 1), np.nan)
             line, = ax.plot(t / 60.0, frac, lw=1.2)
             if math.isfinite(t_on):
-                ax.axvline(t_on / 60.0, color=line.get_color(), ls="--", lw=0.8)
+                ax.axvline(t_on / 60.0, color=line.get_color(), ls="--", lw=0.8,
+                           label=None if labelled else
+                           f"onset (>= {self.min_vertical} vertical cells from then on)")
+                labelled = True
         ax.set_xlabel("time t [min]")
         ax.set_ylabel("fraction of vertical cells")
         ax.set_ylim(0.0, 1.0)
+        if labelled:
+            ax.legend(fontsize=7, frameon=False, loc="upper left")
         return ax

@@ -148,6 +148,7 @@ class RadialProfiles(Analysis):
         rho_v = np.full((len(runs), n_bins), np.nan)
         a_h, a_v, a_all_h = [], [], []
         self._interfaces, self._used = [], []
+        areas = np.zeros((len(runs), n_bins))
         for j, run in enumerate(runs):
             window = self.window or run.last_window(self.duration)
             ch = np.zeros(n_bins)
@@ -184,6 +185,7 @@ class RadialProfiles(Analysis):
                 rho_v[j] = np.where(area > 0, cv / area, np.nan)
             self._interfaces.append(np.asarray(radii, dtype=np.float64))
             self._used.append(used)
+            areas[j] = area / max(used, 1)
         if self.xi_given is not None:
             xi = self.xi_given
         else:
@@ -194,8 +196,21 @@ class RadialProfiles(Analysis):
             xi = float(av.mean() / ah.mean()) if ah.size and av.size else math.nan
         self._edges = edges
         self._run_h, self._run_v = rho_h, rho_v
+        self._area = areas.mean(axis=0)
         self._xi = xi
         return self._done()
+
+    @result
+    def bin_area(self) -> np.ndarray:
+        """Mean area of each annulus per frame used [µm²] (small near the colony centre,
+        where the densities are noisy)."""
+        return self._area
+
+    @result
+    def well_sampled(self) -> np.ndarray:
+        """Annuli with at least the area of an annulus of mean radius 3 µm (the plot
+        draws the others faded and leaves them out of its y range)."""
+        return self._area >= 2.0 * np.pi * 3.0 * self.dr
 
     @result
     def r_edges(self) -> np.ndarray:
@@ -247,17 +262,30 @@ class RadialProfiles(Analysis):
         self._require()
         ax = new_axes(ax)
         r = self.r
-        ax.plot(r, self.rho_v, "-o", color=RED, ms=2.5, lw=1.2, label=r"$\rho_v$")
-        ax.plot(r, self.rho_h, "-o", color=BLUE, ms=2.5, lw=1.2, label=r"$\rho_h$")
+        good = self.well_sampled
+        curves = [(self.rho_v, "-o", RED, r"$\rho_v$"), (self.rho_h, "-o", BLUE, r"$\rho_h$")]
         if math.isfinite(self._xi):
-            ax.plot(r, self.rho_tot, "-", color="k", lw=1.5,
-                    label=rf"$\tilde\rho_{{tot}}$ ($\xi$ = {self._xi:.2f})")
+            curves.append((self.rho_tot, "-", "k",
+                           rf"$\tilde\rho_{{tot}}$ ($\xi$ = {self._xi:.2f})"))
+        top = 0.0
+        for y, style, colour, label in curves:
+            ax.plot(r, np.where(good, y, np.nan), style, color=colour, ms=2.5, lw=1.2,
+                    label=label)
+            if (~good).any():
+                ax.plot(r, np.where(~good, y, np.nan), style, color=colour, ms=2.5, lw=0.8,
+                        alpha=0.3)
+            ok = good & np.isfinite(y)
+            if ok.any():
+                top = max(top, float(np.max(y[ok])))
+        if (~good).any() and np.isfinite(self.rho_h[~good]).any():
+            ax.plot([], [], "o", color="0.6", alpha=0.4, ms=2.5,
+                    label="near the centre (small area)")
         if self.shift:
             ax.axvline(0.0, color="0.5", ls=":", lw=1.0)
             ax.set_xlabel(r"shifted radius $\tilde r = r - r_i$ [µm]")
         else:
             ax.set_xlabel(r"radius $r$ [µm]")
         ax.set_ylabel(r"density $\rho$ [µm$^{-2}$]")
-        ax.set_ylim(bottom=0.0)
+        ax.set_ylim(0.0, 1.2 * top if top > 0 else None)
         ax.legend(fontsize=7, frameon=False)
         return ax

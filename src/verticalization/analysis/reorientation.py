@@ -112,6 +112,7 @@ def events_from_table(run: RunData, nz_threshold: float = REORIENTATION_NZ,
                           "from its frames (source='frames')")
     ids = np.asarray(tab["id"], dtype=np.int64)
     birth = np.zeros(ids.size)
+    parent = np.full(ids.size, -1, dtype=np.int64)
     born_vertical = np.zeros(ids.size, dtype=bool)
     div = run.events("divisions")
     if div is not None and len(div["time"]):
@@ -119,12 +120,15 @@ def events_from_table(run: RunData, nz_threshold: float = REORIENTATION_NZ,
         t_div = np.concatenate([div["time"], div["time"]])
         nz_mother = np.abs(np.asarray(div["director"], dtype=np.float64)[:, 2])
         nz_mother = np.concatenate([nz_mother, nz_mother])
+        mother = np.concatenate([div["parent"], div["parent"]]).astype(np.int64)
         order = np.argsort(child)
-        child, t_div, nz_mother = child[order], t_div[order], nz_mother[order]
+        child, t_div, nz_mother, mother = (child[order], t_div[order], nz_mother[order],
+                                           mother[order])
         j = np.searchsorted(child, ids)
         j = np.clip(j, 0, max(child.size - 1, 0))
         known = child[j] == ids
         birth = np.where(known, t_div[j], 0.0)
+        parent = np.where(known, mother[j], -1)
         # Files of engine versions before 0.1.0's fix log such a daughter at its
         # birth; the current engine arms it only once it has lain down.
         t_vert = np.asarray(tab["time_vertical"], dtype=np.float64)
@@ -136,6 +140,7 @@ def events_from_table(run: RunData, nz_threshold: float = REORIENTATION_NZ,
                    run.division_length, tab["length"], tab["pressure"], tab["torque"], birth,
                    ids, run.name)
     out.extra["time_vertical"] = np.asarray(tab["time_vertical"], dtype=np.float64)
+    out.extra["parent"] = parent
     return out.subset(keep) if not keep.all() else out
 
 
@@ -150,6 +155,8 @@ def events_from_frames(run: RunData, nz_threshold: float = REORIENTATION_NZ) -> 
     forces = run.has_field("force_inplane_sum")
     torques = run.has_field("contact_torque")
     births = run.has_field("birth_time")
+    parents = run.has_field("parent")
+    parent_of = np.full(m, -1, dtype=np.int64)
     seen_h = np.zeros(m, dtype=bool)
     done = np.zeros(m, dtype=bool)
     first_t = np.full(m, np.nan)
@@ -166,6 +173,8 @@ def events_from_frames(run: RunData, nz_threshold: float = REORIENTATION_NZ) -> 
         first_t[idx[new]] = t
         if births:
             birth_t[idx[new]] = cells["birth_time"][new]
+        if parents:
+            parent_of[idx[new]] = np.asarray(cells["parent"], dtype=np.int64)[new]
         active = ~done[idx]
         # Without a (finite) force the 'peak' is the last horizontal state seen.
         f = (np.asarray(cells["force_inplane_sum"], dtype=np.float64) if forces
@@ -186,14 +195,16 @@ def events_from_frames(run: RunData, nz_threshold: float = REORIENTATION_NZ) -> 
         event = cross & seen_h[idx]
         for i in idx[event]:
             rows.append((pk["t"][i], *pk["x"][i], pk["l"][i], pk["p"][i], pk["tau"][i],
-                         birth_t[i] if births else first_t[i], all_ids[i]))
+                         birth_t[i] if births else first_t[i], all_ids[i], parent_of[i]))
         done[idx[cross]] = True
         seen_h[idx[nz <= nz_threshold]] = True
-    arr = np.array(rows, dtype=np.float64).reshape(-1, 9)
+    arr = np.array(rows, dtype=np.float64).reshape(-1, 10)
     times = arr[:, 0]
-    return EventSet(times, arr[:, 1:4], run.centre_at(times) if times.size else
-                    np.zeros((0, 2)), run.division_length, arr[:, 4], arr[:, 5], arr[:, 6],
-                    arr[:, 7], arr[:, 8].astype(np.int64), run.name)
+    out = EventSet(times, arr[:, 1:4], run.centre_at(times) if times.size else
+                   np.zeros((0, 2)), run.division_length, arr[:, 4], arr[:, 5], arr[:, 6],
+                   arr[:, 7], arr[:, 8].astype(np.int64), run.name)
+    out.extra["parent"] = arr[:, 9].astype(np.int64)
+    return out
 
 
 def _binned_mean(x, y, edges, min_count=3):

@@ -25,7 +25,8 @@ import numpy as np
 from ..errors import ConfigError
 from .avalanches import Avalanches, EventCorrelation
 from .continuum_fit import ContinuumFit
-from .data import RunData, as_runs, group_runs
+from .base import check_positive
+from .data import RunData, as_runs, duplicate_runs, group_labels, group_runs
 from .expansion import ExpansionSpeed
 from .kymograph import VerticalityKymograph
 from .orientation import OrientationDistribution, Verticalization
@@ -41,7 +42,8 @@ GROUP_KEYS = (
     "expansion_speed_sem", "mean_horizontal_length_um", "mean_reorientation_length_um",
     "n_events", "share_events_after_division", "mean_avalanche_size",
     "mean_avalanche_size_null", "avalanche_scale", "avalanche_scale_null",
-    "facilitation_time_min", "rho_t", "xi", "beta_per_h",
+    "facilitation_time_min", "facilitation_time_status", "rho_t", "xi", "beta_per_h",
+    "label",
 )
 
 _H = 3600.0
@@ -82,14 +84,30 @@ def _scaled(value: float, factor: float) -> float:
     return value * factor if value is not None and math.isfinite(value) else math.nan
 
 
+#: t_f [s] of the table of avalanche statistics against the facilitation time.
+TF_TABLE = (30.0, 60.0, 120.0, 180.0, 300.0)
+
+
 def analyze_group(runs: list[RunData], window: float = 30.0 * 60.0,
-                  facilitation_time: float | None = None, seed: int = 0
+                  facilitation_time: float | None = None, seed: int = 0,
+                  event_bin: float = 60.0, tf_table=TF_TABLE, label: str | None = None,
+                  orientation_time: float | None = None
                   ) -> tuple[dict[str, Any], dict[str, Any]]:
-    """Report and analysis objects of one group of replicate runs."""
+    """Report and analysis objects of one group of replicate runs.
+
+    ``facilitation_time`` [s] fixes t_f (status "given"); ``event_bin`` [s] is the Δt
+    bin of the pictures of P(Δr, Δt) (t_f does not use bins); ``tf_table`` the t_f [s]
+    of the avalanche table; ``orientation_time`` [s] the time of P(|n_z|) (default
+    the last frame of each run).
+    """
     notes: list[str] = []
     objs: dict[str, Any] = {}
     run0 = runs[0]
+    imported = [r.source_label for r in runs if r.imported]
     rep: dict[str, Any] = {
+        "label": label or (f"l0 = {run0.l0:g} µm" if math.isfinite(run0.l0) else "runs"),
+        "source": "imported" if imported else "engine",
+        "imported_from": imported or None,
         "l0_um": run0.l0, "n_runs": len(runs),
         "paths": [r.name for r in runs], "seeds": [r.seed for r in runs],
         "t_end_min": [float(r.times[-1]) / 60.0 if r.n_frames else None for r in runs],
@@ -97,6 +115,9 @@ def analyze_group(runs: list[RunData], window: float = 30.0 * 60.0,
                           for r in runs],
         "division_length_um": run0.division_length,
     }
+    if imported:
+        notes.append("imported data: only what the source had is reported (no l0, seed, "
+                     "doubling time or contact law; no engine event tables)")
     vert = Verticalization().compute(runs)
     objs["verticalization"] = vert
     rep.update({
@@ -108,7 +129,8 @@ def analyze_group(runs: list[RunData], window: float = 30.0 * 60.0,
                                     for n, nv in zip(vert.n_cells, vert.n_vertical)],
     })
     objs["kymograph"] = VerticalityKymograph().compute(runs)
-    objs["orientation"] = OrientationDistribution().compute(runs)
+    objs["orientation"] = OrientationDistribution(time=orientation_time).compute(runs)
+    rep["orientation_time_min"] = float(np.mean(objs["orientation"].frame_times)) / 60.0
     exp = ExpansionSpeed().compute(runs)
     objs["expansion"] = exp
     rep.update({
@@ -143,22 +165,51 @@ def analyze_group(runs: list[RunData], window: float = 30.0 * 60.0,
             "share_events_after_division": ev.share_after_division,
             "division_window_min": ev.division_window / 60.0,
         })
-        corr = EventCorrelation(seed=seed).compute(ev)
+        corr = EventCorrelation(seed=seed, dt_bin=event_bin).compute(ev)
         objs["correlation"] = corr
-        tf = facilitation_time if facilitation_time is not None else corr.facilitation_time
-        av = Avalanches(facilitation_time=tf if math.isfinite(tf) else None, seed=seed)
-        av.compute(ev)
-        objs["avalanches"] = av
+        fit = corr.facilitation
+        if facilitation_time is not None:
+            tf, status = float(facilitation_time), "given"
+        else:
+            tf, status = corr.facilitation_time, fit.status
         rep.update({
             "facilitation_time_min": _scaled(tf, 1 / 60),
+            "facilitation_time_status": status,
+            "facilitation_time_sem_min": _scaled(corr.facilitation_time_se, 1 / 60)
+            if status == "measured" else None,
             "facilitation_time_measured_min": _scaled(corr.facilitation_time, 1 / 60),
-            "avalanche_distance_um": float(np.mean(av.distances)) if av.distances else None,
-            "mean_avalanche_size": av.mean_size, "mean_avalanche_size_null": av.null_mean_size,
-            "avalanche_scale": av.exponential_scale,
-            "avalanche_scale_null": av.null_exponential_scale,
-            "n_avalanches": int(av.sizes.size), "max_avalanche_size":
-            int(av.sizes.max()) if av.sizes.size else None,
+            "facilitation_time_measured_sem_min": _scaled(corr.facilitation_time_se, 1 / 60),
+            "facilitation_time_reason": fit.reason,
+            "facilitation_fit": {**fit.as_dict(), "tau_fit_min": _scaled(fit.tau_fit, 1 / 60),
+                                 "t_max_min": fit.t_max / 60.0},
+            "event_bin_min": event_bin / 60.0,
+            "n_near_pairs_tied": fit.n_ties, "tied_sister_share": fit.sister_share,
         })
+        if status == "unresolved":
+            notes.append(f"facilitation time unresolved: {fit.reason}; the avalanche "
+                         "numbers are given against t_f in 'avalanche_table' only (fix t_f "
+                         "with --facilitation-time)")
+        table = []
+        for t_tab in tf_table:
+            a = Avalanches(facilitation_time=t_tab, seed=seed).compute(ev)
+            table.append({"t_f_min": t_tab / 60.0, "mean_size": a.mean_size,
+                          "mean_size_null": a.null_mean_size,
+                          "scale": a.exponential_scale, "scale_null": a.null_exponential_scale,
+                          "n_avalanches": int(a.sizes.size)})
+        rep["avalanche_table"] = table
+        if math.isfinite(tf):
+            av = Avalanches(facilitation_time=tf, seed=seed).compute(ev)
+            objs["avalanches"] = av
+            rep.update({
+                "avalanche_distance_um": float(np.mean(av.distances)) if av.distances
+                else None,
+                "mean_avalanche_size": av.mean_size,
+                "mean_avalanche_size_null": av.null_mean_size,
+                "avalanche_scale": av.exponential_scale,
+                "avalanche_scale_null": av.null_exponential_scale,
+                "n_avalanches": int(av.sizes.size), "max_avalanche_size":
+                int(av.sizes.max()) if av.sizes.size else None,
+            })
     except ConfigError as exc:
         notes.append(f"reorientation events: {exc}")
     rep["notes"] = notes
@@ -166,7 +217,9 @@ def analyze_group(runs: list[RunData], window: float = 30.0 * 60.0,
 
 
 def analyze(data, window: float = 30.0 * 60.0, facilitation_time: float | None = None,
-            seed: int = 0, plots_dir: str | os.PathLike | None = None) -> dict[str, Any]:
+            seed: int = 0, plots_dir: str | os.PathLike | None = None,
+            event_bin: float = 60.0, overwrite: bool = False,
+            warn=None, orientation_time: float | None = None) -> dict[str, Any]:
     """The report of :mod:`this module <verticalization.analysis.report>` (JSON-safe).
 
     Parameters
@@ -177,47 +230,131 @@ def analyze(data, window: float = 30.0 * 60.0, facilitation_time: float | None =
     facilitation_time : t_f [s] for the avalanches; default measured per group.
     seed : seed of the null models.
     plots_dir : if given, :func:`write_plots` draws every panel there.
+    event_bin : Δt bin [s] of the pictures of P(Δr, Δt).
+    overwrite : let :func:`write_plots` replace existing files.
+    warn : callable taking one line (default: print to stderr) for duplicates and
+        unphysical fits; the lines are also in the report's ``notes``.
+    orientation_time : time [s] of P(|n_z|); default the last frame of each run.
     """
+    import sys
+
+    warn = warn or (lambda line: print(f"warning: {line}", file=sys.stderr))
+    check_positive("event_bin", event_bin, "s")
     runs = [r for r in as_runs(data) if r.n_frames]
     if not runs:
         raise ConfigError("no frames to analyse: every run given is empty")
+    global_notes: list[str] = []
+    dups = duplicate_runs(runs)
+    for kept, dup in dups:
+        line = (f"{dup.name} is the same run as {kept.name} (same parameters and seed "
+                f"{kept.seed}, or the same imported source): dropped, not pooled as a replicate")
+        warn(line)
+        global_notes.append(line)
+    dropped = {id(d) for _, d in dups}
+    runs = [r for r in runs if id(r) not in dropped]
     groups = group_runs(runs)
+    labels = group_labels(groups)
+    if plots_dir is not None and not overwrite:
+        clash = [str(p) for p in plot_paths(labels, plots_dir) if p.exists()]
+        if clash:
+            raise ConfigError(f"--plots {plots_dir}: {len(clash)} file(s) exist already "
+                              f"(e.g. {clash[0]}); choose another directory or pass --overwrite")
     reports, objects = [], []
-    for g in groups:
-        rep, objs = analyze_group(g, window, facilitation_time, seed)
+    for g, label in zip(groups, labels):
+        rep, objs = analyze_group(g, window, facilitation_time, seed, event_bin, label=label,
+                                  orientation_time=orientation_time)
         reports.append(rep)
         objects.append(objs)
     fit = None
     try:
         fit = ContinuumFit(duration=window).compute(runs)
         for rep, g in zip(reports, fit.groups):
-            rep.update({
-                "rho_t": g["rho_t"], "rho_t_count": g["rho_t_count"], "rho_0": g["rho_0"],
-                "lambda_pN_um": g["lambda_pN_um"], "phi_int": g["phi_int"],
-                "p_int_pN_per_um": g["p_int"], "p_t_pN_per_um": g["p_t"],
-                "mu_per_um": g["mu_per_um"], "mu_isobaric_per_um": g["mu_isobaric_per_um"],
-                "alpha_per_h": _scaled(g["alpha_per_s"], _H),
-                "beta_per_h": _scaled(g["beta_per_s"], _H),
-                "gamma_um2_per_h": _scaled(g["gamma_um2_per_s"], _H),
-                "drag_per_cell_pN_s_per_um": g["drag_per_cell"],
-                "continuum_regime": g["regime"],
-                "c_continuum_slow_um_per_h": _scaled(g["c_slow_um_per_s"], _H),
-                "c_continuum_wave_um_per_h": _scaled(g["c_wave_um_per_s"], _H),
-            })
-        fit_info = {"lambda_phi_pN_per_um": fit.lambda_phi, "lambda_phi_se": fit.lambda_phi_se,
-                    "phi_0": fit.phi_0, "phi_0_se": fit.phi_0_se, "fit_points": fit.fit_points}
+            rep.update(continuum_keys(g))
+        fit_info = fit.summary()
+        for line in fit.notes:
+            warn(f"continuum fit: {line}")
     except ConfigError as exc:
         fit_info = {"error": str(exc)}
     for rep in reports:
         for key in GROUP_KEYS:
             rep.setdefault(key, None)
     if plots_dir is not None:
-        write_plots(objects, reports, fit, plots_dir)
+        write_plots(objects, reports, fit, plots_dir, labels=labels, overwrite=overwrite)
     if len(reports) == 1:
         out = {**reports[0], "continuum_fit": fit_info}
+        out["notes"] = global_notes + out["notes"]
     else:
-        out = {"groups": reports, "continuum_fit": fit_info, "n_runs": len(runs)}
+        out = {"groups": reports, "continuum_fit": fit_info, "n_runs": len(runs),
+               "notes": global_notes}
     return json_safe(out)
+
+
+def continuum_keys(g: dict[str, Any]) -> dict[str, Any]:
+    """The continuum-fit entries of a group report (rates per hour, speeds µm/h)."""
+    out = {
+        "rho_t": g["rho_t"], "rho_t_count": g["rho_t_count"],
+        "rho_t_pressure": g.get("rho_t_pressure"), "rho_0": g["rho_0"],
+        "lambda_pN_um": g["lambda_pN_um"], "phi_int": g["phi_int"],
+        "p_int_pN_per_um": g["p_int"], "p_t_pN_per_um": g["p_t"],
+        "mu_per_um": g["mu_per_um"], "mu_isobaric_per_um": g["mu_isobaric_per_um"],
+        "alpha_per_h": _scaled(g["alpha_per_s"], _H),
+        "alpha_volume_per_h": _scaled(g.get("alpha_volume_per_s", math.nan), _H),
+        "beta_per_h": _scaled(g["beta_per_s"], _H),
+        "gamma_um2_per_h": _scaled(g["gamma_um2_per_s"], _H),
+        "drag_per_cell_pN_s_per_um": g["drag_per_cell"],
+        "continuum_regime": g["regime"],
+        "c_continuum_slow_um_per_h": _scaled(g["c_slow_um_per_s"], _H),
+        "c_continuum_wave_um_per_h": _scaled(g["c_wave_um_per_s"], _H),
+        "c_measured_um_per_h": _scaled(g["c_measured_um_per_s"], _H),
+        "c_measured_sem_um_per_h": _scaled(g["c_measured_sem_um_per_s"], _H),
+    }
+    for key in ("c_slow", "c_slow_pressure", "c_wave", "c_wave_pressure"):
+        for suffix in ("", "_se", "_lo", "_hi"):
+            k = f"{key}{suffix}_um_per_s"
+            if k in g:
+                out[f"continuum_{key}{suffix}_um_per_h"] = _scaled(g[k], _H)
+    return out
+
+
+def _slug(label: str) -> str:
+    """A file-name prefix from a group label: ``"l0 = 1 µm, eta1 = 1e+05"`` ->
+    ``"l0_1um_eta1_1e+05"``."""
+    import re
+
+    s = label.replace(" µm", "um").replace("µ", "u")
+    s = re.sub(r"\s*=\s*", "_", s)
+    s = re.sub(r"[^A-Za-z0-9_.+-]+", "_", s).strip("_")
+    return s or "runs"
+
+
+#: Panels drawn per group and across groups (file stems).
+GROUP_PANELS = ("kymograph", "orientation", "vertical_fraction", "expansion", "profiles",
+                "pressure_radius", "reorientation_pressure", "reorientation_torque",
+                "reorientation_lengths", "reorientation_division", "avalanche_sizes",
+                "avalanche_events", "avalanche_vs_tf", "pressure_length", "event_correlation")
+ACROSS_PANELS = ("continuum_fit", "speed_vs_l0", "lengths_vs_l0", "avalanche_vs_l0",
+                 "reorientation_pressure_all", "reorientation_torque_all")
+
+
+def group_prefixes(labels: list[str]) -> list[str]:
+    """File-name prefixes of the groups: '' for one group, else unique slugs + '_'."""
+    if len(labels) <= 1:
+        return [""]
+    out, seen = [], set()
+    for k, lab in enumerate(labels):
+        p = _slug(lab)
+        while p in seen:
+            p = f"{p}_{k}"
+        seen.add(p)
+        out.append(p + "_")
+    return out
+
+
+def plot_paths(labels: list[str], directory) -> list[Path]:
+    """Every file :func:`write_plots` may write for groups with these labels."""
+    d = Path(directory)
+    paths = [d / f"{pre}{name}.png" for pre in group_prefixes(labels) for name in GROUP_PANELS]
+    return paths + [d / f"{name}.png" for name in ACROSS_PANELS]
 
 
 def _save(fig, path: Path) -> str:
@@ -229,11 +366,25 @@ def _save(fig, path: Path) -> str:
 
 
 def write_plots(objects: list[dict[str, Any]], reports: list[dict[str, Any]],
-                fit: ContinuumFit | None, directory: str | os.PathLike) -> list[str]:
-    """Draw every panel as a PNG in ``directory``; returns the file names."""
+                fit: ContinuumFit | None, directory: str | os.PathLike,
+                labels: list[str] | None = None, overwrite: bool = False) -> list[str]:
+    """Draw every panel as a PNG in ``directory``; returns the file names.
+
+    File names: ``<panel>.png`` for one group, ``<group slug>_<panel>.png`` for
+    several (the slug of the group's label, unique per group), and the panels across
+    groups without prefix.  An existing file is never replaced unless ``overwrite``:
+    ConfigError before anything is drawn.
+    """
     import matplotlib.pyplot as plt
 
     out = Path(directory)
+    labels = labels or [r.get("label") or f"group {k + 1}" for k, r in enumerate(reports)]
+    if not overwrite:
+        clash = [str(p) for p in plot_paths(labels, out) if p.exists()]
+        if clash:
+            raise ConfigError(f"{len(clash)} plot file(s) exist already in {out} (e.g. "
+                              f"{clash[0]}); choose another directory or pass overwrite=True "
+                              "(--overwrite)")
     out.mkdir(parents=True, exist_ok=True)
     files: list[str] = []
     many = len(objects) > 1
@@ -242,14 +393,17 @@ def write_plots(objects: list[dict[str, Any]], reports: list[dict[str, Any]],
         f, axes = plt.subplots(1, n, figsize=(w * n, h), constrained_layout=True)
         return f, axes
 
-    for objs, rep in zip(objects, reports):
-        l0 = rep.get("l0_um")
-        prefix = f"l0_{l0:g}um_" if many and l0 is not None and math.isfinite(l0) else ""
-        tag = f"\nl0 = {l0:g} µm, {rep['n_runs']} run(s)" if l0 is not None and \
-            math.isfinite(l0) else f"\n{rep['n_runs']} run(s)"
+    for objs, rep, label, prefix in zip(objects, reports, labels, group_prefixes(labels)):
+        tag = f"\n{label}, {rep['n_runs']} run(s)"
+        orient = objs["orientation"]
+        t_or = float(np.mean(orient.frame_times)) / 60.0 if len(orient.frame_times) else math.nan
+        titles = dict(_TITLES)
+        titles["orientation"] = (f"orientation distribution at t = {t_or:.0f} min "
+                                 f"({'last frame' if orient.time is None else 'chosen time'}; "
+                                 "Fig. 1 insets)")
         simple = {
             "kymograph": lambda ax: objs["kymograph"].plot(ax),
-            "orientation": lambda ax: objs["orientation"].plot(ax),
+            "orientation": lambda ax: orient.plot(ax),
             "vertical_fraction": lambda ax: objs["verticalization"].plot(ax),
             "expansion": lambda ax: objs["expansion"].plot(ax),
             "profiles": lambda ax: objs["profiles"].plot(ax),
@@ -262,12 +416,15 @@ def write_plots(objects: list[dict[str, Any]], reports: list[dict[str, Any]],
             simple["reorientation_torque"] = lambda ax: ev.plot(ax, "torque")
             simple["reorientation_lengths"] = lambda ax: ev.plot(ax, "lengths")
             simple["reorientation_division"] = lambda ax: ev.plot(ax, "division")
-            simple["avalanche_sizes"] = lambda ax: objs["avalanches"].plot(ax)
-            simple["avalanche_events"] = lambda ax: objs["avalanches"].plot_events(ev, ax)
+            if "avalanches" in objs:
+                simple["avalanche_sizes"] = lambda ax: objs["avalanches"].plot(ax)
+                simple["avalanche_events"] = lambda ax: objs["avalanches"].plot_events(ev, ax)
+            if rep.get("avalanche_table"):
+                simple["avalanche_vs_tf"] = lambda ax: _plot_avalanche_table(ax, rep)
         for name, draw in simple.items():
             f, ax = fig(4.6 if name in ("kymograph", "pressure_radius") else 4.2)
             draw(ax)
-            f.suptitle(_TITLES.get(name, name.replace("_", " ")) + tag, fontsize=9)
+            f.suptitle(titles.get(name, name.replace("_", " ")) + tag, fontsize=9)
             files.append(_save(f, out / f"{prefix}{name}.png"))
         if "pressure_length" in objs:
             f, axes = fig(n=2)
@@ -278,15 +435,16 @@ def write_plots(objects: list[dict[str, Any]], reports: list[dict[str, Any]],
             files.append(_save(f, out / f"{prefix}pressure_length.png"))
         if "correlation" in objs:
             corr = objs["correlation"]
-            f, axes = fig(4.0, 3.4, 3)
+            f, axes = plt.subplots(1, 3, figsize=(13.0, 3.6), constrained_layout=True,
+                                   gridspec_kw={"width_ratios": [1.0, 1.25, 1.1]})
+            f.get_layout_engine().set(wspace=0.08)
             corr.plot(axes[0], "data", colorbar=False)
             corr.plot(axes[1], "null")
             corr.plot_profile(axes[2])
             axes[2].set_xlim(0, 30)
-            axes[0].set_xlim(0, 10)
-            axes[1].set_xlim(0, 10)
-            axes[0].set_ylim(0, 30)
-            axes[1].set_ylim(0, 30)
+            for ax in axes[:2]:
+                ax.set_xlim(0, 10)
+                ax.set_ylim(0, 30)
             f.suptitle("pair correlations of reorientation events (Suppl. Fig. 8)" + tag,
                        fontsize=9)
             files.append(_save(f, out / f"{prefix}event_correlation.png"))
@@ -309,39 +467,79 @@ def write_plots(objects: list[dict[str, Any]], reports: list[dict[str, Any]],
     return files
 
 
+def _plot_avalanche_table(ax, rep: dict[str, Any]):
+    """Mean avalanche size and exponential scale against t_f (data red, null black)."""
+    tab = rep["avalanche_table"]
+    t = [row["t_f_min"] for row in tab]
+    num = (lambda key: [math.nan if row[key] is None else row[key] for row in tab])
+    ax.plot(t, num("mean_size"), "o-", color="#c8373d", label=r"$\langle N\rangle$, events")
+    ax.plot(t, num("mean_size_null"), "o-", color="k", mfc="none",
+            label=r"$\langle N\rangle$, null model")
+    ax.plot(t, num("scale"), "s--", color="#c8373d", ms=4, label="scale of P(N), events")
+    ax.plot(t, num("scale_null"), "s--", color="k", ms=4, mfc="none",
+            label="scale of P(N), null model")
+    tf = rep.get("facilitation_time_min")
+    if tf is not None and math.isfinite(tf):
+        ax.axvline(tf, color="0.5", ls=":", lw=1.0,
+                   label=f"t_f used = {tf:.2f} min ({rep.get('facilitation_time_status')})")
+    ax.set_xlabel(r"facilitation time $t_f$ [min]")
+    ax.set_ylabel("cells")
+    ax.legend(fontsize=6.5, frameon=False)
+    return ax
+
 
 def _across_groups(reports: list[dict[str, Any]], out: Path) -> list[str]:
     import matplotlib.pyplot as plt
 
     files = []
-    l0 = np.array([r.get("l0_um") or math.nan for r in reports], dtype=float)
+    l0 = np.array([math.nan if r.get("l0_um") is None else r["l0_um"] for r in reports],
+                  dtype=float)
     get = (lambda key: np.array([math.nan if r.get(key) is None else r[key] for r in reports],
                                 dtype=float))
+    order = np.argsort(l0)
+
+    def draw(ax, key, style, label, **kw):
+        y = get(key)
+        if np.isfinite(y).any():
+            ax.plot(l0[order], y[order], style, label=label, **kw)
+
     f, ax = plt.subplots(figsize=(4.2, 3.4), constrained_layout=True)
     ax.errorbar(l0, get("expansion_speed_um_per_h"), yerr=get("expansion_speed_sem"), fmt="o",
-                color="k", capsize=3, label="agent-based model")
-    ax.plot(l0, get("c_continuum_wave_um_per_h"), "--", color="k", lw=1.0,
-            label="continuum, travelling wave")
-    ax.plot(l0, get("c_continuum_slow_um_per_h"), ":", color="0.4", lw=1.0,
-            label="continuum, eq. 2")
+                color="k", capsize=3, label="agent-based model (± SEM)")
+    slow, slow_se = get("continuum_c_slow_um_per_h"), get("continuum_c_slow_se_um_per_h")
+    if np.isfinite(slow).any():
+        ax.errorbar(l0 + 0.03, slow, yerr=slow_se, fmt="s", color="0.45", ms=4, capsize=2,
+                    label="continuum, eq. 2 (± bootstrap SE)")
+    draw(ax, "c_continuum_wave_um_per_h", "--", "continuum, travelling wave", color="k",
+         lw=1.0)
     ax.set_xlabel(r"initial cell cylinder length $\ell_0$ [µm]")
     ax.set_ylabel(r"expansion speed $c^*$ [µm/h]")
+    ax.set_title("expansion speed against l0 (Fig. 4b)", fontsize=9)
     ax.legend(fontsize=7, frameon=False)
     files.append(_save(f, out / "speed_vs_l0.png"))
     f, ax = plt.subplots(figsize=(4.2, 3.4), constrained_layout=True)
-    ax.plot(l0, get("mean_reorientation_length_um"), "o-", color="#c8373d",
-            label=r"$\langle\ell_r\rangle$")
-    ax.plot(l0, get("mean_horizontal_length_um"), "o-", color="0.5", label=r"$\langle\ell\rangle$")
+    draw(ax, "mean_reorientation_length_um", "o-", r"$\langle\ell_r\rangle$",
+         color="#c8373d")
+    draw(ax, "mean_horizontal_length_um", "o-", r"$\langle\ell\rangle$", color="0.5")
     ax.set_xlabel(r"initial cell cylinder length $\ell_0$ [µm]")
     ax.set_ylabel("cell cylinder length [µm]")
-    ax.legend(fontsize=7, frameon=False)
+    ax.set_title("reorientation and horizontal lengths (Fig. 2c)", fontsize=9)
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=7, frameon=False)
     files.append(_save(f, out / "lengths_vs_l0.png"))
     f, ax = plt.subplots(figsize=(4.2, 3.4), constrained_layout=True)
-    ax.plot(l0, get("mean_avalanche_size"), "o", color="#c8373d", label="model")
-    ax.plot(l0, get("mean_avalanche_size_null"), "o", color="0.5", mfc="none",
-            label="null model")
+    draw(ax, "mean_avalanche_size", "o", "model", color="#c8373d")
+    draw(ax, "mean_avalanche_size_null", "o", "null model", color="0.5", mfc="none")
+    tfs = sorted({(r.get("facilitation_time_status"), r.get("facilitation_time_min"))
+                  for r in reports}, key=str)
+    what = ", ".join(f"{st}" + (f" {t:.2f} min" if t is not None else "") for st, t in tfs)
     ax.set_xlabel(r"initial cell cylinder length $\ell_0$ [µm]")
     ax.set_ylabel(r"mean avalanche size $\langle N\rangle$")
-    ax.legend(fontsize=7, frameon=False)
+    ax.set_title(f"mean avalanche size (Fig. 2d)\nt_f: {what}", fontsize=8)
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=7, frameon=False)
+    else:
+        ax.text(0.5, 0.5, "t_f unresolved in every group:\nsee avalanche_vs_tf.png",
+                transform=ax.transAxes, ha="center", va="center", fontsize=8)
     files.append(_save(f, out / "avalanche_vs_l0.png"))
     return files

@@ -2,8 +2,9 @@
 
 Analyses are objects in the style of freud: configure in the constructor,
 ``compute(solution)`` returns ``self``, results are properties that raise
-:class:`~verticalization.errors.ConfigError` if read before ``compute``, and
-``plot(ax=None)`` returns the axes.
+:class:`~verticalization.analysis.base.NotComputedError` if read before
+``compute`` (the same base class and error as every analysis of
+:mod:`verticalization.analysis`), and ``plot(ax=None)`` returns the axes.
 
 * :class:`FrontSpeed`: expansion speed c* from a linear fit of the edge
   position after the transient (main text: "the biofilm front spreads
@@ -22,19 +23,27 @@ import math
 
 import numpy as np
 
+from ..analysis.base import Analysis, NotComputedError
 from ..errors import ConfigError
 from .solver import ContinuumSolution
 
 __all__ = ["FrontSpeed", "FrontProfile", "speed_history", "classify_regime"]
 
 
-class _Analysis:
+class _Analysis(Analysis):
+    """The package's analysis base class, with the results kept in one dict."""
+
     _results: dict | None = None
+
+    @property
+    def _computed(self) -> bool:  # type: ignore[override]
+        return self._results is not None
 
     def _get(self, name: str):
         if self._results is None:
-            raise ConfigError(
-                f"{type(self).__name__}.{name} was read before compute(): call compute(solution)")
+            raise NotComputedError(
+                f"{type(self).__name__}.{name} is not available before compute(): call "
+                f"{type(self).__name__}(...).compute(solution) first")
         return self._results[name]
 
 
