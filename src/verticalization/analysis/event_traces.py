@@ -1,0 +1,369 @@
+"""Per-event traces and contact records: Supplementary Figs. 5 and 6, and p_r against p_t.
+
+* :class:`EventTraces` (Supplementary Fig. 5): the in-plane force and ``|n_z|``
+  of reorienting cells against the time since they start to become vertical
+  (``|n_z|`` first above 0.25), and the **relaxation time** after the peak: for
+  each event, the time from t_r (the force peak) until the cell's surface
+  pressure (or force) first falls to a fraction ``q`` of its peak value; events
+  whose trace ends first are censored (counted, left out of the median).  The
+  median over events with a bootstrap standard error is reported for ``q = 1/2``
+  and ``q = 1/e`` (the dependence on this choice is part of the result).
+* :class:`ContactThresholds` (Supplementary Fig. 6): for each event, the
+  observed p_r, the uniform-pressure threshold p_t at its length (closed form,
+  :func:`verticalization.theory.closed_forms.compression_threshold`) and the
+  threshold of its recorded contact forces rescaled uniformly to the onset of
+  the single-cell instability
+  (:func:`verticalization.theory.contact_threshold.contact_threshold`); their
+  binned means against the cell length.
+* :func:`threshold_ratio`: ``<p_r> / p_t`` against the length, for all events
+  and split by the age of the cell at the event (``t_r - t_birth`` above or
+  below ``min_age``, default 5 min): whether p_r is a threshold crossed slowly
+  or the pressure a daughter inherits at its birth.
+
+The inputs are the tables of :mod:`.probe` (:class:`.probe.ProbeResult`), which
+the engine will write itself once it records per-event traces.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..errors import ConfigError
+from .base import Analysis, new_axes, result
+from .orientation import RED
+from .probe import ProbeResult
+
+__all__ = ["EventTraces", "ContactThresholds", "threshold_ratio", "uniform_threshold",
+           "relaxation_times"]
+
+GREEN, PURPLE, MAGENTA = "#2e9d49", "#7b3fa0", "#d61fbd"
+LEVELS = (0.5, 1.0 / math.e)
+
+
+def _probes(data) -> list[ProbeResult]:
+    if isinstance(data, ProbeResult):
+        return [data]
+    if isinstance(data, (list, tuple)) and data and all(isinstance(d, ProbeResult)
+                                                          for d in data):
+        return list(data)
+    raise ConfigError(f"expected a ProbeResult or a list of them (verticalization.analysis."
+                      f"probe.probe_events), got {type(data).__name__}")
+
+
+def uniform_threshold(params, lengths) -> np.ndarray:
+    """Closed-form uniform-pressure threshold p_t [pN/µm] at each cylinder length [µm]."""
+    from ..theory import closed_forms as cf
+
+    return np.array([cf.compression_threshold(float(l), params.radius, params.E_cyl,
+                                              params.E_sph, params.sigma_cyl, params.sigma_sph)
+                     for l in np.asarray(lengths, float).reshape(-1)])
+
+
+def relaxation_times(probe: ProbeResult, level: float, column: str = "pressure") -> np.ndarray:
+    """Per event: time [s] from the peak t_r until ``column`` first falls to ``level``
+    times its value at t_r (NaN: the trace ends first)."""
+    ev, tr = probe.events, probe.traces
+    out = np.full(len(probe), np.nan)
+    for k in range(len(probe)):
+        sel = tr["event"] == k
+        t, y = tr["time"][sel], tr[column][sel]
+        t_r = ev["time"][k]
+        after = t >= t_r - 1e-9
+        if not after.any():
+            continue
+        t, y = t[after], y[after]
+        peak = ev[column][k]
+        below = np.flatnonzero(y <= level * peak)
+        if below.size:
+            out[k] = t[below[0]] - t_r
+    return out
+
+
+def _median_se(v: np.ndarray, rng) -> tuple[float, float]:
+    v = v[np.isfinite(v)]
+    if v.size == 0:
+        return math.nan, math.nan
+    med = float(np.median(v))
+    if v.size < 3:
+        return med, math.nan
+    boots = [np.median(rng.choice(v, v.size)) for _ in range(400)]
+    return med, float(np.std(boots, ddof=1))
+
+
+class EventTraces(Analysis):
+    """Traces of reorienting cells (Supplementary Fig. 5) and the relaxation time.
+
+    Parameters
+    ----------
+    levels : fractions ``q`` of the peak defining the relaxation time.
+    seed : seed of the bootstrap.
+
+    Results: ``labels`` (one per probe), ``relaxation`` ``{(label, column, q): array [s]}``
+    per event, ``summary`` (list of dicts: label, column, q, median [s], SE [s],
+    n_events, n_censored), ``n_events``.
+    """
+
+    def __init__(self, levels=LEVELS, seed: int = 0) -> None:
+        self.levels = tuple(float(q) for q in levels)
+        if not all(0.0 < q < 1.0 for q in self.levels):
+            raise ConfigError(f"levels={levels!r} must lie strictly between 0 and 1")
+        self.seed = seed
+
+    def compute(self, data, labels=None) -> "EventTraces":
+        probes = _probes(data)
+        labels = list(labels) if labels is not None else [
+            f"l0 = {p.params.l0:g} µm" if p.params is not None else f"probe {k + 1}"
+            for k, p in enumerate(probes)]
+        if len(labels) != len(probes):
+            raise ConfigError(f"{len(labels)} labels for {len(probes)} probes")
+        rng = np.random.default_rng(self.seed)
+        relax, summary = {}, []
+        for lab, pr in zip(labels, probes):
+            for col in ("pressure", "force_inplane_sum"):
+                for q in self.levels:
+                    v = relaxation_times(pr, q, col)
+                    relax[(lab, col, q)] = v
+                    med, se = _median_se(v, rng)
+                    summary.append({"label": lab, "column": col, "level": q,
+                                    "median_s": med, "se_s": se, "n_events": len(pr),
+                                    "n_censored": int(np.sum(~np.isfinite(v)))})
+        self._probes, self._labels = probes, labels
+        self._relax, self._summary = relax, summary
+        return self._done()
+
+    @result
+    def labels(self) -> list[str]:
+        return self._labels
+
+    @result
+    def relaxation(self) -> dict:
+        return self._relax
+
+    @result
+    def summary(self) -> list[dict]:
+        return self._summary
+
+    @result
+    def n_events(self) -> list[int]:
+        return [len(p) for p in self._probes]
+
+    def plot(self, axes=None, n_examples: int = 3, window=(-6.0, 4.0), seed: int = 1):
+        """One column per probe, ``n_examples`` rows: force (green, left) and |n_z|
+        (purple, right) against ``t - t_vertical`` [min], t_r dashed grey, the start of
+        verticalization (t = 0) red; complete traces (from birth) preferred."""
+        self._require()
+        import matplotlib.pyplot as plt
+
+        n_col = len(self._probes)
+        if axes is None:
+            fig, axes = plt.subplots(n_examples, n_col, figsize=(3.4 * n_col, 2.1 * n_examples),
+                                     constrained_layout=True, squeeze=False)
+        axes = np.asarray(axes).reshape(n_examples, n_col)
+        rng = np.random.default_rng(seed)
+        for c, (pr, lab) in enumerate(zip(self._probes, self._labels)):
+            ev, tr = pr.events, pr.traces
+            order = np.flatnonzero(ev["complete"] == 1) if len(pr) else np.zeros(0, int)
+            rest = np.setdiff1d(np.arange(len(pr)), order)
+            pick = list(rng.permutation(order)) + list(rng.permutation(rest))
+            for r in range(n_examples):
+                ax = axes[r, c]
+                if r >= len(pick):
+                    ax.axis("off")
+                    continue
+                k = int(pick[r])
+                sel = tr["event"] == k
+                t = (tr["time"][sel] - ev["time_vertical"][k]) / 60.0
+                ax.plot(t, tr["force_inplane_sum"][sel], "-", color=GREEN, lw=1.2)
+                ax.axvline(0.0, color=RED, ls="--", lw=1.0)
+                ax.axvline((ev["time"][k] - ev["time_vertical"][k]) / 60.0, color="0.5",
+                           ls=":", lw=1.0)
+                ax.set_xlim(max(window[0], float(t.min()) if t.size else window[0]),
+                            window[1])
+                ax.set_ylabel("in-plane force [pN]", color=GREEN, fontsize=7)
+                twin = ax.twinx()
+                twin.plot(t, tr["nz"][sel], "-", color=PURPLE, lw=1.2)
+                twin.set_ylim(0.0, 1.05)
+                twin.set_ylabel(r"$|n_z|$", color=PURPLE, fontsize=7)
+                born = "from birth" if ev["complete"][k] else "partial"
+                ax.set_title(f"{lab}: ℓ_r = {ev['length'][k]:.2f} µm, {born}", fontsize=7)
+                if r == n_examples - 1:
+                    ax.set_xlabel("time since starting to become vertical [min]")
+        return axes
+
+    def plot_relaxation(self, ax=None):
+        """Distribution of the pressure relaxation times (q = 1/2) per probe."""
+        self._require()
+        ax = new_axes(ax)
+        q = self.levels[0]
+        for lab in self._labels:
+            v = self._relax[(lab, "pressure", q)]
+            v = v[np.isfinite(v)] / 60.0
+            if v.size:
+                ax.hist(v, bins=np.linspace(0, max(v.max(), 1.0), 25), histtype="step", lw=1.5,
+                        label=f"{lab} (median {np.median(v):.2f} min, n = {v.size})")
+        ax.set_xlabel(f"pressure relaxation time to {q:.2g} of the peak [min]")
+        ax.set_ylabel("events")
+        ax.legend(fontsize=7, frameon=False)
+        return ax
+
+
+class ContactThresholds(Analysis):
+    """Observed p_r, uniform-pressure p_t and the contact-record thresholds (Suppl. Fig. 6).
+
+    Parameters
+    ----------
+    length_bins : edges of the ℓ bins [µm] (default 0.2 µm wide).
+    min_count : fewest events for a bin mean.
+
+    Results (pooled over probes): ``lengths`` [µm], ``pressures`` p_r, ``p_uniform``
+    p_t(ℓ), ``p_contacts`` (NaN where the recorded forces never destabilise the cell),
+    ``length_edges``, ``mean_pressure``, ``mean_uniform``, ``mean_contacts`` per bin,
+    ``ratio_contacts_uniform`` (mean over events of p_contacts / p_t).
+    """
+
+    def __init__(self, length_bins=None, min_count: int = 3) -> None:
+        self.length_bins = None if length_bins is None else np.asarray(length_bins, float)
+        self.min_count = int(min_count)
+
+    def compute(self, data) -> "ContactThresholds":
+        from ..theory.contact_threshold import contact_threshold
+        from ..theory.model_cell import ModelCell
+
+        probes = _probes(data)
+        L, P, PT, PC = [], [], [], []
+        for pr in probes:
+            if pr.params is None:
+                raise ConfigError("ContactThresholds needs the model parameters of each probe")
+            ev, co = pr.events, pr.contacts
+            pt = uniform_threshold(pr.params, ev["length"])
+            for k in range(len(pr)):
+                sel = co["event"] == k
+                cell = ModelCell.from_params(pr.params, l=float(ev["length"][k]))
+                if sel.any():
+                    res = contact_threshold(cell, co["force"][sel], co["angle"][sel],
+                                            co["position"][sel])
+                    PC.append(res.pressure)
+                else:
+                    PC.append(math.nan)
+            L.append(ev["length"])
+            P.append(ev["pressure"])
+            PT.append(pt)
+        self._l, self._p = np.concatenate(L), np.concatenate(P)
+        self._pt, self._pc = np.concatenate(PT), np.asarray(PC, float)
+        edges = self.length_bins
+        if edges is None:
+            top = float(np.nanmax(self._l)) if self._l.size else 1.0
+            edges = np.arange(0.0, top + 0.2, 0.2)
+        self._edges = edges
+        self._means = {name: self._binned(v) for name, v in
+                       (("p", self._p), ("pt", self._pt), ("pc", self._pc))}
+        return self._done()
+
+    def _binned(self, y):
+        ok = np.isfinite(y) & np.isfinite(self._l)
+        cnt = np.histogram(self._l[ok], bins=self._edges)[0]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            m = np.histogram(self._l[ok], bins=self._edges, weights=y[ok])[0] / cnt
+        m[cnt < self.min_count] = np.nan
+        return m
+
+    @result
+    def lengths(self):
+        return self._l
+
+    @result
+    def pressures(self):
+        return self._p
+
+    @result
+    def p_uniform(self):
+        return self._pt
+
+    @result
+    def p_contacts(self):
+        return self._pc
+
+    @result
+    def length_edges(self):
+        return self._edges
+
+    @result
+    def mean_pressure(self):
+        return self._means["p"]
+
+    @result
+    def mean_uniform(self):
+        return self._means["pt"]
+
+    @result
+    def mean_contacts(self):
+        return self._means["pc"]
+
+    @result
+    def ratio_contacts_uniform(self) -> tuple[float, float, int]:
+        """Mean, SEM and count of p_contacts / p_t over the events with both finite."""
+        ok = np.isfinite(self._pc) & np.isfinite(self._pt) & (self._pt > 0)
+        r = self._pc[ok] / self._pt[ok]
+        if not r.size:
+            return math.nan, math.nan, 0
+        return float(r.mean()), float(r.std(ddof=1) / math.sqrt(r.size)) if r.size > 1 \
+            else math.nan, int(r.size)
+
+    def plot(self, ax=None):
+        """p_r against ℓ (points), <p_r> (black dashed), p_t (magenta dashed) and the mean
+        of the contact-record thresholds (purple dashed), as in Supplementary Fig. 6."""
+        self._require()
+        ax = new_axes(ax, (4.4, 3.4))
+        c = 0.5 * (self._edges[1:] + self._edges[:-1])
+        ax.plot(self._l, self._p, "o", color="0.6", ms=2.5, alpha=0.6, label=r"events $p_r$")
+        ax.plot(c, self.mean_pressure, "--", color="k", lw=1.8,
+                label=r"$\langle p_r\rangle$")
+        ax.plot(c, self.mean_uniform, "--", color=MAGENTA, lw=1.5,
+                label=r"uniform pressure $p_t$ (mean at the events' ℓ)")
+        ax.plot(c, self.mean_contacts, "--", color=PURPLE, lw=1.5,
+                label="recorded contact forces, rescaled (mean)")
+        ax.set_xlabel(r"cell cylinder length $\ell$ [µm]")
+        ax.set_ylabel(r"reorientation pressure $p_r$ [pN/µm]")
+        ax.set_ylim(bottom=0.0)
+        ax.legend(fontsize=6.5, frameon=False)
+        return ax
+
+
+def threshold_ratio(lengths, pressures, ages, params, edges=None, min_age: float = 300.0,
+                    min_count: int = 3) -> dict:
+    """``<p_r>/p_t(ℓ)`` per ℓ bin: all events, events at least ``min_age`` [s] after the
+    cell's birth (``old``) and the others (``young``).
+
+    Returns ``{"edges", "all", "old", "young"}``; each entry a dict with ``ratio``
+    (mean of p_r/p_t per bin), ``sem`` and ``count`` arrays, and the pooled ``mean``,
+    ``mean_sem`` and ``n`` over the events with p_t > 0.
+    """
+    l = np.asarray(lengths, float)
+    p = np.asarray(pressures, float)
+    age = np.asarray(ages, float)
+    pt = uniform_threshold(params, l)
+    if edges is None:
+        top = float(np.nanmax(l)) if l.size else 1.0
+        edges = np.arange(0.8, top + 0.2, 0.2)
+    edges = np.asarray(edges, float)
+    out = {"edges": edges}
+    ok0 = np.isfinite(l) & np.isfinite(p) & (pt > 0)
+    for name, sel in (("all", ok0), ("old", ok0 & (age >= min_age)),
+                      ("young", ok0 & (age < min_age))):
+        r = p[sel] / pt[sel]
+        idx = np.digitize(l[sel], edges) - 1
+        nb = edges.size - 1
+        ratio, sem, cnt = np.full(nb, np.nan), np.full(nb, np.nan), np.zeros(nb, int)
+        for b in range(nb):
+            v = r[idx == b]
+            cnt[b] = v.size
+            if v.size >= min_count:
+                ratio[b] = v.mean()
+                sem[b] = v.std(ddof=1) / math.sqrt(v.size)
+        out[name] = {"ratio": ratio, "sem": sem, "count": cnt,
+                     "mean": float(r.mean()) if r.size else math.nan,
+                     "mean_sem": float(r.std(ddof=1) / math.sqrt(r.size)) if r.size > 1
+                     else math.nan, "n": int(r.size)}
+    return out

@@ -1,0 +1,261 @@
+"""A Python-level probe of reorientation events at fine time resolution (Supplementary Figs. 5, 6).
+
+The engine logs one row per reorientation event (the peak of the in-plane
+force since birth, and the moment ``|n_z|`` first exceeds 0.25); the frames
+are 5-10 min apart while an event takes 10-50 s.  Until the engine records
+per-event traces itself (a per-cell ring buffer inside the compiled step
+loop, not done), this probe produces the same tables from a real run by
+stepping :meth:`Simulation.advance_to` at a fixed cadence over a window:
+
+* the simulation is grown from the founder cell to ``t_start`` as the engine
+  would (one call of ``advance_to``: the trajectory then differs from a stored
+  run of the same seed, whose frame stops change the adaptive steps, but it is
+  a run of the same model and statistics);
+* every ``cadence`` seconds from ``t_start`` to ``t_end`` each cell's in-plane
+  force sum, pressure (force over footprint perimeter), contact z-torque and
+  ``|n_z|`` go into a per-cell ring buffer of ``buffer`` samples (memory
+  bounded: cells x buffer);
+* a cell is armed once seen with ``|n_z| <= 0.25``; its force peak since
+  arming (or birth) is tracked, and at that peak its contact forces are
+  recorded: for each touching neighbour, the in-plane part of the contact
+  force on the cell, its direction from the cell's in-plane axis and its
+  point of application along the axis (``s = F_n . F_r / |F_r|²``, exact for
+  the paper's point contact, the torque-equivalent point for the smooth law);
+* when an armed cell first exceeds ``|n_z| > 0.25`` its buffer is committed
+  as the trace of the event and extended for ``after`` seconds.
+
+Tables (plain dicts of 1-D arrays, one row per sample or contact, the event
+index in ``event``; the format of ``docs/analysis.md`` "Event traces and
+contact records"):
+
+* ``events``: ``event``, ``id``, ``time`` (t_r, the sampled peak) [s],
+  ``time_vertical`` [s], ``birth_time`` [s], ``length`` [µm] and ``pressure``
+  [pN/µm], ``force_inplane_sum`` [pN], ``torque`` [pN µm] at t_r, ``complete``
+  (1 when the trace reaches back to the cell's birth or arming);
+* ``traces``: ``event``, ``time`` [s], ``force_inplane_sum`` [pN], ``pressure``
+  [pN/µm], ``torque`` [pN µm], ``nz``;
+* ``contacts``: ``event``, ``neighbour`` (id), ``force`` [pN] (in-plane
+  magnitude), ``angle`` [rad] (direction of the force on the cell from its
+  in-plane axis), ``position`` [µm] (along the axis from the centre).
+
+The probe samples at its cadence, so t_r and p_r are sampled peaks (a
+cadence of 1-2 s resolves the 10-50 s events).
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from ..errors import ConfigError
+from .base import check_positive
+from .cells import footprint_perimeter
+
+__all__ = ["ProbeResult", "probe_events", "contact_records", "TRACE_COLUMNS", "EVENT_COLUMNS",
+           "CONTACT_COLUMNS"]
+
+TRACE_COLUMNS = ("event", "time", "force_inplane_sum", "pressure", "torque", "nz")
+EVENT_COLUMNS = ("event", "id", "time", "time_vertical", "birth_time", "length", "pressure",
+                 "force_inplane_sum", "torque", "complete")
+CONTACT_COLUMNS = ("event", "neighbour", "force", "angle", "position")
+NZ_EVENT = 0.25
+
+
+@dataclass
+class ProbeResult:
+    """The three tables of a probe (module docstring) and its settings."""
+
+    events: dict[str, np.ndarray]
+    traces: dict[str, np.ndarray]
+    contacts: dict[str, np.ndarray]
+    params: object = None
+    settings: dict = field(default_factory=dict)
+
+    def __len__(self) -> int:
+        return int(len(self.events["event"]))
+
+    def save(self, path) -> None:
+        """All tables in one ``.npz`` file (``events/...``, ``traces/...``, ``contacts/...``)."""
+        arrays = {f"{t}/{k}": v for t, tab in (("events", self.events),
+                                                ("traces", self.traces),
+                                                ("contacts", self.contacts))
+                  for k, v in tab.items()}
+        arrays["params"] = np.array(self.params.to_json() if self.params is not None else "")
+        arrays["settings"] = np.array(repr(self.settings))
+        np.savez_compressed(path, **arrays)
+
+    @classmethod
+    def load(cls, path) -> "ProbeResult":
+        from ..params import ModelParams
+
+        with np.load(path, allow_pickle=False) as z:
+            tabs: dict[str, dict[str, np.ndarray]] = {"events": {}, "traces": {}, "contacts": {}}
+            for key in z.files:
+                if "/" in key:
+                    t, k = key.split("/", 1)
+                    tabs[t][k] = z[key]
+            pj = str(z["params"])
+        import json
+
+        params = ModelParams.from_dict(json.loads(pj)) if pj else None
+        return cls(tabs["events"], tabs["traces"], tabs["contacts"], params)
+
+
+def contact_records(sim, index: int, tree=None, cells=None):
+    """In-plane contact forces on the cell in slot ``index`` of a :class:`Simulation`:
+    ``(neighbour ids, force [pN], angle [rad], position [µm])`` (module docstring)."""
+    try:
+        from ..abm.contact import pair_contact
+        from ..abm.forces import LAW_CODES
+    except ImportError as exc:  # pragma: no cover - only while the engine is refactored
+        raise ConfigError(f"the probe needs the engine's pair contact kernel: {exc}") from exc
+    p = sim.params
+    n = sim.n_cells
+    pos, dirn, length = sim.pos[:n], sim.dirn[:n], sim.length[:n]
+    if tree is None:
+        tree = cKDTree(pos[:, :2])
+    if cells is None:
+        cells = sim.cells()
+    reach = 0.5 * length[index] + 0.5 * float(length.max()) + 2.0 * p.radius
+    out = np.zeros((4, 3))
+    law, phi_c = float(LAW_CODES[p.contact_law]), float(p.smooth_angle)
+    ids, forces, angles, where = [], [], [], []
+    axis = dirn[index, :2]
+    norm = float(np.hypot(*axis))
+    axis = axis / norm if norm > 1e-12 else np.array([1.0, 0.0])
+    perp = np.array([-axis[1], axis[0]])
+    for j in tree.query_ball_point(pos[index, :2], reach):
+        if j == index:
+            continue
+        e = pair_contact(pos[index], dirn[index], float(length[index]), pos[j], dirn[j],
+                         float(length[j]), p.radius, p.E0, law, phi_c, out)
+        if e <= 0.0:
+            continue
+        fr = out[0]
+        fxy = fr[:2]
+        mag = float(np.hypot(*fxy))
+        if mag <= 0.0:
+            continue
+        s = float(out[1] @ fr / (fr @ fr)) if fr @ fr > 0 else 0.0
+        ids.append(int(cells["id"][j]))
+        forces.append(mag)
+        angles.append(math.atan2(float(fxy @ perp), float(fxy @ axis)))
+        where.append(min(max(s, -0.5 * length[index]), 0.5 * length[index]))
+    return np.array(ids, np.int64), np.array(forces), np.array(angles), np.array(where)
+
+
+def probe_events(params, seed: int, t_start: float, t_end: float, cadence: float = 2.0,
+                 after: float = 120.0, buffer: float = 45.0 * 60.0, sim=None,
+                 progress=None) -> ProbeResult:
+    """Traces and contact records of the reorientation events of one run between
+    ``t_start`` and ``t_end`` [s] (module docstring).
+
+    ``cadence`` [s] between samples; ``after`` [s] of trace kept after ``|n_z|`` first
+    exceeds 0.25; ``buffer`` [s] of history kept per cell before it (the ring buffer's
+    length is ``buffer / cadence`` samples); ``sim`` an existing
+    :class:`~verticalization.abm.simulation.Simulation` at or before ``t_start``
+    (default: grown from the founder with ``seed``).
+    """
+    from ..abm.simulation import Simulation
+
+    cadence = check_positive("cadence", cadence, "s")
+    after = float(after)
+    if not (math.isfinite(t_start) and math.isfinite(t_end) and t_end > t_start >= 0):
+        raise ConfigError(f"window ({t_start!r}, {t_end!r}) must satisfy 0 <= t_start < t_end [s]")
+    n_buf = max(int(round(check_positive("buffer", buffer, "s") / cadence)), 2)
+    if sim is None:
+        sim = Simulation(params, seed=seed)
+    if sim.time > t_start + 1e-9:
+        raise ConfigError(f"the simulation is at t = {sim.time:g} s, after t_start = {t_start:g} s")
+    sim.advance_to(float(t_start))
+    R = params.radius
+    bufs: dict[int, deque] = {}
+    armed: dict[int, bool] = {}
+    peak: dict[int, tuple] = {}
+    seen_first: dict[int, float] = {}
+    open_ev: dict[int, tuple[int, float]] = {}  # id -> (event index, stop time)
+    done: set[int] = set()
+    events = {k: [] for k in EVENT_COLUMNS}
+    traces = {k: [] for k in TRACE_COLUMNS}
+    contacts = {k: [] for k in CONTACT_COLUMNS}
+    t = float(t_start)
+    while True:
+        cells = sim.cells()
+        n = len(cells["id"])
+        ids = cells["id"]
+        nz = np.abs(cells["director"][:, 2])
+        f = cells["force_inplane_sum"]
+        per = footprint_perimeter(cells["length"], cells["director"], R)
+        p = f / per
+        tau = cells["contact_torque"]
+        tree = None
+        for i in range(n):
+            cid = int(ids[i])
+            row = (t, float(f[i]), float(p[i]), float(tau[i]), float(nz[i]))
+            if cid in open_ev:
+                k, stop = open_ev[cid]
+                for col, v in zip(TRACE_COLUMNS, (k,) + row):
+                    traces[col].append(v)
+                if t >= stop:
+                    del open_ev[cid]
+                continue
+            if cid in done:
+                continue
+            if cid not in bufs:
+                bufs[cid] = deque(maxlen=n_buf)
+                seen_first[cid] = t
+                armed[cid] = False
+            bufs[cid].append(row)
+            if nz[i] <= NZ_EVENT:
+                if not armed[cid]:
+                    armed[cid] = True
+                    peak[cid] = (-math.inf,)
+            if not armed[cid]:
+                continue
+            if f[i] > peak[cid][0]:
+                if tree is None:
+                    tree = cKDTree(sim.pos[:n, :2])
+                rec = contact_records(sim, i, tree, cells)
+                peak[cid] = (float(f[i]), t, float(p[i]), float(tau[i]),
+                             float(cells["length"][i]), rec)
+            if nz[i] > NZ_EVENT:
+                k = len(events["event"])
+                fk, tk, pk, tauk, lk, rec = peak[cid]
+                birth = float(cells["birth_time"][i])
+                hist = list(bufs[cid])
+                # the trace reaches back to birth: born inside the window, no overflow
+                complete = 1 if (seen_first[cid] <= birth + cadence + 1e-9
+                                 and len(hist) < n_buf) else 0
+                for col, v in zip(EVENT_COLUMNS, (k, cid, tk, t, birth, lk, pk, fk, tauk,
+                                                  complete)):
+                    events[col].append(v)
+                for h in hist:
+                    for col, v in zip(TRACE_COLUMNS, (k,) + h):
+                        traces[col].append(v)
+                for j in range(len(rec[0])):
+                    for col, v in zip(CONTACT_COLUMNS, (k, rec[0][j], rec[1][j], rec[2][j],
+                                                        rec[3][j])):
+                        contacts[col].append(v)
+                open_ev[cid] = (k, t + after)
+                done.add(cid)
+                del bufs[cid]
+        if progress is not None:
+            progress(t)
+        if t >= t_end - 1e-9:
+            break
+        t = min(t + cadence, float(t_end))
+        sim.advance_to(t)
+        alive = set(int(x) for x in sim.cells()["id"]) if len(bufs) > 4 * sim.n_cells else None
+        if alive is not None:  # drop the buffers of removed cells
+            for cid in [c for c in bufs if c not in alive]:
+                del bufs[cid]
+    dtypes = {"event": np.int64, "id": np.int64, "neighbour": np.int64, "complete": np.int64}
+    conv = (lambda tab: {k: np.asarray(v, dtype=dtypes.get(k, np.float64))
+                         for k, v in tab.items()})
+    return ProbeResult(conv(events), conv(traces), conv(contacts), params,
+                       {"seed": seed, "t_start": t_start, "t_end": t_end, "cadence": cadence,
+                        "after": after, "buffer": buffer})
