@@ -104,22 +104,40 @@ def test_exponential_scale_of_geometric_sizes():
     assert av.exponential_scale == pytest.approx(1.5, rel=0.25)
 
 
-def test_facilitation_time_from_an_exponential_excess():
-    """Members of a cluster reorient at iid exponential delays (scale tau), so |Δt| of near
-    pairs is exponential with scale tau: t_f = tau."""
-    rng = np.random.default_rng(11)
-    tau = 180.0
+def _exponential_clusters(seed=11, tau=180.0, n_clusters=300, size=4, n_background=600):
+    """Members of a cluster reorient at iid exponential delays (scale tau) after its start,
+    so |Δt| of pairs within a cluster is exponential with scale tau."""
+    rng = np.random.default_rng(seed)
     xy, t = [], []
-    for c, tc in zip(_uniform_in_disk(rng, 300, DISK - 1), rng.uniform(0, T_END, 300)):
-        xy.append(c + rng.uniform(-0.4, 0.4, (4, 2)))
-        t.append(tc + rng.exponential(tau, 4))
-    xy.append(_uniform_in_disk(rng, 600))
-    t.append(rng.uniform(0, T_END, 600))
-    es = EventSet(np.concatenate(t), np.concatenate(xy), np.zeros(2), L_F)
-    corr = EventCorrelation(dt_bin=30.0, t_max=3600.0, seed=0).compute(es)
+    for c, tc in zip(_uniform_in_disk(rng, n_clusters, DISK - 1),
+                     rng.uniform(0, T_END, n_clusters)):
+        xy.append(c + rng.uniform(-0.4, 0.4, (size, 2)))
+        t.append(tc + rng.exponential(tau, size))
+    xy.append(_uniform_in_disk(rng, n_background))
+    t.append(rng.uniform(0, T_END, n_background))
+    return EventSet(np.concatenate(t), np.concatenate(xy), np.zeros(2), L_F)
+
+
+@pytest.mark.parametrize("dt_bin", [10.0, 30.0, 60.0, 120.0])
+def test_planted_exponential_facilitation_is_recovered_at_every_bin_width(dt_bin):
+    tau = 180.0
+    es = _exponential_clusters(tau=tau)
+    corr = EventCorrelation(dt_bin=dt_bin, t_max=3600.0, seed=0).compute(es)
+    assert corr.facilitation_status == "measured"
     assert corr.facilitation_time == pytest.approx(tau, rel=0.15)
-    assert corr.near_distance_used == L_F
+    # the error is honest: within 3 standard errors of the truth, and not tiny
+    se = corr.facilitation_time_se
+    assert 0.01 * tau < se < 0.2 * tau
+    assert abs(corr.facilitation_time - tau) < 3 * se
+    assert corr.facilitation.n_ties == 0
+    # the binned picture: a strong excess at short Δt over the null
     assert corr.excess[0] > 10 * abs(corr.excess[-20:]).mean()
+
+
+def test_correlation_histograms_and_avalanches_with_the_measured_t_f():
+    es = _exponential_clusters(tau=180.0)
+    corr = EventCorrelation(dt_bin=30.0, t_max=3600.0, seed=0).compute(es)
+    assert corr.near_distance_used == L_F
     assert corr.density.shape == (40, 120)
     # The rotated copies keep a cluster together, so a copy rotated by a small angle still
     # lands near the original: the null model has some short-range pairs, far fewer.
@@ -127,16 +145,38 @@ def test_facilitation_time_from_an_exponential_excess():
     for which in ("data", "null"):
         assert "Delta" in corr.plot(which=which).get_xlabel()
     assert corr.plot_profile().get_yscale() == "log"
-    # Avalanches with the measured t_f.
     av = Avalanches(correlation={"dt_bin": 30.0, "t_max": 3600.0}).compute(es)
     assert av.facilitation_time_used == pytest.approx(corr.facilitation_time, rel=1e-6)
     assert av.correlation is not None
-    assert av.mean_size > av.null_mean_size
+    assert av.mean_size > 1.5 * av.null_mean_size
 
 
-def test_no_excess_gives_no_facilitation_time():
-    rng = np.random.default_rng(4)
-    es = EventSet(rng.uniform(0, T_END, 200), _uniform_in_disk(rng, 200), np.zeros(2), L_F)
-    corr = EventCorrelation(seed=1).compute(es)
-    tf = corr.facilitation_time
-    assert math.isnan(tf) or tf < 600.0      # at most a noise bump
+@pytest.mark.parametrize("seed", [1, 2, 3, 4])
+def test_uniform_random_events_leave_t_f_unresolved(seed):
+    rng = np.random.default_rng(seed)
+    es = EventSet(rng.uniform(0, T_END, 400), _uniform_in_disk(rng, 400), np.zeros(2), L_F)
+    corr = EventCorrelation(seed=seed).compute(es)
+    assert corr.facilitation_status == "unresolved"
+    assert math.isnan(corr.facilitation_time) and "not resolved" in corr.facilitation.reason
+    assert corr.facilitation.n_near > 10                      # there were pairs to test
+
+
+def test_a_spike_of_exact_ties_alone_leaves_t_f_unresolved():
+    """Sisters that both reorient at their common birth: identical t_r, no decay."""
+    rng = np.random.default_rng(9)
+    n_pairs = 300
+    t_pair = rng.uniform(0, T_END, n_pairs)
+    xy_pair = _uniform_in_disk(rng, n_pairs, DISK - 1)
+    times = np.concatenate([t_pair, t_pair, rng.uniform(0, T_END, 400)])
+    xy = np.concatenate([xy_pair, xy_pair + [1.0, 0.0], _uniform_in_disk(rng, 400)])
+    parents = np.concatenate([np.arange(n_pairs), np.arange(n_pairs), np.full(400, -1)])
+    births = np.concatenate([t_pair, t_pair, np.zeros(400)])
+    es = EventSet(times, xy, np.zeros(2), L_F, birth_times=births)
+    es.extra["parent"] = parents
+    corr = EventCorrelation(dt_bin=60.0, seed=2).compute(es)
+    fit = corr.facilitation
+    assert fit.n_ties == n_pairs and fit.n_tie_sisters == n_pairs
+    assert fit.sister_share == 1.0
+    assert corr.facilitation_status == "unresolved"
+    # the binned estimate of old saw the spike in bin 0 and returned a fraction of a bin
+    assert corr.excess[0] > 20 * abs(corr.excess[5:]).mean()

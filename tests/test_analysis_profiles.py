@@ -8,8 +8,8 @@ import math
 import numpy as np
 import pytest
 
-from test_analysis_synthetic import R, annulus_count, run_from, step_colony
-from verticalization.analysis.cells import footprint_perimeter, stadium_area
+from test_analysis_synthetic import R, run_from, step_colony
+from verticalization.analysis.cells import footprint_perimeter
 from verticalization.analysis.pressure import (PressureField, PressureVsLength,
                                                force_per_area, surface_pressure)
 from verticalization.analysis.profiles import RadialProfiles, interface_radius
@@ -124,8 +124,12 @@ def test_force_sum_proportional_to_perimeter_gives_constant_pressure():
     assert pvl.mean_p_h[ok] == pytest.approx(25.0)
     assert pvl.slope_p == pytest.approx(0.0, abs=1e-9)
     assert pvl.slope_f < -0.05           # force per area falls with length
-    area = stadium_area(mixed["length"], mixed["director"], R)
-    assert np.all(np.isfinite(area))
-    assert annulus_count(RHO_H, 3) > 0
+    # f = p x perimeter / area per cell: in each length bin [a, b] the ratio of the bin
+    # means lies between g(b) and g(a), g(L) = (2L + 2 pi R) / (2 R L + pi R²) decreasing
+    g = (lambda L: (2 * L + 2 * np.pi * R) / (2 * R * L + np.pi * R**2))
+    edges = np.arange(0.75, 3.1, 0.25)
+    ratio = pvl.mean_f_h[ok] / pvl.mean_p_h[ok]
+    assert np.all(ratio <= g(edges[:-1][ok]) + 1e-12)
+    assert np.all(ratio >= g(edges[1:][ok]) - 1e-12)
     axes = pvl.plot(quantity="force")
     assert "area" in axes.get_ylabel()
