@@ -81,12 +81,12 @@ def test_analyze_command_json_and_plots(engine_run, tmp_path):
     result = CliRunner().invoke(cli, ["analyze", str(engine_run), "--json", "--plots",
                                       str(plots)])
     assert result.exit_code == 0, result.output
-    rep = json.loads(result.output)
+    rep = json.loads(result.stdout)  # warnings go to stderr
     for key in GROUP_KEYS:
         assert key in rep
     names = {p.name for p in plots.glob("*.png")}
     for expected in ("kymograph.png", "expansion.png", "profiles.png", "orientation.png",
-                     "event_correlation.png", "avalanche_sizes.png", "pressure_length.png",
+                     "event_correlation.png", "avalanche_vs_tf.png", "pressure_length.png",
                      "reorientation_pressure.png", "continuum_fit.png"):
         assert expected in names
     text = CliRunner().invoke(cli, ["analyze", str(engine_run)])
@@ -99,6 +99,7 @@ def test_analyze_command_json_and_plots(engine_run, tmp_path):
                                      "--overwrite", "--event-bin", "30s",
                                      "--facilitation-time", "2min"])
     assert again.exit_code == 0, again.output
+    assert (plots / "avalanche_sizes.png").exists()        # t_f given: one avalanche panel
 
 
 def test_analyze_command_errors_are_one_line(tmp_path):

@@ -97,7 +97,7 @@ class OrientationDistribution(Analysis):
         runs = as_runs(data)
         edges = np.linspace(0.0, 1.0, self.bins + 1)
         counts = np.zeros(self.bins)
-        times = []
+        times, widths = [], []
         for run in runs:
             if run.n_frames == 0:
                 continue
@@ -108,9 +108,12 @@ class OrientationDistribution(Analysis):
             nz = verticality(cells["director"])[keep]
             counts += np.histogram(nz, bins=edges)[0]
             times.append(float(run.times[k]))
+            vert = nz[nz > VERTICAL_NZ]
+            widths.append(float(np.std(vert, ddof=1)) if vert.size > 1 else math.nan)
         self._edges = edges
         self._counts = counts
         self._times = np.asarray(times)
+        self._widths = np.asarray(widths)
         total = counts.sum()
         self._density = counts / (total * np.diff(edges)) if total else np.full(self.bins, np.nan)
         centres = 0.5 * (edges[1:] + edges[:-1])
@@ -148,6 +151,12 @@ class OrientationDistribution(Analysis):
     def frame_times(self) -> np.ndarray:
         """Time [s] of the frame used in each run."""
         return self._times
+
+    @result
+    def vertical_peak_widths(self) -> np.ndarray:
+        """Per run: the standard deviation of |n_z| over its vertical cells (|n_z| > 0.5),
+        the width of the vertical peak of P(|n_z|) (NaN with fewer than two)."""
+        return self._widths
 
     def plot(self, ax=None):
         """Bar histogram, horizontal bins blue and vertical red, as in the Fig. 1 insets."""

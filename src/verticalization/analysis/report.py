@@ -25,7 +25,7 @@ import numpy as np
 from ..errors import ConfigError
 from .avalanches import Avalanches, EventCorrelation
 from .continuum_fit import ContinuumFit
-from .base import check_positive
+from .base import check_positive, mean_sem
 from .data import RunData, as_runs, duplicate_runs, group_labels, group_runs
 from .expansion import ExpansionSpeed
 from .kymograph import VerticalityKymograph
@@ -131,6 +131,10 @@ def analyze_group(runs: list[RunData], window: float = 30.0 * 60.0,
     objs["kymograph"] = VerticalityKymograph().compute(runs)
     objs["orientation"] = OrientationDistribution(time=orientation_time).compute(runs)
     rep["orientation_time_min"] = float(np.mean(objs["orientation"].frame_times)) / 60.0
+    w_mean, w_sem, _ = mean_sem(objs["orientation"].vertical_peak_widths)
+    rep.update({"vertical_peak_width": w_mean, "vertical_peak_width_sem": w_sem,
+                "vertical_fraction_at_orientation_time":
+                objs["orientation"].vertical_fraction})
     exp = ExpansionSpeed().compute(runs)
     objs["expansion"] = exp
     rep.update({
@@ -164,6 +168,10 @@ def analyze_group(runs: list[RunData], window: float = 30.0 * 60.0,
             "mean_horizontal_length_um": ev.mean_horizontal_length,
             "share_events_after_division": ev.share_after_division,
             "division_window_min": ev.division_window / 60.0,
+            "reorientation_length_edges_um": ev.length_edges,
+            "reorientation_counts_by_length": np.histogram(ev.lengths, ev.length_edges)[0],
+            "mean_pressure_by_length_pN_per_um": ev.mean_pressure_by_length,
+            "mean_log10_torque_by_length": ev.mean_log_torque_by_length,
         })
         corr = EventCorrelation(seed=seed, dt_bin=event_bin).compute(ev)
         objs["correlation"] = corr
