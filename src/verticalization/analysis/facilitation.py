@@ -106,11 +106,12 @@ class FacilitationFit:
 
 
 def near_pair_delays(times, positions, distance: float, t_max: float,
-                     tie: float = TIE_TOLERANCE, parents=None, births=None
-                     ) -> tuple[np.ndarray, int, int]:
+                     tie: float = TIE_TOLERANCE, parents=None, births=None,
+                     exclude_sisters: bool = False) -> tuple[np.ndarray, int, int]:
     """Delays Δt of the pairs with ``Δr < distance`` and ``tie < Δt <= t_max`` [s],
     the number of exact ties (``Δt <= tie``) among the near pairs, and how many of
-    those are sisters (equal known ``parents`` >= 0 and equal ``births``)."""
+    those are sisters (equal known ``parents`` >= 0 and equal ``births``).
+    ``exclude_sisters`` leaves sister pairs out of the delays."""
     t = np.asarray(times, dtype=np.float64)
     if t.size < 2:
         return np.zeros(0), 0, 0
@@ -120,13 +121,16 @@ def near_pair_delays(times, positions, distance: float, t_max: float,
         return np.zeros(0), 0, 0
     dt = np.abs(t[pairs[:, 0]] - t[pairs[:, 1]])
     ties = dt <= tie
-    n_sis = 0
-    if ties.any() and parents is not None:
+    sisters = np.zeros(dt.size, dtype=bool)
+    if parents is not None:
         par = np.asarray(parents, dtype=np.int64)
         b = np.asarray(births, dtype=np.float64) if births is not None else np.zeros(t.size)
-        i, j = pairs[ties, 0], pairs[ties, 1]
-        n_sis = int(np.sum((par[i] >= 0) & (par[i] == par[j]) & (b[i] == b[j])))
+        i, j = pairs[:, 0], pairs[:, 1]
+        sisters = (par[i] >= 0) & (par[i] == par[j]) & (b[i] == b[j])
+    n_sis = int(np.sum(ties & sisters))
     keep = ~ties & (dt <= t_max)
+    if exclude_sisters:
+        keep &= ~sisters
     return dt[keep], int(ties.sum()), n_sis
 
 
@@ -240,11 +244,13 @@ def fit_facilitation(data_dt, null_dt, t_max: float, t_min: float = 1.0,
 
 def measure_facilitation(event_sets, distance: float | None = None, t_max: float = 3600.0,
                          n_null: int = 10, seed: int | None = 0, tie: float = TIE_TOLERANCE,
-                         **fit_options) -> FacilitationFit:
+                         exclude_sisters: bool = False, **fit_options) -> FacilitationFit:
     """t_f of the pooled near pairs of several biofilms (:class:`.reorientation.EventSet`).
 
-    ``distance`` [µm]: default each set's division length.  ``fit_options`` go to
-    :func:`fit_facilitation`.
+    ``distance`` [µm]: default each set's division length.  ``exclude_sisters``: leave
+    the pairs of sisters (same parent and birth) out of the data's delays (a sister
+    pair is near by construction; the null keeps them at its own chance rate).
+    ``fit_options`` go to :func:`fit_facilitation`.
     """
     rng = np.random.default_rng(seed)
     data, null = [], []
@@ -255,7 +261,7 @@ def measure_facilitation(event_sets, distance: float | None = None, t_max: float
             raise ConfigError(f"{es.name}: the near-pair distance (division length) is unknown;"
                               " pass distance=... [µm]")
         d, nt, ns = near_pair_delays(es.times, es.positions, lf, t_max, tie,
-                                     es.extra.get("parent"), es.birth_times)
+                                     es.extra.get("parent"), es.birth_times, exclude_sisters)
         data.append(d)
         n_ties += nt
         n_sis += ns

@@ -173,6 +173,19 @@ def analyze_group(runs: list[RunData], window: float = 30.0 * 60.0,
             "mean_pressure_by_length_pN_per_um": ev.mean_pressure_by_length,
             "mean_log10_torque_by_length": ev.mean_log_torque_by_length,
         })
+        if run0.params is not None and ev.n_events:
+            from .event_traces import threshold_ratio
+
+            tr = threshold_ratio(ev.lengths, ev.pressures, ev.time_since_birth, run0.params,
+                                 min_age=ev.division_window)
+            rep["p_r_over_p_t"] = {k: {"mean": tr[k]["mean"], "sem": tr[k]["mean_sem"],
+                                       "n": tr[k]["n"]} for k in ("all", "old", "young")}
+            rep["p_r_over_p_t_by_length"] = {
+                "edges_um": tr["edges"], **{f"{k}_ratio": tr[k]["ratio"] for k in
+                                            ("all", "old", "young")},
+                **{f"{k}_sem": tr[k]["sem"] for k in ("all", "old", "young")},
+                **{f"{k}_count": tr[k]["count"] for k in ("all", "old", "young")},
+                "old_means": f"t_r - t_birth >= {ev.division_window / 60.0:g} min"}
         corr = EventCorrelation(seed=seed, dt_bin=event_bin).compute(ev)
         objs["correlation"] = corr
         fit = corr.facilitation
@@ -193,6 +206,13 @@ def analyze_group(runs: list[RunData], window: float = 30.0 * 60.0,
             "event_bin_min": event_bin / 60.0,
             "n_near_pairs_tied": fit.n_ties, "tied_sister_share": fit.sister_share,
         })
+        from .facilitation import measure_facilitation
+
+        nosis = measure_facilitation(ev.event_sets, t_max=corr.t_max, n_null=corr.n_null,
+                                     seed=seed + 7, exclude_sisters=True)
+        rep["facilitation_fit_without_sisters"] = {**nosis.as_dict(),
+                                                   "tau_min": _scaled(nosis.tau, 1 / 60),
+                                                   "tau_se_min": _scaled(nosis.tau_se, 1 / 60)}
         if status == "unresolved":
             notes.append(f"facilitation time unresolved: {fit.reason}; the avalanche "
                          "numbers are given against t_f in 'avalanche_table' only (fix t_f "
@@ -288,6 +308,7 @@ def analyze(data, window: float = 30.0 * 60.0, facilitation_time: float | None =
             rep.setdefault(key, None)
     if plots_dir is not None:
         write_plots(objects, reports, fit, plots_dir, labels=labels, overwrite=overwrite)
+    global_notes += [f"continuum fit: {line}" for line in fit_info.get("notes", [])]
     if len(reports) == 1:
         out = {**reports[0], "continuum_fit": fit_info}
         out["notes"] = global_notes + out["notes"]
