@@ -460,7 +460,8 @@ class ContinuumFit(Analysis):
             for g, xi_, yi in zip(self._groups, x, y):
                 if math.isfinite(g["l0_um"]) and math.isfinite(xi_) and math.isfinite(yi):
                     ax.annotate(rf"$\ell_0$ = {g['l0_um']:g} µm", (xi_, yi), fontsize=7,
-                                xytext=(4, -10), textcoords="offset points")
+                                xytext=(7, 3), textcoords="offset points", ha="left",
+                                va="bottom", color="0.3")
         if math.isfinite(lam) and math.isfinite(rho0):
             xx = np.linspace(min(np.nanmin(x), rho0), np.nanmax(x), 20)
             ax.plot(xx, lam * (xx - rho0), "--", color="0.4",

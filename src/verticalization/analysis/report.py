@@ -62,6 +62,7 @@ _TITLES = {
     "reorientation_division": "reorientation after birth",
     "avalanche_sizes": "avalanche sizes (Suppl. Fig. 9)",
     "avalanche_events": "events coloured by avalanche (Fig. 2d inset)",
+    "avalanche_vs_tf": "avalanche sizes against the facilitation time t_f (Fig. 2d, Suppl. Fig. 9)",
 }
 
 
