@@ -125,3 +125,13 @@ def test_contact_thresholds_and_ratio(probe):
     out = threshold_ratio(l, p, age, PARAMS, edges=[1.0, 1.2, 1.4, 1.6])
     assert np.allclose(out["old"]["ratio"], 2.0) and np.allclose(out["young"]["ratio"], 1.0)
     assert out["all"]["mean"] == pytest.approx((18 * 2.0 + 9 * 1.0) / 27)
+
+
+def test_probe_plots_never_overwrite(probe, tmp_path):
+    from verticalization.analysis.event_traces import write_probe_plots
+    from verticalization.errors import ConfigError
+
+    files = write_probe_plots(probe, tmp_path, labels=["planted"])
+    assert len(files) == 3
+    with pytest.raises(ConfigError, match="exists"):
+        write_probe_plots(probe, tmp_path, labels=["planted"])

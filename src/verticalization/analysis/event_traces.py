@@ -36,6 +36,7 @@ from .orientation import RED
 from .probe import ProbeResult
 
 __all__ = ["EventTraces", "ContactThresholds", "threshold_ratio", "uniform_threshold",
+           "write_probe_plots",
            "relaxation_times"]
 
 GREEN, PURPLE, MAGENTA = "#2e9d49", "#7b3fa0", "#d61fbd"
@@ -367,3 +368,46 @@ def threshold_ratio(lengths, pressures, ages, params, edges=None, min_age: float
                      "mean_sem": float(r.std(ddof=1) / math.sqrt(r.size)) if r.size > 1
                      else math.nan, "n": int(r.size)}
     return out
+
+
+def write_probe_plots(probes, directory, labels=None, overwrite: bool = False) -> list[str]:
+    """Supplementary Fig. 5 (``event_traces.png``), the relaxation times
+    (``pressure_relaxation.png``) and Supplementary Fig. 6 (``contact_thresholds.png``)
+    of one or several probes (e.g. one per l0) into ``directory``."""
+    from pathlib import Path
+
+    import matplotlib.pyplot as plt
+
+    out = Path(directory)
+    names = ("event_traces.png", "pressure_relaxation.png", "contact_thresholds.png")
+    if not overwrite:
+        clash = [str(out / n) for n in names if (out / n).exists()]
+        if clash:
+            raise ConfigError(f"{clash[0]} exists already; pass overwrite=True")
+    out.mkdir(parents=True, exist_ok=True)
+    probes = _probes(probes)
+    et = EventTraces().compute(probes, labels)
+    files = []
+    axes = et.plot(n_examples=3)
+    fig = axes.flat[0].figure
+    fig.suptitle("reorienting cells (Suppl. Fig. 5): in-plane force (green), |n_z|\n"
+                 "(purple); red: |n_z| = 0.25, grey: force peak t_r", fontsize=8)
+    fig.savefig(out / names[0], dpi=150)
+    plt.close(fig)
+    files.append(str(out / names[0]))
+    fig, ax = plt.subplots(figsize=(4.6, 3.4), constrained_layout=True)
+    et.plot_relaxation(ax)
+    fig.suptitle("pressure relaxation after the force peak", fontsize=9)
+    fig.savefig(out / names[1], dpi=150)
+    plt.close(fig)
+    files.append(str(out / names[1]))
+    ct = ContactThresholds().compute(probes)
+    fig, ax = plt.subplots(figsize=(4.6, 3.6), constrained_layout=True)
+    ct.plot(ax)
+    r, rs, n = ct.ratio_contacts_uniform
+    fig.suptitle(f"recorded contact forces rescaled to the instability (Suppl. Fig. 6)\n"
+                 f"mean p_contacts/p_t = {r:.2f} ± {rs:.2f} over {n} events", fontsize=9)
+    fig.savefig(out / names[2], dpi=150)
+    plt.close(fig)
+    files.append(str(out / names[2]))
+    return files

@@ -45,9 +45,9 @@ from scipy.optimize import brentq
 
 from ..errors import ConfigError
 from .model_cell import ModelCell
-from .piston import Pistons, _first_root
+from .piston import Pistons
 
-__all__ = ["ContactThreshold", "ContactPistons", "contact_pistons", "contact_threshold", "uniform_contacts"]
+__all__ = ["ContactThreshold", "contact_pistons", "contact_threshold", "uniform_contacts"]
 
 
 @dataclass(frozen=True)
@@ -67,38 +67,6 @@ class ContactThreshold:
     net_force: np.ndarray
     net_torque: float
     mode: np.ndarray
-
-
-class ContactPistons(Pistons):
-    """:class:`.piston.Pistons` that also allow a piston on the cell's axis beyond a cap
-    (a purely axial force at an end), whose distance to the infinite centre line is
-    degenerate: such a piston always touches the end point."""
-
-    def displacements(self, z: float, theta: float) -> np.ndarray:
-        n = np.array([math.cos(theta), 0.0, math.sin(theta)])
-        C = np.array([0.0, 0.0, z])
-        L, R2 = 0.5 * self.l, 4.0 * self.R**2
-        w = self.P0 - C
-        wp = w - np.outer(w @ n, n)
-        up = self.u - np.outer(self.u @ n, n)
-        a = np.einsum("ij,ij->i", up, up)
-        b = np.einsum("ij,ij->i", wp, up)
-        c = np.einsum("ij,ij->i", wp, wp) - R2
-        line = a > 1e-12
-        delta = np.full(a.size, np.nan)
-        if line.any():
-            delta[line] = _first_root(a[line], b[line], c[line])
-        t = np.full(a.size, np.inf)
-        t[line] = np.einsum("ij,j->i", w[line] + delta[line, None] * self.u[line], n)
-        out = ~np.isfinite(t) | (np.abs(t) > L)
-        if np.any(out):
-            sign = np.where(np.isfinite(t[out]), np.sign(t[out]), np.sign(w[out] @ n))
-            E = C + sign[:, None] * L * n
-            we = self.P0[out] - E
-            ue = self.u[out]
-            delta[out] = _first_root(np.ones(we.shape[0]), np.einsum("ij,ij->i", we, ue),
-                                     np.einsum("ij,ij->i", we, we) - R2)
-        return delta
 
 
 def contact_pistons(cell: ModelCell, forces, angles, positions) -> Pistons:
@@ -126,7 +94,7 @@ def contact_pistons(cell: ModelCell, forces, angles, positions) -> Pistons:
                                    np.zeros_like(a)])
     m = np.where(on_cap[:, None], -u, side_normal)
     C = np.column_stack([s, np.zeros_like(s), np.full_like(s, z0)])
-    return ContactPistons(C + 2.0 * R * m, u, f, z0, cell.l, R)
+    return Pistons(C + 2.0 * R * m, u, f, z0, cell.l, R)
 
 
 def contact_threshold(cell: ModelCell, forces, angles, positions, step: float = 1.0e-2,

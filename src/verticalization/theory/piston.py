@@ -110,9 +110,15 @@ class Pistons:
         a = np.einsum("ij,ij->i", up, up)
         b = np.einsum("ij,ij->i", wp, up)
         c = np.einsum("ij,ij->i", wp, wp) - R2
-        delta = _first_root(a, b, c)
-        t = np.einsum("ij,j->i", w + delta[:, None] * self.u, n)
-        out = np.abs(t) > L
+        # A piston moving along the cell's axis (a purely axial load at an end) never meets
+        # the infinite line: it always touches the end point.
+        line = a > 1e-12
+        delta = np.full(a.size, np.nan)
+        delta[line] = _first_root(a[line], b[line], c[line])
+        t = np.full(a.size, np.nan)
+        t[line] = np.einsum("ij,j->i", w[line] + delta[line, None] * self.u[line], n)
+        t[~line] = w[~line] @ n
+        out = ~line | (np.abs(t) > L)
         if np.any(out):  # closest point is an end of the segment: |w_e + Delta u|² = 4R²
             E = C + np.sign(t[out])[:, None] * L * n
             we = self.P0[out] - E
