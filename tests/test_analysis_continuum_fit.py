@@ -82,8 +82,16 @@ def test_fit_recovers_planted_pressure_density_relation():
     assert g_a["lambda_pN_um"] == pytest.approx(lam * ah_a)
     assert g_a["phi_t"] == pytest.approx(phit_a, rel=1e-9)
     assert g_a["rho_t"] == pytest.approx(phit_a / ah_a)
-    # p_t: the horizontal cells of the window around the peak (interior and periphery)
-    assert 10.0 < g_a["p_t"] < 30.0
+    # p_t: the mean planted pressure of the horizontal cells in the window around the peak
+    # (interior cells at 30 pN/µm, periphery at 10), pooled over the frames
+    frames = [run.frame(k) for run in groups[:2] for k in range(run.n_frames)]
+    expected_pt = []
+    for fr in frames:
+        r = np.hypot(fr["position"][:, 0], fr["position"][:, 1])
+        hor = fr["director"][:, 2] < 0.5
+        win = hor & (r >= R1 + 0.5 - 1.25) & (r < R1 + 0.5 + 1.25)
+        expected_pt.append(np.where(r[win] < R1, 30.0, 10.0).mean())
+    assert g_a["p_t"] == pytest.approx(np.mean(expected_pt), rel=1e-9)
     xi = math.pi * R**2 / (2 * R * L + math.pi * R**2)
     assert g_a["xi"] == pytest.approx(xi)
     assert abs(g_a["mu_per_um"]) < 0.15            # flat interior rho_h (but for rounding)
@@ -100,6 +108,13 @@ def test_fit_recovers_planted_pressure_density_relation():
     assert g_a["c_slow_um_per_s"] == pytest.approx(c2, rel=1e-9)
     # the pressure reading of rho_t: phi_t = phi_0 + p_t / lambda_phi
     assert g_a["phi_t_pressure"] == pytest.approx(phi0 + g_a["p_t"] / lam, rel=1e-9)
+    # the travelling-wave speed is the continuum package's, with these parameters
+    from verticalization.analysis.continuum_fit import wave_speed
+
+    expected_wave = wave_speed(g_a["alpha_per_s"], g_a["beta_per_s"], g_a["xi"], gamma,
+                               phi0 / ah_a, phit_a / ah_a)
+    if math.isfinite(g_a["beta_per_s"]) and g_a["beta_per_s"] > 0:
+        assert g_a["c_wave_um_per_s"] == pytest.approx(expected_wave, rel=1e-9, nan_ok=True)
     # two groups: a line through two points, flagged
     assert any("two points" in n for n in fit.notes)
     assert "phi" in fit.plot().get_xlabel()
