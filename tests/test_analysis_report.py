@@ -172,3 +172,25 @@ def test_groups_by_full_parameters_with_unique_labels_and_files(tmp_path):
     with pytest.raises(ConfigError, match="overwrite"):
         analyze(runs, plots_dir=tmp_path, warn=warnings.append)
     analyze(runs, plots_dir=tmp_path, overwrite=True, warn=warnings.append)
+
+
+def test_imported_data_is_labelled_as_imported(tmp_path):
+    from verticalization.io.formats import import_csv
+
+    rows = []
+    for k, t in enumerate((0, 30, 60, 90)):
+        for i in range(12 + 4 * k):
+            phi = 0.5 * i
+            rows.append((t, (1 + 0.2 * i) * math.cos(phi), (1 + 0.2 * i) * math.sin(phi), 0.78,
+                         math.cos(phi), math.sin(phi), 0.0, 3.0, i))
+    src = tmp_path / "seg.csv"
+    src.write_text("time,x,y,z,nx,ny,nz,total_length,id\n"
+                   + "\n".join(",".join(str(v) for v in r) for r in rows) + "\n")
+    out = import_csv(src, tmp_path / "seg.h5", time_unit="min", radius=0.8)
+    rep = analyze(out)
+    assert rep["source"] == "imported"
+    assert rep["imported_from"] == [f"imported from {src} (segmentation CSV)"]
+    assert rep["label"].startswith("imported from")
+    # only what the source had: no l0, seed or model parameters
+    assert rep["l0_um"] is None and rep["seeds"] == [None]
+    assert any("imported data" in n for n in rep["notes"])
