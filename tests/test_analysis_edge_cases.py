@@ -15,7 +15,7 @@ from verticalization.io.formats import import_csv
 def _analyze(path):
     result = CliRunner().invoke(cli, ["analyze", str(path), "--json"])
     assert result.exit_code == 0, result.output
-    return json.loads(result.output)
+    return json.loads(result.stdout)  # warnings go to stderr
 
 
 def test_analyze_a_run_without_reorientation_events(tmp_path):
