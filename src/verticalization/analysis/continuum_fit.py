@@ -266,7 +266,8 @@ class ContinuumFit(Analysis):
         phi_int = mean(pool("phi_int"))
         if math.isfinite(phi_int) and phi_int > 1.0:
             notes.append(f"{label}: interior footprint fraction phi_int = {phi_int:.3f} > 1 "
-                         "(footprints overlap or the interior is mis-detected): unphysical")
+                         "(the footprints of the compressed soft cells overlap, or the interior is "
+                         "mis-detected): not a physical area fraction")
         return {
             "l0_um": runs[0].l0, "label": label, "n_runs": len(runs), "xi": xi,
             "mu_per_um": slope,
@@ -457,11 +458,16 @@ class ContinuumFit(Analysis):
         ax.plot(x, y, "o", color="k", ms=4 if kind == "groups" else 2.5,
                 label="groups of runs" if kind == "groups" else "frames")
         if kind == "groups":
-            for g, xi_, yi in zip(self._groups, x, y):
+            for k, (g, xi_, yi) in enumerate(zip(self._groups, x, y)):
                 if math.isfinite(g["l0_um"]) and math.isfinite(xi_) and math.isfinite(yi):
+                    # below-right of the marker, alternating with above-left: neighbours
+                    # along the line do not collide and no label sits on a marker
+                    right = k % 2 == 0
                     ax.annotate(rf"$\ell_0$ = {g['l0_um']:g} µm", (xi_, yi), fontsize=7,
-                                xytext=(7, 3), textcoords="offset points", ha="left",
-                                va="bottom", color="0.3")
+                                xytext=(8, -12) if right else (-8, 8),
+                                textcoords="offset points", ha="left" if right else "right",
+                                va="center", color="0.3")
+            ax.margins(x=0.12, y=0.12)
         if math.isfinite(lam) and math.isfinite(rho0):
             xx = np.linspace(min(np.nanmin(x), rho0), np.nanmax(x), 20)
             ax.plot(xx, lam * (xx - rho0), "--", color="0.4",
