@@ -133,7 +133,7 @@ def test_local_sweep_completes_and_isolates_the_invalid_point(local_sweep):
 
 def test_analyze_groups_a_sweep_directory_by_l0(local_sweep):
     _, out, _ = local_sweep
-    report = json.loads(invoke(["analyze", str(out), "--json"]).output)
+    report = json.loads(invoke(["analyze", str(out), "--json"]).stdout)  # warnings go to stderr
     assert [g["l0_um"] for g in report["groups"]] == [1.0, 2.0]
     assert [g["n_runs"] for g in report["groups"]] == [2, 2]
     assert sorted(report["groups"][1]["seeds"]) == [1, 2]
