@@ -270,7 +270,7 @@ def test_free_horizontal_cell_rests_at_delta0(eps):
 
 def test_horizontal_curvature_and_tilt_instability():
     """d^2E/dnz^2 at nz = 0 (closed form) against differences of dE/dnz; the paper's
-    horizontal rest point is stable only for l > l_c = 0.825 R (DESIGN.md)."""
+    horizontal rest point is stable only for l > l_c = 0.825 R (docs/surface.md)."""
     d0 = P.delta0
     for eps in (0.0, EPS, 3.0 * d0):  # the last puts the rest height inside the soft zone
         for mod in (MOD, MOD2):

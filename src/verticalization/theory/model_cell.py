@@ -1,6 +1,6 @@
 """The model cell of the theory: one spherocylinder on the surface, energy from the engine.
 
-One energy, one truth (DESIGN.md): the cell-surface energy is the engine's kernel
+One energy, one truth: the cell-surface energy is the engine's kernel
 :func:`verticalization.abm.surface.surface_energy_grad` (Supplementary "Cell-to-surface
 interactions"), evaluated here as a function of the centre height ``z`` [µm] and the
 elevation angle ``theta`` [rad] with ``n_z = sin theta``.  Nothing of the energy is
