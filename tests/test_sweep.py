@@ -265,3 +265,28 @@ def test_a_point_running_in_another_live_process_is_not_started_twice(tmp_path):
     assert sweep_status(tmp_path)["points"][0]["interrupted"]
     table = verticalization.sweep(spec, tmp_path, progress=False)
     assert list(table["status"]) == ["done"]
+
+
+def test_a_finished_point_of_other_parameters_is_reported_failed(tmp_path):
+    spec = {"run": {"t_end": "1h"}, "grid": {"l0": [2.0]}}
+    assert list(verticalization.sweep(spec, tmp_path, progress=False)["status"]) == ["done"]
+    run = tmp_path / "l0=2" / "run.h5"
+    before = (run.stat().st_mtime_ns, run.read_bytes())
+    # the sweep file changed under the same point names: the old run is kept, untouched,
+    # and the point is reported failed (status, table, exit code), not done
+    changed = {**spec, "params": {"doubling_time": 2400.0}}
+    table = verticalization.sweep(changed, tmp_path, progress=False)
+    assert list(table["status"]) == ["failed"]
+    assert "finished run of other parameters" in table["error"][0]
+    assert sweep_status(tmp_path)["counts"]["failed"] == 1
+    assert (run.stat().st_mtime_ns, run.read_bytes()) == before
+    path = tmp_path / "changed.toml"
+    path.write_text('[params]\ndoubling_time = 2400.0\n[run]\nt_end = "1h"\n'
+                    '[grid]\nl0 = [2.0]\n')
+    result = invoke(["sweep", str(path), "--out", str(tmp_path), "--quiet"], code=1)
+    assert "failed: l0=2: " in result.output and "other parameters" in result.output
+    # with --retry-failed the run is checked again, and still refused
+    result = invoke(["sweep", str(path), "--out", str(tmp_path), "--quiet", "--retry-failed"],
+                    code=1)
+    assert "another parameter set" in result.output
+    assert (run.stat().st_mtime_ns, run.read_bytes()) == before

@@ -67,6 +67,9 @@ def _prepare(spec: SweepSpec, directory: Path, retry_failed: bool):
                 err = (f"{d} holds a finished run of other parameters than this sweep file "
                        f"gives the point {name} (was the sweep file changed?): move it away "
                        f"or use another --out")
+                # recorded, so that the status, the exit code and the table say so (the
+                # old run stays as it is; --retry-failed checks it again)
+                write_point(d, status="failed", error=err)
                 notes.append((name, err))
                 counts["failed"] += 1
                 continue
