@@ -9,6 +9,7 @@ import json
 import re
 import time
 
+import numpy as np
 import pytest
 from click.testing import CliRunner
 
@@ -142,3 +143,28 @@ def test_reproduce_quick_runs_in_under_ten_minutes(tmp_path):
     assert wall < 600.0, f"reproduce --size quick took {wall:.0f} s"
     for name in figure_names(available_only=True):
         assert (tmp_path / "figures" / f"{name}.png").exists()
+
+
+def test_slope_verdicts_use_students_t_for_the_number_of_points():
+    """A slope fitted to n points has n - 2 degrees of freedom: 2 SE is a 95 % bound only
+    for many points (planted data with a known answer)."""
+    from scipy.stats import linregress
+
+    from verticalization.figures.panels import _sign, _slope, _t95
+
+    rng = np.random.default_rng(7)
+    x = np.linspace(0.0, 1.0, 40)
+    y = 3.0 * x + 1.0 + rng.normal(0.0, 0.5, x.size)
+    s, se, dof = _slope(x, y)
+    ref = linregress(x, y)
+    assert dof == 38 and s == pytest.approx(ref.slope) and se == pytest.approx(ref.stderr)
+    assert _t95(1) == pytest.approx(12.706, abs=1e-3)
+    assert _t95(4) == pytest.approx(2.776, abs=1e-3)
+    # three l0 values with a slope 2.03 SE above zero (Fig. 4b of the quick size):
+    # 2 SE would say "yes", Student's t for 1 degree of freedom cannot decide
+    s, se, dof = _slope([1.0, 1.5, 2.0], [3.255, 3.948, 4.004])
+    assert dof == 1 and s / se == pytest.approx(2.03, abs=0.01)
+    assert _sign(s, se) == "yes" and _sign(s, se, _t95(dof)) == "unresolved"
+    assert _sign(-s, se / 10.0, _t95(dof)) == "no"
+    assert all(np.isnan(_slope([1.0, 2.0], [1.0, 2.0])[:2]))  # two points: no error
+

@@ -28,19 +28,29 @@ def _plt():
     return plt
 
 
-def _slope(x, y, w=None) -> tuple[float, float]:
-    """Least-squares slope and its standard error (NaN with fewer than 3 points)."""
+def _slope(x, y) -> tuple[float, float, int]:
+    """Least-squares slope, its standard error and the residual degrees of freedom n - 2
+    (NaN slope and error with fewer than 3 points)."""
     x, y = np.asarray(x, float), np.asarray(y, float)
     ok = np.isfinite(x) & np.isfinite(y)
     x, y = x[ok], y[ok]
     if x.size < 3 or np.ptp(x) == 0:
-        return math.nan, math.nan
+        return math.nan, math.nan, max(x.size - 2, 0)
     A = np.vstack([x, np.ones_like(x)]).T
     coef, res, *_ = np.linalg.lstsq(A, y, rcond=None)
     dof = x.size - 2
     s2 = float(np.sum((y - A @ coef) ** 2)) / dof
     cov = s2 * np.linalg.inv(A.T @ A)
-    return float(coef[0]), float(math.sqrt(cov[0, 0]))
+    return float(coef[0]), float(math.sqrt(cov[0, 0])), dof
+
+
+def _t95(dof: int) -> float:
+    """Student's t at 97.5 % for ``dof`` degrees of freedom: a slope whose error comes
+    from the residuals of n points is significant (two-sided 5 %) beyond t SE, not 2 SE
+    (t = 12.7 for 3 points, 2.78 for 6; about 2 for many)."""
+    from scipy.stats import t
+
+    return float(t.ppf(0.975, dof)) if dof >= 1 else math.nan
 
 
 def _title(ax, text: str) -> None:
@@ -55,8 +65,17 @@ def _verdict(value: float, err: float, test) -> str:
     return test(value, err)
 
 
-def _sign(v: float, e: float) -> str:
-    return "yes" if v > 2 * e else ("no" if v < -2 * e else "unresolved")
+def _sign(v: float, e: float, k: float = 2.0) -> str:
+    """"yes" if ``v > k e``, "no" if ``v < -k e``, else "unresolved"."""
+    if not math.isfinite(k):
+        return "unresolved"
+    return "yes" if v > k * e else ("no" if v < -k * e else "unresolved")
+
+
+def _slope_criterion(what: str, dof: int) -> str:
+    return (f"slope of {what} (least squares) > t SE: yes; < -t SE: no; else unresolved "
+            f"(t = {_t95(dof):.3g}: Student's 97.5 % point for n - 2 = {dof} degrees of "
+            f"freedom)")
 
 
 def _all(pairs) -> str:
@@ -155,15 +174,15 @@ def _fig_2ab(ctx: Context, out: Path, kind: str):
         rows = zip(centres, ev.mean_pressure_by_length, theory["p_cf"])
         files.append(write_csv(out / "2a.csv", ["length_um", "mean_p_r_pN_per_um",
                                                 "theory_p_t_pN_per_um"], rows))
-        s, se = _slope(ev.lengths, ev.pressures)
+        s, se, dof = _slope(ev.lengths, ev.pressures)
         short = np.flatnonzero(np.isfinite(ev.mean_pressure_by_length))
         ratio = (ev.mean_pressure_by_length[short[0]] / theory["p_cf"][short[0]]
                  if short.size else math.nan)
         st = [Statement("<p_r> increases with cell length l", "main text, 'Mechanical "
                         "instabilities cause cell verticalization' (Fig. 2a)", "increases",
                         f"slope d p_r/d l = {fmt(s, se)} pN/µm² ({ev.n_events} events)",
-                        _verdict(s, se, _sign), "slope of p_r on l (least squares over "
-                        "events) > 2 SE: yes; < -2 SE: no; else unresolved"),
+                        _verdict(s, se, lambda v, e: _sign(v, e, _t95(dof))),
+                        _slope_criterion("p_r on l over events", dof)),
               Statement("p_t agrees with <p_r> for short cells", "main text (Fig. 2a)",
                         "good agreement", f"<p_r>/p_t = {ratio:.2f} in the shortest "
                         f"populated bin (l = {centres[short[0]]:.1f} µm)" if short.size
@@ -175,13 +194,15 @@ def _fig_2ab(ctx: Context, out: Path, kind: str):
         files.append(write_csv(out / "2b.csv", ["length_um", "mean_log10_tau_r_pN_um"], rows))
         ok = (ev.torques > 0) & np.isfinite(ev.lengths) & (ev.lengths > 0)
         long = ok & (ev.lengths >= np.median(ev.lengths[ok])) if ok.any() else ok
-        s, se = _slope(np.log10(ev.lengths[long]), np.log10(ev.torques[long]))
+        s, se, dof = _slope(np.log10(ev.lengths[long]), np.log10(ev.torques[long]))
+        k = _t95(dof)
         st = [Statement("<tau_r> ~ l^2 for long cells", "main text, 'Mechanical "
                         "instabilities cause cell verticalization' (Fig. 2b)", "exponent 2",
                         f"exponent {fmt(s, se, '.2f')} (events with l above the median, "
                         f"{int(long.sum())})",
-                        _verdict(s, se, lambda v, e: "yes" if abs(v - 2) <= 2 * e else "no"),
-                        "|exponent - 2| <= 2 SE (log-log least squares)")]
+                        _verdict(s, se * k, lambda v, e: "yes" if abs(v - 2) <= e else "no"),
+                        f"|exponent - 2| <= t SE (log-log least squares; t = {k:.3g}, "
+                        f"Student's 97.5 % point for {dof} degrees of freedom)")]
     return files, st
 
 
@@ -261,13 +282,12 @@ def fig_2d(ctx: Context, out: Path):
     files = save(f, out, "2d")
     files.append(write_csv(out / "2d.csv", ["l0_um", "mean_N", "mean_N_se", "mean_N_null"],
                            zip(l0, n, se, n0)))
-    s, sse = _slope(l0, n)
+    s, sse, dof = _slope(l0, n)
     st = [Statement("The mean avalanche size increases with cell length", "main text, "
                     "'Cooperative verticalization' (Fig. 2d)", "increases",
                     f"d<N>/d l0 = {fmt(s, sse)} per µm over {l0.size} l0 values",
-                    _verdict(s, sse, _sign),
-                    "slope of <N> on l0 (least squares) > 2 SE: yes; < -2 SE: no; else "
-                    "unresolved")]
+                    _verdict(s, sse, lambda v, e: _sign(v, e, _t95(dof))),
+                    _slope_criterion("<N> on l0", dof))]
     d = [(a, b, c, e) for a, b, c, e in zip(l0, n, n0, se) if math.isfinite(b)]
     st.append(Statement("Avalanches are larger than in the null model", "Fig. 2d, Supplementary "
                         "Fig. 8 text ('significantly increased compared to the null model')",
@@ -300,14 +320,14 @@ def fig_4b(ctx: Context, out: Path):
                                             "c_continuum_wave_um_per_h",
                                             "c_continuum_slow_um_per_h"],
                            zip(l0, c, cse, wave, slow)))
-    s, se = _slope(l0, c)
+    s, se, dof = _slope(l0, c)
     rel = (wave - c) / c
     rel_e = np.abs(wave / c ** 2) * cse
     st = [Statement("The expansion speed increases with cell length", "main text, 'Cell "
                     "length controls biofilm expansion' (Fig. 4b)", "increases (saturating)",
                     f"dc*/d l0 = {fmt(s, se)} µm/h per µm",
-                    _verdict(s, se, _sign), "slope of c* on l0 (least squares) > 2 SE: yes; "
-                    "< -2 SE: no; else unresolved"),
+                    _verdict(s, se, lambda v, e: _sign(v, e, _t95(dof))),
+                    _slope_criterion("c* on l0", dof)),
           Statement("Agent-based and continuum expansion speeds agree to within a few percent",
                     "main text (Fig. 4b)", "within a few percent",
                     "; ".join(f"l0 {a:g}: {100 * r:+.0f} ± {100 * e:.0f} %" if math.isfinite(r)
@@ -462,7 +482,7 @@ def fig_s4(ctx: Context | None, out: Path):
                            zip(ls, c["p_cf"], c["tau_cf"])))
     long = ls >= 2.0 * params.radius
     ok = long & (c["tau_cf"] > 0)
-    s, se = _slope(np.log10(ls[ok]), np.log10(c["tau_cf"][ok]))
+    s, _, _ = _slope(np.log10(ls[ok]), np.log10(c["tau_cf"][ok]))
     st = [Statement("Peeling threshold tau_t ~ l^2 for delta_0 << l", "main text, 'Mechanical "
                     "instabilities' and Supplementary Fig. 4", "exponent 2",
                     f"log-log slope of the closed form over l >= 2R: {s:.2f}",
