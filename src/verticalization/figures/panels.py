@@ -142,8 +142,9 @@ def fig_1c(ctx: Context, out: Path):
         "Cells near the centre begin to reorient after about three hours",
         "main text, 'Biofilm radius and vertical ordering spread linearly over time' "
         "(Fig. 1c, experiment; Fig. 1d, model)", "about 180 min",
-        f"onset {fmt(onset, sem, '.0f')} min (SEM over {len(runs)} runs; frames every "
-        f"{frame_min:g} min; l0 = {l0:g} µm)",
+        f"onset {fmt(onset, err, '.0f')} min (error: the larger of the SEM over "
+        f"{len(runs)} runs, {fmt(sem if sem is not None else math.nan, None, '.2g')} min, "
+        f"and half the frame interval of {frame_min:g} min; l0 = {l0:g} µm)",
         _verdict(onset if onset is not None else math.nan, err,
                  lambda v, e: "yes" if 120 <= v + 2 * e and v - 2 * e <= 240 else "no"),
         "onset ± 2 max(SEM, half a frame interval) overlaps 2-4 h ('about three hours')")]
