@@ -168,3 +168,16 @@ def test_slope_verdicts_use_students_t_for_the_number_of_points():
     assert _sign(-s, se / 10.0, _t95(dof)) == "no"
     assert all(np.isnan(_slope([1.0, 2.0], [1.0, 2.0])[:2]))  # two points: no error
 
+
+def test_verdicts_without_an_error_are_unresolved(tiny_reproduction):
+    out, _, _ = tiny_reproduction
+    for name in ("s8", "s11", "s12"):
+        rows = [r for r in (out / "figures" / f"{name}.md").read_text().splitlines()
+                if r.startswith("| ") and "statement" not in r]
+        for row in rows:
+            cells = re.split(r"(?<!\\)\|", row)
+            assert cells[5].strip().startswith("unresolved"), row
+    # Fig. 1c prints the error its verdict uses: at least half a frame interval (5 min)
+    text = (out / "figures" / "1c.md").read_text()
+    err = float(re.search(r"onset \d+ ± ([\d.]+) min", text).group(1))
+    assert err >= 5.0, text

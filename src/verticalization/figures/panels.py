@@ -78,6 +78,12 @@ def _slope_criterion(what: str, dof: int) -> str:
             f"freedom)")
 
 
+def _point_only(holds: bool, yes: str, no: str) -> str:
+    """The note of a verdict left unresolved for want of an error: what the point
+    estimates alone say."""
+    return f"point estimates only: {yes if holds else no}"
+
+
 def _all(pairs) -> str:
     """"yes" if every (difference, SE) is > 2 SE, "no" if one is < -2 SE, else unresolved."""
     if not pairs or any(not (math.isfinite(d) and math.isfinite(e)) for d, e in pairs):
@@ -368,9 +374,10 @@ def fig_s8(ctx: Context, out: Path):
                             "compared to the null model')", "increased",
                             f"l0 {l0:g}: peak {peak:.3g} vs null {peak0:.3g}; t_f = "
                             f"{fmt(rep.get('facilitation_time_min') or math.nan, None)} min",
-                            "yes" if peak > peak0 else "no",
-                            "peak of the near-pair profile above the null's (no error "
-                            "estimate: unresolved in strength)"))
+                            "unresolved", "peak of the near-pair profile above the null's; "
+                            "no error estimate, so the data cannot decide 'significantly'",
+                            _point_only(peak > peak0, "peak above the null's",
+                                        "peak not above the null's")))
     files = save(f, out, "s8")
     files.append(write_csv(out / "s8.csv", ["l0_um", "dt_min", "near_profile",
                                             "near_profile_null"], rows))
@@ -464,8 +471,10 @@ def fig_s11(ctx: Context, out: Path):
     st = [Statement("The agent-based biofilms are in the isobaric regime alpha < beta (1 - xi)",
                     "main text, 'Continuum model' (Fig. 3, Supplementary Fig. 11a)",
                     "isobaric", "; ".join(parts) or "no fitted point",
-                    "unresolved" if not verdicts else ("yes" if all(verdicts) else "no"),
-                    "phase of the fitted (alpha, beta, xi) of every l0 (no error propagated)")]
+                    "unresolved", "phase of the fitted (alpha, beta, xi) of every l0; the "
+                    "fit's errors are not propagated, so the data cannot decide",
+                    "" if not verdicts else _point_only(all(verdicts), "all isobaric",
+                                                        "not all isobaric"))]
     return files, st
 
 
@@ -536,9 +545,11 @@ def fig_s12(ctx: Context, out: Path):
                     "footprint's perimeter, not its area", "Supplementary Note, 'Defining "
                     "pressure' (Supplementary Fig. 12)", "p independent of l; f is not",
                     f"relative slopes: p {sp:+.3f} /µm, f {sf:+.3f} /µm (l0 = {l0:g} µm)",
-                    "unresolved" if not (math.isfinite(sp) and math.isfinite(sf)) else
-                    ("yes" if abs(sp) < abs(sf) else "no"),
-                    "|slope of p| < |slope of f| (no error estimate from the analysis)")]
+                    "unresolved", "|slope of p| < |slope of f|; the analysis gives no error "
+                    "of the slopes, so the data cannot decide",
+                    "" if not (math.isfinite(sp) and math.isfinite(sf)) else
+                    _point_only(abs(sp) < abs(sf), "|slope of p| smaller",
+                                "|slope of p| not smaller"))]
     return files, st
 
 
