@@ -258,6 +258,10 @@ def test_a_point_running_in_another_live_process_is_not_started_twice(tmp_path):
         table = verticalization.sweep(spec, tmp_path, progress=False)
         assert list(table["status"]) == ["running"] and not (point / "run.h5").exists()
         assert "is being run by process" in (tmp_path / "sweep.log").read_text()
+        path = tmp_path / "s.toml"
+        path.write_text('[run]\nt_end = "1h"\n[grid]\nl0 = [2.0]\n')
+        result = invoke(["sweep", str(path), "--out", str(tmp_path), "--quiet"])
+        assert "0 done, 0 failed, 0 pending, 1 running in another process" in result.output
     finally:
         other.kill()
         other.wait()

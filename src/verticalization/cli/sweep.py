@@ -4,8 +4,9 @@ A sweep file is a run configuration plus a ``[grid]`` of values and optional
 ``[[points]]`` (see :mod:`verticalization.sweeps.spec` and ``docs/sweep.md``).  Every
 state point runs in its own folder of DIR; rerunning the same command resumes the sweep
 (finished points skipped, partial ones continued bit-identically, failed ones retried
-with ``--retry-failed``).  The exit status is 0 when every point is done, 1 when some
-failed (each listed with its error), 2 for bad input.
+with ``--retry-failed``).  The exit status is 0 when no point failed (points another
+process is running are counted and left to it), 1 when some failed (each listed with its
+error), 2 for bad input.
 """
 
 from __future__ import annotations
@@ -81,8 +82,10 @@ def run_command(sweep_file, out, scheduler, workers, retry_failed, partition, ac
                        retry_failed=retry_failed, progress=False if quiet else None,
                        log_interval=interval)
     c = status["counts"]
-    click.echo(f"sweep {out}: {c['done']} done, {c['failed']} failed, {c['pending']} pending "
-               f"of {len(status['points'])} state points", err=True)
+    running = (f", {c['running']} running in another process (not started twice)"
+               if c["running"] else "")
+    click.echo(f"sweep {out}: {c['done']} done, {c['failed']} failed, {c['pending']} pending"
+               f"{running} of {len(status['points'])} state points", err=True)
     if c["failed"]:
         _print_failures(status)
         click.echo("rerun with --retry-failed to run the failed points again", err=True)
