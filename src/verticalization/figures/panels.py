@@ -73,6 +73,9 @@ def _sign(v: float, e: float, k: float = 2.0) -> str:
 
 
 def _slope_criterion(what: str, dof: int) -> str:
+    if dof < 1:
+        return (f"slope of {what} (least squares) against t SE: needs at least 3 points, "
+                f"so unresolved here")
     return (f"slope of {what} (least squares) > t SE: yes; < -t SE: no; else unresolved "
             f"(t = {_t95(dof):.3g}: Student's 97.5 % point for n - 2 = {dof} degrees of "
             f"freedom)")
