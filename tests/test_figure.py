@@ -181,3 +181,23 @@ def test_verdicts_without_an_error_are_unresolved(tiny_reproduction):
     text = (out / "figures" / "1c.md").read_text()
     err = float(re.search(r"onset \d+ ± ([\d.]+) min", text).group(1))
     assert err >= 5.0, text
+
+
+def test_outputs_follow_the_one_directory_rule(tmp_path):
+    """As for every other command, only the last directory of an output path is created:
+    a mistyped parent is an error, and nothing is made."""
+    missing = tmp_path / "no" / "such"
+    res = invoke(["figure", "s4", "--runs", str(tmp_path / "r"), "--out", str(missing / "f")],
+                 code=2)
+    assert res.output.startswith("error: cannot create figure directory") and \
+        "only the last directory" in res.output
+    res = invoke(["figure", "2d", "--runs", str(missing / "r"), "--out", str(tmp_path / "f")],
+                 code=2)
+    assert "cannot create runs directory" in res.output and not (tmp_path / "f").exists()
+    res = invoke(["reproduce", "--out", str(missing / "x"), "--quiet"], code=2)
+    assert "cannot create reproduction directory" in res.output
+    path = tmp_path / "s.toml"
+    path.write_text('[run]\nt_end = "1h"\n[grid]\nl0 = [2.0]\n')
+    res = invoke(["sweep", str(path), "--out", str(missing / "runs")], code=2)
+    assert "cannot create sweep directory" in res.output
+    assert not (tmp_path / "no").exists()

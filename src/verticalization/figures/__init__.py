@@ -79,9 +79,15 @@ def make_figure(name: str, runs: str | os.PathLike, out: str | os.PathLike,
                 checkpoint_wall: str | None = None) -> dict[str, Any]:
     """Make one figure: ``{"name", "files", "statements", "table"}`` (``table``: the
     Markdown comparison, also written to ``OUT/NAME.md``)."""
+    from ..io.formats._source import check_new_dir
+
     fig = get_figure(name)
-    out_dir = Path(out)
-    out_dir.mkdir(parents=True, exist_ok=True)
+    # the output rule of every command, checked before anything is made: only the last
+    # directory of each path is created
+    out_dir = check_new_dir(out, "figure directory")
+    if fig.needs_runs and ctx is None:
+        check_new_dir(runs, "runs directory")
+    out_dir.mkdir(exist_ok=True)
     if ctx is None:
         ctx = Context(runs, size, scheduler=scheduler, workers=workers, progress=progress,
                       checkpoint_wall=checkpoint_wall)

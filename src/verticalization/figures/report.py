@@ -173,11 +173,13 @@ def reproduce(size: str, out: str | os.PathLike, *, figures: list[str] | None = 
     returns ``{"report": path, "html": path, "results": [...], "provenance": {...}}``."""
     check_size(size)
     t0 = time.perf_counter()
-    root = Path(out)
-    root.mkdir(parents=True, exist_ok=True)
+    from ..io.formats._source import check_new_dir
+
+    root = check_new_dir(out, "reproduction directory")
     names = figures or [n for n, f in FIGURES.items() if f.available]
     for n in names:
         get_figure(n)
+    root.mkdir(exist_ok=True)
     skipped = [n for n, f in FIGURES.items() if not f.available]
     ctx = Context(root / "runs", size, scheduler=scheduler, workers=workers,
                   progress=progress, checkpoint_wall=checkpoint_wall)

@@ -42,7 +42,7 @@ def _prepare(spec: SweepSpec, directory: Path, retry_failed: bool):
     from .. import __version__
     from ..config import config_dict
 
-    directory.mkdir(parents=True, exist_ok=True)
+    directory.mkdir(exist_ok=True)
     update_manifest(directory, spec.points, spec.source, __version__)
     jobs, notes = [], []
     counts = {s: 0 for s in STATUSES}
@@ -103,10 +103,14 @@ def run_sweep(spec, out: str | os.PathLike, *, scheduler: str = "local",
     """
     from .execute import execute
 
+    from ..io.formats._source import check_new_dir
+
     s = _spec(spec)
     directory = Path(out).absolute()
     if directory.exists() and not directory.is_dir():
         raise ConfigError(f"--out {directory} is a file: give a directory for the sweep")
+    # the output rule of every command: only the last directory of the path is created
+    check_new_dir(directory, "sweep directory")
     jobs, counts, notes = _prepare(s, directory, retry_failed)
     if notes:
         from .layout import now
