@@ -201,3 +201,16 @@ def test_outputs_follow_the_one_directory_rule(tmp_path):
     res = invoke(["sweep", str(path), "--out", str(missing / "runs")], code=2)
     assert "cannot create sweep directory" in res.output
     assert not (tmp_path / "no").exists()
+
+
+def test_within_tolerance_needs_every_value_and_its_error():
+    from verticalization.figures.panels import _within
+
+    assert _within([0.01, -0.02], [0.01, 0.01], 0.05) == "yes"
+    assert _within([0.01, 0.30], [0.01, 0.10], 0.05) == "no"       # 30 % > 5 % + 10 %
+    assert _within([0.01, 0.30], [0.01, 0.30], 0.05) == "yes"      # within 5 % + 30 %
+    assert _within([0.01, np.nan], [0.01, 0.01], 0.05) == "unresolved"  # a missing speed
+    # a value without an error (one run: no SEM) decides nothing, either way
+    assert _within([0.01, 0.30], [0.01, np.nan], 0.05) == "unresolved"
+    assert _within([0.01, 0.01], [0.01, np.nan], 0.05) == "unresolved"
+    assert _within([0.30, 0.01], [0.01, np.nan], 0.05) == "no"

@@ -96,12 +96,16 @@ def _all(pairs) -> str:
     return "yes" if all(d > 2 * e for d, e in pairs) else "unresolved"
 
 
-def _within(rel, err, tol: float) -> str:
-    rel, err = np.asarray(rel, float), np.nan_to_num(np.asarray(err, float), nan=0.0)
+def _within(rel, bound, tol: float) -> str:
+    """"no" if one ``|rel| > tol + bound`` (``bound``: the half-width of its interval),
+    "yes" if every ``rel`` and ``bound`` is known and none is beyond, else "unresolved"
+    (a missing value, or a value without an error, decides nothing)."""
+    rel, bound = np.asarray(rel, float), np.asarray(bound, float)
     ok = np.isfinite(rel)
-    if ok.any() and np.any(np.abs(rel[ok]) > tol + 2 * err[ok]):
+    known = ok & np.isfinite(bound)
+    if np.any(np.abs(rel[known]) > tol + bound[known]):
         return "no"
-    return "yes" if ok.all() and ok.size else "unresolved"
+    return "yes" if ok.size and known.all() else "unresolved"
 
 
 def _pooled_events(ctx: Context):
@@ -333,6 +337,8 @@ def fig_4b(ctx: Context, out: Path):
     s, se, dof = _slope(l0, c)
     rel = (wave - c) / c
     rel_e = np.abs(wave / c ** 2) * cse
+    # a mean of n runs: its 95 % half-width is t(n - 1) SEM (12.7 SEM for two runs)
+    k_runs = np.array([_t95(len(g[1]) - 1) for g in ctx.groups])
     st = [Statement("The expansion speed increases with cell length", "main text, 'Cell "
                     "length controls biofilm expansion' (Fig. 4b)", "increases (saturating)",
                     f"dc*/d l0 = {fmt(s, se)} µm/h per µm",
@@ -343,10 +349,11 @@ def fig_4b(ctx: Context, out: Path):
                     "; ".join(f"l0 {a:g}: {100 * r:+.0f} ± {100 * e:.0f} %" if math.isfinite(r)
                               else f"l0 {a:g}: no continuum wave speed" for a, r, e in
                               zip(l0, rel, rel_e)),
-                    _within(rel, rel_e, 0.05),
-                    "|c_wave - c_ABM|/c_ABM <= 5 % + 2 SE (SEM of c_ABM only; the fit's "
-                    "errors are not propagated) at every l0: yes; beyond at one: no; a "
-                    "missing continuum speed: unresolved")]
+                    _within(rel, k_runs * rel_e, 0.05),
+                    "|c_wave - c_ABM|/c_ABM <= 5 % + t SE (SEM of c_ABM over n runs only, t: "
+                    "Student's 97.5 % point for n - 1 degrees of freedom; the fit's errors "
+                    "are not propagated) at every l0: yes; beyond at one: no; a missing "
+                    "continuum speed or error: unresolved")]
     return files, st
 
 
