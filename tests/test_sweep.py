@@ -196,6 +196,13 @@ def test_sigkill_mid_sweep_then_rerun_is_bit_identical(tmp_path):
             os.killpg(child.pid, signal.SIGKILL)
             child.wait()
     assert read_point(killed / SLOW)["status"] == "running"
+    # SIGKILL is delivered at once, but on a loaded machine a killed worker takes a moment
+    # to die (and then to be reaped): wait for it, as a person rerunning the sweep would
+    from verticalization.sweeps.layout import _alive
+
+    rec, deadline = read_point(killed / SLOW), time.monotonic() + 60
+    while _alive(rec) and time.monotonic() < deadline:
+        time.sleep(0.1)
     status = sweep_status(killed)
     assert status["counts"]["done"] == 1 and status["counts"]["pending"] == 1
     assert [p["interrupted"] for p in status["points"]] == [False, True]
