@@ -9,6 +9,7 @@ import json
 import re
 import time
 
+import numpy as np
 import pytest
 from click.testing import CliRunner
 
@@ -142,3 +143,74 @@ def test_reproduce_quick_runs_in_under_ten_minutes(tmp_path):
     assert wall < 600.0, f"reproduce --size quick took {wall:.0f} s"
     for name in figure_names(available_only=True):
         assert (tmp_path / "figures" / f"{name}.png").exists()
+
+
+def test_slope_verdicts_use_students_t_for_the_number_of_points():
+    """A slope fitted to n points has n - 2 degrees of freedom: 2 SE is a 95 % bound only
+    for many points (planted data with a known answer)."""
+    from scipy.stats import linregress
+
+    from verticalization.figures.panels import _sign, _slope, _t95
+
+    rng = np.random.default_rng(7)
+    x = np.linspace(0.0, 1.0, 40)
+    y = 3.0 * x + 1.0 + rng.normal(0.0, 0.5, x.size)
+    s, se, dof = _slope(x, y)
+    ref = linregress(x, y)
+    assert dof == 38 and s == pytest.approx(ref.slope) and se == pytest.approx(ref.stderr)
+    assert _t95(1) == pytest.approx(12.706, abs=1e-3)
+    assert _t95(4) == pytest.approx(2.776, abs=1e-3)
+    # three l0 values with a slope 2.03 SE above zero (Fig. 4b of the quick size):
+    # 2 SE would say "yes", Student's t for 1 degree of freedom cannot decide
+    s, se, dof = _slope([1.0, 1.5, 2.0], [3.255, 3.948, 4.004])
+    assert dof == 1 and s / se == pytest.approx(2.03, abs=0.01)
+    assert _sign(s, se) == "yes" and _sign(s, se, _t95(dof)) == "unresolved"
+    assert _sign(-s, se / 10.0, _t95(dof)) == "no"
+    assert all(np.isnan(_slope([1.0, 2.0], [1.0, 2.0])[:2]))  # two points: no error
+
+
+def test_verdicts_without_an_error_are_unresolved(tiny_reproduction):
+    out, _, _ = tiny_reproduction
+    for name in ("s8", "s11", "s12"):
+        rows = [r for r in (out / "figures" / f"{name}.md").read_text().splitlines()
+                if r.startswith("| ") and "statement" not in r]
+        for row in rows:
+            cells = re.split(r"(?<!\\)\|", row)
+            assert cells[5].strip().startswith("unresolved"), row
+    # Fig. 1c prints the error its verdict uses: at least half a frame interval (5 min)
+    text = (out / "figures" / "1c.md").read_text()
+    err = float(re.search(r"onset \d+ ± ([\d.]+) min", text).group(1))
+    assert err >= 5.0, text
+
+
+def test_outputs_follow_the_one_directory_rule(tmp_path):
+    """As for every other command, only the last directory of an output path is created:
+    a mistyped parent is an error, and nothing is made."""
+    missing = tmp_path / "no" / "such"
+    res = invoke(["figure", "s4", "--runs", str(tmp_path / "r"), "--out", str(missing / "f")],
+                 code=2)
+    assert res.output.startswith("error: cannot create figure directory") and \
+        "only the last directory" in res.output
+    res = invoke(["figure", "2d", "--runs", str(missing / "r"), "--out", str(tmp_path / "f")],
+                 code=2)
+    assert "cannot create runs directory" in res.output and not (tmp_path / "f").exists()
+    res = invoke(["reproduce", "--out", str(missing / "x"), "--quiet"], code=2)
+    assert "cannot create reproduction directory" in res.output
+    path = tmp_path / "s.toml"
+    path.write_text('[run]\nt_end = "1h"\n[grid]\nl0 = [2.0]\n')
+    res = invoke(["sweep", str(path), "--out", str(missing / "runs")], code=2)
+    assert "cannot create sweep directory" in res.output
+    assert not (tmp_path / "no").exists()
+
+
+def test_within_tolerance_needs_every_value_and_its_error():
+    from verticalization.figures.panels import _within
+
+    assert _within([0.01, -0.02], [0.01, 0.01], 0.05) == "yes"
+    assert _within([0.01, 0.30], [0.01, 0.10], 0.05) == "no"       # 30 % > 5 % + 10 %
+    assert _within([0.01, 0.30], [0.01, 0.30], 0.05) == "yes"      # within 5 % + 30 %
+    assert _within([0.01, np.nan], [0.01, 0.01], 0.05) == "unresolved"  # a missing speed
+    # a value without an error (one run: no SEM) decides nothing, either way
+    assert _within([0.01, 0.30], [0.01, np.nan], 0.05) == "unresolved"
+    assert _within([0.01, 0.01], [0.01, np.nan], 0.05) == "unresolved"
+    assert _within([0.30, 0.01], [0.01, np.nan], 0.05) == "no"

@@ -196,6 +196,13 @@ def test_sigkill_mid_sweep_then_rerun_is_bit_identical(tmp_path):
             os.killpg(child.pid, signal.SIGKILL)
             child.wait()
     assert read_point(killed / SLOW)["status"] == "running"
+    # SIGKILL is delivered at once, but on a loaded machine a killed worker takes a moment
+    # to die (and then to be reaped): wait for it, as a person rerunning the sweep would
+    from verticalization.sweeps.layout import _alive
+
+    rec, deadline = read_point(killed / SLOW), time.monotonic() + 60
+    while _alive(rec) and time.monotonic() < deadline:
+        time.sleep(0.1)
     status = sweep_status(killed)
     assert status["counts"]["done"] == 1 and status["counts"]["pending"] == 1
     assert [p["interrupted"] for p in status["points"]] == [False, True]
@@ -258,6 +265,10 @@ def test_a_point_running_in_another_live_process_is_not_started_twice(tmp_path):
         table = verticalization.sweep(spec, tmp_path, progress=False)
         assert list(table["status"]) == ["running"] and not (point / "run.h5").exists()
         assert "is being run by process" in (tmp_path / "sweep.log").read_text()
+        path = tmp_path / "s.toml"
+        path.write_text('[run]\nt_end = "1h"\n[grid]\nl0 = [2.0]\n')
+        result = invoke(["sweep", str(path), "--out", str(tmp_path), "--quiet"])
+        assert "0 done, 0 failed, 0 pending, 1 running in another process" in result.output
     finally:
         other.kill()
         other.wait()
@@ -265,3 +276,28 @@ def test_a_point_running_in_another_live_process_is_not_started_twice(tmp_path):
     assert sweep_status(tmp_path)["points"][0]["interrupted"]
     table = verticalization.sweep(spec, tmp_path, progress=False)
     assert list(table["status"]) == ["done"]
+
+
+def test_a_finished_point_of_other_parameters_is_reported_failed(tmp_path):
+    spec = {"run": {"t_end": "1h"}, "grid": {"l0": [2.0]}}
+    assert list(verticalization.sweep(spec, tmp_path, progress=False)["status"]) == ["done"]
+    run = tmp_path / "l0=2" / "run.h5"
+    before = (run.stat().st_mtime_ns, run.read_bytes())
+    # the sweep file changed under the same point names: the old run is kept, untouched,
+    # and the point is reported failed (status, table, exit code), not done
+    changed = {**spec, "params": {"doubling_time": 2400.0}}
+    table = verticalization.sweep(changed, tmp_path, progress=False)
+    assert list(table["status"]) == ["failed"]
+    assert "finished run of other parameters" in table["error"][0]
+    assert sweep_status(tmp_path)["counts"]["failed"] == 1
+    assert (run.stat().st_mtime_ns, run.read_bytes()) == before
+    path = tmp_path / "changed.toml"
+    path.write_text('[params]\ndoubling_time = 2400.0\n[run]\nt_end = "1h"\n'
+                    '[grid]\nl0 = [2.0]\n')
+    result = invoke(["sweep", str(path), "--out", str(tmp_path), "--quiet"], code=1)
+    assert "failed: l0=2: " in result.output and "other parameters" in result.output
+    # with --retry-failed the run is checked again, and still refused
+    result = invoke(["sweep", str(path), "--out", str(tmp_path), "--quiet", "--retry-failed"],
+                    code=1)
+    assert "another parameter set" in result.output
+    assert (run.stat().st_mtime_ns, run.read_bytes()) == before

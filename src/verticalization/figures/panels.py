@@ -28,19 +28,29 @@ def _plt():
     return plt
 
 
-def _slope(x, y, w=None) -> tuple[float, float]:
-    """Least-squares slope and its standard error (NaN with fewer than 3 points)."""
+def _slope(x, y) -> tuple[float, float, int]:
+    """Least-squares slope, its standard error and the residual degrees of freedom n - 2
+    (NaN slope and error with fewer than 3 points)."""
     x, y = np.asarray(x, float), np.asarray(y, float)
     ok = np.isfinite(x) & np.isfinite(y)
     x, y = x[ok], y[ok]
     if x.size < 3 or np.ptp(x) == 0:
-        return math.nan, math.nan
+        return math.nan, math.nan, max(x.size - 2, 0)
     A = np.vstack([x, np.ones_like(x)]).T
     coef, res, *_ = np.linalg.lstsq(A, y, rcond=None)
     dof = x.size - 2
     s2 = float(np.sum((y - A @ coef) ** 2)) / dof
     cov = s2 * np.linalg.inv(A.T @ A)
-    return float(coef[0]), float(math.sqrt(cov[0, 0]))
+    return float(coef[0]), float(math.sqrt(cov[0, 0])), dof
+
+
+def _t95(dof: int) -> float:
+    """Student's t at 97.5 % for ``dof`` degrees of freedom: a slope whose error comes
+    from the residuals of n points is significant (two-sided 5 %) beyond t SE, not 2 SE
+    (t = 12.7 for 3 points, 2.78 for 6; about 2 for many)."""
+    from scipy.stats import t
+
+    return float(t.ppf(0.975, dof)) if dof >= 1 else math.nan
 
 
 def _title(ax, text: str) -> None:
@@ -55,8 +65,26 @@ def _verdict(value: float, err: float, test) -> str:
     return test(value, err)
 
 
-def _sign(v: float, e: float) -> str:
-    return "yes" if v > 2 * e else ("no" if v < -2 * e else "unresolved")
+def _sign(v: float, e: float, k: float = 2.0) -> str:
+    """"yes" if ``v > k e``, "no" if ``v < -k e``, else "unresolved"."""
+    if not math.isfinite(k):
+        return "unresolved"
+    return "yes" if v > k * e else ("no" if v < -k * e else "unresolved")
+
+
+def _slope_criterion(what: str, dof: int) -> str:
+    if dof < 1:
+        return (f"slope of {what} (least squares) against t SE: needs at least 3 points, "
+                f"so unresolved here")
+    return (f"slope of {what} (least squares) > t SE: yes; < -t SE: no; else unresolved "
+            f"(t = {_t95(dof):.3g}: Student's 97.5 % point for n - 2 = {dof} degrees of "
+            f"freedom)")
+
+
+def _point_only(holds: bool, yes: str, no: str) -> str:
+    """The note of a verdict left unresolved for want of an error: what the point
+    estimates alone say."""
+    return f"point estimates only: {yes if holds else no}"
 
 
 def _all(pairs) -> str:
@@ -68,12 +96,16 @@ def _all(pairs) -> str:
     return "yes" if all(d > 2 * e for d, e in pairs) else "unresolved"
 
 
-def _within(rel, err, tol: float) -> str:
-    rel, err = np.asarray(rel, float), np.nan_to_num(np.asarray(err, float), nan=0.0)
+def _within(rel, bound, tol: float) -> str:
+    """"no" if one ``|rel| > tol + bound`` (``bound``: the half-width of its interval),
+    "yes" if every ``rel`` and ``bound`` is known and none is beyond, else "unresolved"
+    (a missing value, or a value without an error, decides nothing)."""
+    rel, bound = np.asarray(rel, float), np.asarray(bound, float)
     ok = np.isfinite(rel)
-    if ok.any() and np.any(np.abs(rel[ok]) > tol + 2 * err[ok]):
+    known = ok & np.isfinite(bound)
+    if np.any(np.abs(rel[known]) > tol + bound[known]):
         return "no"
-    return "yes" if ok.all() and ok.size else "unresolved"
+    return "yes" if ok.size and known.all() else "unresolved"
 
 
 def _pooled_events(ctx: Context):
@@ -123,8 +155,9 @@ def fig_1c(ctx: Context, out: Path):
         "Cells near the centre begin to reorient after about three hours",
         "main text, 'Biofilm radius and vertical ordering spread linearly over time' "
         "(Fig. 1c, experiment; Fig. 1d, model)", "about 180 min",
-        f"onset {fmt(onset, sem, '.0f')} min (SEM over {len(runs)} runs; frames every "
-        f"{frame_min:g} min; l0 = {l0:g} µm)",
+        f"onset {fmt(onset, err, '.0f')} min (error: the larger of the SEM over "
+        f"{len(runs)} runs, {fmt(sem if sem is not None else math.nan, None, '.2g')} min, "
+        f"and half the frame interval of {frame_min:g} min; l0 = {l0:g} µm)",
         _verdict(onset if onset is not None else math.nan, err,
                  lambda v, e: "yes" if 120 <= v + 2 * e and v - 2 * e <= 240 else "no"),
         "onset ± 2 max(SEM, half a frame interval) overlaps 2-4 h ('about three hours')")]
@@ -155,15 +188,15 @@ def _fig_2ab(ctx: Context, out: Path, kind: str):
         rows = zip(centres, ev.mean_pressure_by_length, theory["p_cf"])
         files.append(write_csv(out / "2a.csv", ["length_um", "mean_p_r_pN_per_um",
                                                 "theory_p_t_pN_per_um"], rows))
-        s, se = _slope(ev.lengths, ev.pressures)
+        s, se, dof = _slope(ev.lengths, ev.pressures)
         short = np.flatnonzero(np.isfinite(ev.mean_pressure_by_length))
         ratio = (ev.mean_pressure_by_length[short[0]] / theory["p_cf"][short[0]]
                  if short.size else math.nan)
         st = [Statement("<p_r> increases with cell length l", "main text, 'Mechanical "
                         "instabilities cause cell verticalization' (Fig. 2a)", "increases",
                         f"slope d p_r/d l = {fmt(s, se)} pN/µm² ({ev.n_events} events)",
-                        _verdict(s, se, _sign), "slope of p_r on l (least squares over "
-                        "events) > 2 SE: yes; < -2 SE: no; else unresolved"),
+                        _verdict(s, se, lambda v, e: _sign(v, e, _t95(dof))),
+                        _slope_criterion("p_r on l over events", dof)),
               Statement("p_t agrees with <p_r> for short cells", "main text (Fig. 2a)",
                         "good agreement", f"<p_r>/p_t = {ratio:.2f} in the shortest "
                         f"populated bin (l = {centres[short[0]]:.1f} µm)" if short.size
@@ -175,13 +208,15 @@ def _fig_2ab(ctx: Context, out: Path, kind: str):
         files.append(write_csv(out / "2b.csv", ["length_um", "mean_log10_tau_r_pN_um"], rows))
         ok = (ev.torques > 0) & np.isfinite(ev.lengths) & (ev.lengths > 0)
         long = ok & (ev.lengths >= np.median(ev.lengths[ok])) if ok.any() else ok
-        s, se = _slope(np.log10(ev.lengths[long]), np.log10(ev.torques[long]))
+        s, se, dof = _slope(np.log10(ev.lengths[long]), np.log10(ev.torques[long]))
+        k = _t95(dof)
         st = [Statement("<tau_r> ~ l^2 for long cells", "main text, 'Mechanical "
                         "instabilities cause cell verticalization' (Fig. 2b)", "exponent 2",
                         f"exponent {fmt(s, se, '.2f')} (events with l above the median, "
                         f"{int(long.sum())})",
-                        _verdict(s, se, lambda v, e: "yes" if abs(v - 2) <= 2 * e else "no"),
-                        "|exponent - 2| <= 2 SE (log-log least squares)")]
+                        _verdict(s, se * k, lambda v, e: "yes" if abs(v - 2) <= e else "no"),
+                        f"|exponent - 2| <= t SE (log-log least squares; t = {k:.3g}, "
+                        f"Student's 97.5 % point for {dof} degrees of freedom)")]
     return files, st
 
 
@@ -261,13 +296,12 @@ def fig_2d(ctx: Context, out: Path):
     files = save(f, out, "2d")
     files.append(write_csv(out / "2d.csv", ["l0_um", "mean_N", "mean_N_se", "mean_N_null"],
                            zip(l0, n, se, n0)))
-    s, sse = _slope(l0, n)
+    s, sse, dof = _slope(l0, n)
     st = [Statement("The mean avalanche size increases with cell length", "main text, "
                     "'Cooperative verticalization' (Fig. 2d)", "increases",
                     f"d<N>/d l0 = {fmt(s, sse)} per µm over {l0.size} l0 values",
-                    _verdict(s, sse, _sign),
-                    "slope of <N> on l0 (least squares) > 2 SE: yes; < -2 SE: no; else "
-                    "unresolved")]
+                    _verdict(s, sse, lambda v, e: _sign(v, e, _t95(dof))),
+                    _slope_criterion("<N> on l0", dof))]
     d = [(a, b, c, e) for a, b, c, e in zip(l0, n, n0, se) if math.isfinite(b)]
     st.append(Statement("Avalanches are larger than in the null model", "Fig. 2d, Supplementary "
                         "Fig. 8 text ('significantly increased compared to the null model')",
@@ -300,23 +334,26 @@ def fig_4b(ctx: Context, out: Path):
                                             "c_continuum_wave_um_per_h",
                                             "c_continuum_slow_um_per_h"],
                            zip(l0, c, cse, wave, slow)))
-    s, se = _slope(l0, c)
+    s, se, dof = _slope(l0, c)
     rel = (wave - c) / c
     rel_e = np.abs(wave / c ** 2) * cse
+    # a mean of n runs: its 95 % half-width is t(n - 1) SEM (12.7 SEM for two runs)
+    k_runs = np.array([_t95(len(g[1]) - 1) for g in ctx.groups])
     st = [Statement("The expansion speed increases with cell length", "main text, 'Cell "
                     "length controls biofilm expansion' (Fig. 4b)", "increases (saturating)",
                     f"dc*/d l0 = {fmt(s, se)} µm/h per µm",
-                    _verdict(s, se, _sign), "slope of c* on l0 (least squares) > 2 SE: yes; "
-                    "< -2 SE: no; else unresolved"),
+                    _verdict(s, se, lambda v, e: _sign(v, e, _t95(dof))),
+                    _slope_criterion("c* on l0", dof)),
           Statement("Agent-based and continuum expansion speeds agree to within a few percent",
                     "main text (Fig. 4b)", "within a few percent",
                     "; ".join(f"l0 {a:g}: {100 * r:+.0f} ± {100 * e:.0f} %" if math.isfinite(r)
                               else f"l0 {a:g}: no continuum wave speed" for a, r, e in
                               zip(l0, rel, rel_e)),
-                    _within(rel, rel_e, 0.05),
-                    "|c_wave - c_ABM|/c_ABM <= 5 % + 2 SE (SEM of c_ABM only; the fit's "
-                    "errors are not propagated) at every l0: yes; beyond at one: no; a "
-                    "missing continuum speed: unresolved")]
+                    _within(rel, k_runs * rel_e, 0.05),
+                    "|c_wave - c_ABM|/c_ABM <= 5 % + t SE (SEM of c_ABM over n runs only, t: "
+                    "Student's 97.5 % point for n - 1 degrees of freedom; the fit's errors "
+                    "are not propagated) at every l0: yes; beyond at one: no; a missing "
+                    "continuum speed or error: unresolved")]
     return files, st
 
 
@@ -347,9 +384,10 @@ def fig_s8(ctx: Context, out: Path):
                             "compared to the null model')", "increased",
                             f"l0 {l0:g}: peak {peak:.3g} vs null {peak0:.3g}; t_f = "
                             f"{fmt(rep.get('facilitation_time_min') or math.nan, None)} min",
-                            "yes" if peak > peak0 else "no",
-                            "peak of the near-pair profile above the null's (no error "
-                            "estimate: unresolved in strength)"))
+                            "unresolved", "peak of the near-pair profile above the null's; "
+                            "no error estimate, so the data cannot decide 'significantly'",
+                            _point_only(peak > peak0, "peak above the null's",
+                                        "peak not above the null's")))
     files = save(f, out, "s8")
     files.append(write_csv(out / "s8.csv", ["l0_um", "dt_min", "near_profile",
                                             "near_profile_null"], rows))
@@ -443,8 +481,10 @@ def fig_s11(ctx: Context, out: Path):
     st = [Statement("The agent-based biofilms are in the isobaric regime alpha < beta (1 - xi)",
                     "main text, 'Continuum model' (Fig. 3, Supplementary Fig. 11a)",
                     "isobaric", "; ".join(parts) or "no fitted point",
-                    "unresolved" if not verdicts else ("yes" if all(verdicts) else "no"),
-                    "phase of the fitted (alpha, beta, xi) of every l0 (no error propagated)")]
+                    "unresolved", "phase of the fitted (alpha, beta, xi) of every l0; the "
+                    "fit's errors are not propagated, so the data cannot decide",
+                    "" if not verdicts else _point_only(all(verdicts), "all isobaric",
+                                                        "not all isobaric"))]
     return files, st
 
 
@@ -462,7 +502,7 @@ def fig_s4(ctx: Context | None, out: Path):
                            zip(ls, c["p_cf"], c["tau_cf"])))
     long = ls >= 2.0 * params.radius
     ok = long & (c["tau_cf"] > 0)
-    s, se = _slope(np.log10(ls[ok]), np.log10(c["tau_cf"][ok]))
+    s, _, _ = _slope(np.log10(ls[ok]), np.log10(c["tau_cf"][ok]))
     st = [Statement("Peeling threshold tau_t ~ l^2 for delta_0 << l", "main text, 'Mechanical "
                     "instabilities' and Supplementary Fig. 4", "exponent 2",
                     f"log-log slope of the closed form over l >= 2R: {s:.2f}",
@@ -515,9 +555,11 @@ def fig_s12(ctx: Context, out: Path):
                     "footprint's perimeter, not its area", "Supplementary Note, 'Defining "
                     "pressure' (Supplementary Fig. 12)", "p independent of l; f is not",
                     f"relative slopes: p {sp:+.3f} /µm, f {sf:+.3f} /µm (l0 = {l0:g} µm)",
-                    "unresolved" if not (math.isfinite(sp) and math.isfinite(sf)) else
-                    ("yes" if abs(sp) < abs(sf) else "no"),
-                    "|slope of p| < |slope of f| (no error estimate from the analysis)")]
+                    "unresolved", "|slope of p| < |slope of f|; the analysis gives no error "
+                    "of the slopes, so the data cannot decide",
+                    "" if not (math.isfinite(sp) and math.isfinite(sf)) else
+                    _point_only(abs(sp) < abs(sf), "|slope of p| smaller",
+                                "|slope of p| not smaller"))]
     return files, st
 
 
