@@ -8,7 +8,8 @@ import numpy as np
 from click.testing import CliRunner
 
 from verticalization import preset
-from verticalization.abm.simulation import Simulation, _Progress
+from verticalization.abm.simulation import Simulation
+from verticalization.progress import Progress
 from verticalization.cli.main import cli
 from verticalization.io import Trajectory
 
@@ -51,7 +52,7 @@ def test_status_lines_off_a_terminal(tmp_path):
     result = invoke(["run", "--t-end", "30min", "--frame-interval", "10min", "--log-interval",
                      "0s", "--out", str(tmp_path / "r.h5")])
     lines = result.stderr.strip().splitlines()
-    status = [line for line in lines if line.startswith("run: ")]
+    status = [line for line in lines if line.startswith("run: t = ")]
     assert len(status) == 3 and "(100%)" in status[-1]
     assert lines[-1].startswith("{") and '"n_cells"' in lines[-1]
 
@@ -64,7 +65,7 @@ class FakeTerminal(io.StringIO):
 def test_live_bar_on_a_terminal():
     sim = Simulation(preset("paper"), seed=1)
     stream = FakeTerminal()
-    bar = _Progress(sim, 3600.0, None, stream=stream)
+    bar = Progress(sim, 3600.0, None, stream=stream)
     assert bar.bar is not None
     sim.advance_to(1800.0)
     bar.update()
@@ -76,14 +77,21 @@ def test_live_bar_on_a_terminal():
     assert "100%" in text
 
 
-def test_eta_extrapolates_a_growing_cost():
-    sim = Simulation(preset("paper"), seed=1)
-    bar = _Progress(sim, 400.0, False)
-    # Cost per simulated second doubling every 100 s: 0..100 costs 1, 100..200 costs 2.
-    bar.samples = [(0.0, 0.0, 0), (1.0, 100.0, 10), (3.0, 200.0, 30)]
-    eta = bar.eta((3.0, 200.0, 30))
-    # The exponential model: r (e^{h tau} - 1) / h with h = ln 2 / 100 s.
-    h = np.log(2.0) / 100.0
-    r = 2.0 / 100.0 * np.exp(h * 50.0)
-    assert np.isclose(eta, r * np.expm1(h * 200.0) / h)
-    assert eta > 2.0 * 3.0  # far more than a constant-rate guess (2 x the time so far)
+def test_max_cells_stops_at_the_first_frame_with_that_many(tmp_path):
+    out = tmp_path / "capped.h5"
+    result = invoke(["run", "--l0", "2", "--seed", "5", "--t-end", "10h", "--frame-interval",
+                     "10min", "--max-cells", "20", "--out", str(out)])
+    assert "max_cells = 20" in result.stderr
+    with Trajectory(out) as traj:
+        n = traj.n_cells
+        assert n[-1] >= 20 and np.all(n[:-1] < 20)
+        assert traj.checkpoint()[0] == traj.times[-1] < 10 * 3600.0
+        assert traj.meta["run"]["max_cells"] == 20
+    # Complete: resuming does nothing; an explicit --t-end goes past the cap.
+    assert "nothing to do" in invoke(["run", "--resume", str(out)]).stderr
+    end = float(traj.times[-1]) + 1200.0
+    invoke(["run", "--resume", str(out), "--t-end", f"{end:g}s", "--quiet"])
+    with Trajectory(out) as traj:
+        assert traj.times[-1] == end
+    bad = CliRunner().invoke(cli, ["run", "--max-cells", "0", "--out", str(tmp_path / "x.h5")])
+    assert bad.exit_code == 2 and "--max-cells=0" in bad.stderr

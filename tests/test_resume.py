@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from verticalization import preset
+from verticalization import preset, runs
 from verticalization.abm.simulation import Simulation
 from verticalization.cli.main import cli
 from verticalization.io import EVENT_KINDS, Trajectory
@@ -102,40 +102,128 @@ def test_sigkill_mid_run_then_resume_is_bit_identical(tmp_path, reference_5h):
     assert_same_run(reference_5h, path)
 
 
-def test_ctrl_c_saves_the_frame_then_resumes_bit_identically(tmp_path, reference_5h):
-    """SIGINT (Ctrl-C) mid-frame: the frame is finished, written and checkpointed.
+def _interrupt_child(path, send):
+    """Start a 5 h run in its own process group, call ``send(pid)`` once it reports
+    t >= 150 min, and return (exit status, the rest of its stderr).
 
-    The run goes to 5 h so that a few seconds of integration remain after the
-    150-min line that triggers the signal, even on a loaded machine."""
-    path = tmp_path / "interrupted.h5"
-    # A process started in the background by a non-interactive shell (as CI may be)
-    # inherits SIGINT ignored; give the child Python's own Ctrl-C handler back.
+    A process started in the background by a non-interactive shell (as CI may be)
+    inherits SIGINT ignored; the child gets Python's own Ctrl-C handler back."""
     code = ("import signal; signal.signal(signal.SIGINT, signal.default_int_handler); "
             "from verticalization.cli.main import main; main()")
     child = subprocess.Popen(
         [sys.executable, "-c", code, *RUN,
          "--t-end", "5h", "--out", str(path), "--log-interval", "0s"],
-        stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+        stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, start_new_session=True,
         env={**os.environ, "PYTHONUNBUFFERED": "1"})
     try:
         for line in child.stderr:
             if line.startswith("run: t = ") and float(line.split("=")[1].split("/")[0]) >= 150:
                 break
-        child.send_signal(signal.SIGINT)
+        else:
+            pytest.fail("the run ended before it could be interrupted")
+        send(child.pid)
         rest = child.stderr.read()
         child.wait(timeout=60)
     finally:
         if child.poll() is None:
             child.kill()
         child.stderr.close()
-    assert child.returncode == 1 and "interrupted: finishing" in rest and "Aborted" in rest
-    assert "Traceback" not in rest
+    return child.returncode, rest
+
+
+def _check_saved_and_resume(path, reference):
     with Trajectory(path) as traj:
         last = traj.times[-1]
         assert last % 600.0 == 0.0 and last < 5 * 3600.0
         assert traj.checkpoint()[0] == last
     invoke(["run", "--resume", str(path), "--quiet"])
-    assert_same_run(reference_5h, path)
+    assert_same_run(reference, path)
+
+
+def test_sigint_to_the_process_group_saves_the_frame_then_resumes(tmp_path, reference_5h):
+    """``timeout -s INT`` signals the process and then its process group: the run gets
+    two SIGINTs at once, which are one interrupt.  The frame is finished, written and
+    checkpointed, the exit status is 130, and the resumed run is bit-identical.
+
+    The run goes to 5 h so that a few seconds of integration remain after the
+    150-min line that triggers the signal, even on a loaded machine."""
+    path = tmp_path / "interrupted.h5"
+
+    def send(pid):
+        os.kill(pid, signal.SIGINT)
+        os.killpg(pid, signal.SIGINT)
+
+    status, rest = _interrupt_child(path, send)
+    assert status == 130, rest
+    assert "interrupted (SIGINT): finishing" in rest and "stopped:" in rest
+    assert "Aborted" not in rest and "Traceback" not in rest and "left at once" not in rest
+    _check_saved_and_resume(path, reference_5h)
+
+
+def test_sigterm_saves_the_frame_then_resumes(tmp_path, reference_5h):
+    """A scheduler's SIGTERM (SLURM's, before SIGKILL at the time limit) is handled as
+    Ctrl-C: the frame is finished and checkpointed; exit status 143."""
+    path = tmp_path / "terminated.h5"
+    status, rest = _interrupt_child(path, lambda pid: os.kill(pid, signal.SIGTERM))
+    assert status == 143, rest
+    assert "interrupted (SIGTERM): finishing" in rest and "Traceback" not in rest
+    _check_saved_and_resume(path, reference_5h)
+
+
+def test_a_second_interrupt_leaves_at_once_only_after_the_repeat_window(monkeypatch):
+    """The handler itself, on a simulated clock: a repeat within REPEAT_WINDOW is the
+    same interrupt; a later one (a person pressing Ctrl-C again) leaves at once."""
+    notes = []
+    handler = runs._Interrupts(notes.append, lambda: 1200.0)
+    clock = [100.0]
+    monkeypatch.setattr(runs._time, "monotonic", lambda: clock[0])
+    handler._handle(signal.SIGINT, None)
+    assert handler.pending and handler.signum == signal.SIGINT
+    assert len(notes) == 1 and "finishing the current frame" in notes[0]
+    clock[0] += 0.5 * runs.REPEAT_WINDOW
+    handler._handle(signal.SIGINT, None)          # the process group's copy: ignored
+    clock[0] += runs.REPEAT_WINDOW
+    with pytest.raises(runs.RunInterrupted) as info:
+        handler._handle(signal.SIGINT, None)
+    assert info.value.immediate and info.value.exit_status == 130 and info.value.time == 1200.0
+    assert isinstance(info.value, KeyboardInterrupt)
+    assert runs.RunInterrupted(signal.SIGTERM, 0.0).exit_status == 143
+
+
+class HandlerProbe:
+    """A writer stand-in that records the SIGINT and SIGTERM handlers in force."""
+
+    def __init__(self):
+        self.n_frames = 0
+        self.seen = []
+
+    def write_frame(self, time, cells):
+        self.seen.append((signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)))
+        self.n_frames += 1
+
+    def append_events(self, kind, rows):
+        pass
+
+    def write_checkpoint(self, time, arrays, attrs):
+        pass
+
+
+def test_signal_handlers_only_in_the_main_thread_and_restored():
+    import threading
+
+    before = (signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM))
+    main = HandlerProbe()
+    Simulation(preset("paper"), seed=1).run(1200.0, frame_interval=600.0, writer=main,
+                                           progress=False)
+    assert (signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)) == before
+    if before == (signal.default_int_handler, signal.SIG_DFL):
+        assert all(h[0] is not before[0] and h[1] is not before[1] for h in main.seen)
+    other = HandlerProbe()
+    thread = threading.Thread(target=lambda: Simulation(preset("paper"), seed=1).run(
+        1200.0, frame_interval=600.0, writer=other, progress=False))
+    thread.start()
+    thread.join()
+    assert len(other.seen) == 3 and all(h == before for h in other.seen)
 
 
 def test_resume_extends_a_finished_run_bit_identically(tmp_path, reference):
@@ -178,9 +266,9 @@ class RecordingWriter:
 
 @pytest.mark.parametrize("options, expected", [
     ({}, [600.0 * k for k in range(1, 7)]),
-    ({"checkpoint_every": 4}, [2400.0, 3600.0]),
-    ({"checkpoint_interval": 1500.0}, [1800.0, 3600.0]),
-    ({"checkpoint_interval": 1200.0}, [1200.0, 2400.0, 3600.0]),
+    ({"checkpoint_every": 1500.0}, [1800.0, 3600.0]),
+    ({"checkpoint_every": 1200.0}, [1200.0, 2400.0, 3600.0]),
+    ({"checkpoint_every": 1200.0, "checkpoint_wall": 1e9}, [1200.0, 2400.0, 3600.0]),
     ({"checkpoint_wall": 1e-9}, [600.0 * k for k in range(1, 7)]),
     ({"checkpoint_wall": 1e9}, [3600.0]),
 ])
@@ -205,7 +293,8 @@ def test_frame_times_are_multiples_of_the_interval_from_zero():
 def test_progress_lines_when_not_a_terminal(capsys):
     sim = Simulation(preset("paper"), seed=1)
     sim.run(1800.0, frame_interval=600.0, progress=True, log_interval=0.0)
-    lines = capsys.readouterr().err.strip().splitlines()
+    lines = [line for line in capsys.readouterr().err.strip().splitlines()
+             if line.startswith("run: t = ")]
     assert len(lines) == 3
     for line in lines:
         assert line.startswith("run: t = ") and "cells" in line and "steps/s" in line \

@@ -16,6 +16,7 @@ A configuration file (``verticalization run --config run.toml``) has up to four 
     checkpoint_every = "30min"  # simulated time between checkpoints (default: every frame)
     checkpoint_wall = "15min"   # wall-clock time between checkpoints
     log_interval = "30s"        # status lines when the output is not a terminal
+    max_cells = 700             # stop at the first frame with this many cells (optional)
     out = "run.h5"
 
     [derived]                   # optional, informational: what `verticalization params`
@@ -47,7 +48,7 @@ from typing import Any, Mapping
 from . import __version__
 from .errors import ConfigError, did_you_mean
 from .params import PRESETS, ModelParams, preset as make_preset
-from .units import parse_duration
+from .units import format_duration, parse_duration
 
 __all__ = [
     "RunConfig",
@@ -66,6 +67,7 @@ RUN_DEFAULTS: dict[str, Any] = {
     "checkpoint_every": None,
     "checkpoint_wall": None,
     "log_interval": 30.0,
+    "max_cells": None,
     "out": "run.h5",
 }
 _RUN_DOCS = {
@@ -75,6 +77,7 @@ _RUN_DOCS = {
     "checkpoint_every": "simulated time between checkpoints (unset: every frame)",
     "checkpoint_wall": "wall-clock time between checkpoints (unset: off)",
     "log_interval": "wall-clock time between status lines off a terminal (0s: every frame)",
+    "max_cells": "stop at the first frame with at least this many cells (unset: no limit)",
     "out": "trajectory file to write",
 }
 _DURATIONS = ("t_end", "frame_interval", "checkpoint_every", "checkpoint_wall", "log_interval")
@@ -222,6 +225,11 @@ def _check_run(run: Mapping[str, Any], where: str) -> dict[str, Any]:
             if isinstance(value, bool) or not isinstance(value, int) or value < 0:
                 raise ConfigError(f"{where}: [run] seed = {value!r} must be an integer >= 0")
             out[key] = value
+        elif key == "max_cells":
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise ConfigError(f"{where}: [run] max_cells = {value!r} must be an integer "
+                                  f">= 1")
+            out[key] = value
         else:  # out
             if not isinstance(value, str) or not value:
                 raise ConfigError(f"{where}: [run] out must be a file name, got {value!r}")
@@ -236,6 +244,7 @@ class RunConfig:
 
     Durations are in seconds.  ``checkpoint_every`` (simulated) and ``checkpoint_wall``
     (wall clock) are None when unused; with both None a checkpoint follows every frame.
+    ``max_cells`` (None: no limit) stops the run at the first frame with that many cells.
     """
 
     params: ModelParams
@@ -247,6 +256,7 @@ class RunConfig:
     checkpoint_wall: float | None
     log_interval: float
     out: str
+    max_cells: int | None = None
 
     def run_table(self) -> dict[str, Any]:
         return {name: getattr(self, name) for name in RUN_DEFAULTS}
@@ -297,6 +307,9 @@ def resolve(config: Mapping[str, Any] | None = None, *, preset: str | None = Non
     for key in _DURATIONS:
         if values[key] is not None:
             values[key] = duration(values[key], key, key == "log_interval")
+    cells = values["max_cells"]
+    if cells is not None and (isinstance(cells, bool) or not isinstance(cells, int) or cells < 1):
+        raise ConfigError(f"max_cells={cells!r} is not allowed: use an integer >= 1")
     return RunConfig(params=params, preset=name, **values)
 
 
@@ -362,16 +375,6 @@ def _toml_value(value: Any) -> str:
     raise TypeError(f"cannot write {type(value).__name__} to TOML")
 
 
-def _duration_text(seconds: float) -> str:
-    for unit, scale in (("h", 3600.0), ("min", 60.0)):
-        if seconds >= scale and float(seconds / scale).is_integer():
-            return f"{seconds / scale:g}{unit}"
-    if seconds == 0:
-        return "0s"
-    short = f"{seconds:g}"
-    return f"{short if float(short) == seconds else repr(seconds)}s"
-
-
 def _lines(rows: list[tuple[str, str]]) -> list[str]:
     width = max((len(a) for a, _ in rows), default=0)
     return [f"{a:<{width}}  # {b}" if b else a for a, b in rows]
@@ -409,7 +412,7 @@ def params_to_toml(params: ModelParams, preset_name: str = "paper",
             if value is None:
                 rows.append((f"# {key} = (unset)", _RUN_DOCS[key]))
             elif key in _DURATIONS:
-                rows.append((f"{key} = {_toml_value(_duration_text(float(value)))}",
+                rows.append((f"{key} = {_toml_value(format_duration(float(value), 'exact'))}",
                              _RUN_DOCS[key]))
             else:
                 rows.append((f"{key} = {_toml_value(value)}", _RUN_DOCS[key]))

@@ -2,8 +2,23 @@
 
 Units: lengths in µm, times in s, forces in pN, so that energies are pN µm,
 moduli and pressures pN/µm² (= Pa), adhesion energies pN/µm and viscosities
-pN s/µm² (= Pa s).  The ``code-compat`` preset is the exception: it is written
-in the reduced units of the paper's published program (R = E0 = <alpha> = 1).
+pN s/µm² (= Pa s).  Every preset is in these units.
+
+Presets (:data:`PRESETS`, :func:`preset`):
+
+* ``paper`` -- the parameters of the paper's simulations (Methods, Supplementary
+  "Choice of parameters"), quasi-3D: cells that lose surface contact are removed;
+* ``paper-3d`` -- the same in full 3D (no removal, ambient viscosity 20 Pa s);
+* ``code-compat`` -- the ratios of the paper's published C++ program (surface moduli
+  1 and 100 E0, adhesion 0.1 E0 R on both terms, drags eta1 = 0.1 and
+  eta0 = 0.001 E0/<alpha>, growth noise 0.2, founder 2R, division at 4.5 R; its
+  step controls in its units), expressed in physical units for a cell radius R
+  (``radius``, default 0.8 µm), a doubling time (``doubling_time``, default 35 min)
+  and a stiffness E0 (``stiffness``; default the paper's, 296 Pa); see
+  :func:`code_compat`.
+
+The vertical threshold of a cell, ``|n_z| > 0.5`` (main text Fig. 1), is
+:data:`VERTICAL_NZ`, used everywhere a cell is classified.
 
 :class:`ModelParams` holds the *primary* values a user sets.  Everything the
 paper derives is computed, never typed in (Supplementary "Choice of
@@ -38,7 +53,10 @@ from .errors import ConfigError, did_you_mean
 __all__ = [
     "ModelParams",
     "PRESETS",
+    "VERTICAL_NZ",
     "preset",
+    "code_compat",
+    "doubling_time_of",
     "stiffness_from_young",
     "adhesion_from_penetration",
     "penetration_from_adhesion",
@@ -46,6 +64,10 @@ __all__ = [
 ]
 
 CONTACT_LAWS = ("smooth", "exact")
+
+#: A cell is vertical when ``|n_z| > VERTICAL_NZ`` (main text Fig. 1: 0.5, i.e. tilted
+#: more than 30 degrees from the surface), horizontal otherwise.
+VERTICAL_NZ = 0.5
 
 
 def stiffness_from_young(youngs_modulus: float, poisson_ratio: float) -> float:
@@ -70,6 +92,18 @@ def penetration_from_adhesion(sigma0: float, radius: float, stiffness: float) ->
 def growth_rate_from_doubling_time(doubling_time: float, radius: float, l0: float) -> float:
     """Mean growth rate ``alpha = log((10R + 6 l0)/(4R + 3 l0)) / t_double`` [1/s]."""
     return math.log((10.0 * radius + 6.0 * l0) / (4.0 * radius + 3.0 * l0)) / doubling_time
+
+
+def doubling_time_of(params: "ModelParams | dict[str, Any]") -> float:
+    """The mean doubling time [s] of a parameter set (a ModelParams or its dict): the
+    inverse of :func:`growth_rate_from_doubling_time` at the mean growth rate, so that a
+    set ``growth_rate`` (which overrides ``doubling_time``) is what it reports."""
+    d = params.to_dict() if isinstance(params, ModelParams) else dict(params)
+    rate = d.get("growth_rate")
+    if rate is None:
+        return float(d.get("doubling_time", math.nan))
+    R, l0 = float(d["radius"]), float(d["l0"])
+    return math.log((10.0 * R + 6.0 * l0) / (4.0 * R + 3.0 * l0)) / float(rate)
 
 
 def _doc(text: str, default: Any = dataclasses.MISSING) -> Any:
@@ -295,28 +329,67 @@ def _paper_3d(**kw: Any) -> ModelParams:
     return ModelParams(**{"eta0": 20.0, "quasi_3d": False, **kw})
 
 
+#: The published program's parameters in its reduced units (R = E0 = <alpha> = 1; its
+#: lengths in R, times in 1/<alpha>, moduli in E0, adhesion in E0 R, drags in
+#: E0/<alpha>); the birth length follows from the division length, l0 = (div - 2)/2.
+_PROGRAM = dict(
+    surface_stiffness_cyl=1.0,
+    surface_stiffness_sph=100.0,
+    adhesion_cyl=0.1,
+    adhesion_sph=0.1,
+    eta1=0.1,
+    eta0=0.001,
+    growth_noise=0.2,
+    founder_length=2.0,
+    atol=1.0e-6,
+    dt_initial=1.0e-3,
+    dt_max=0.05,
+)
+
+
+def code_compat(radius: float = 0.8, doubling_time: float = 35.0 * 60.0,
+                division_length: float = 4.5, stiffness: float | None = None,
+                **overrides: Any) -> ModelParams:
+    """The published program's parameters in physical units (the ``code-compat`` preset).
+
+    The program works in reduced units, R = E0 = <alpha> = 1.  Here each of its values
+    is multiplied by its unit for the given cell radius ``radius`` [µm], doubling time
+    ``doubling_time`` [s], cylinder length at division ``division_length`` [R] and
+    stiffness E0 ``stiffness`` [Pa] (None: the paper's, ``Y/(2 - 2 nu^2)`` = 296 Pa):
+    lengths by R (birth length ``l0 = (division_length - 2)/2 R``, founder ``2R``,
+    ``atol``), times by ``1/<alpha>`` (``dt_initial``, ``dt_max``), moduli by E0
+    (surface moduli E0 and 100 E0), adhesion energies by E0 R (0.1 E0 R) and drag
+    coefficients by E0/<alpha> (eta1 = 0.1, eta0 = 0.001 E0/<alpha>).  The mean growth
+    rate <alpha> follows from the doubling time by the paper's formula with this birth
+    length.  ``overrides`` (any ModelParams field, in physical units) are applied last.
+    """
+    for name, value, low in (("radius", radius, 0.0), ("doubling_time", doubling_time, 0.0),
+                             ("division_length", division_length, 2.0)):
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or \
+                not math.isfinite(value) or value <= low:
+            unit = {"radius": "µm", "doubling_time": "s", "division_length": "R"}[name]
+            raise ConfigError(f"{name}={value!r} is out of range: allowed {low:g} < {name} "
+                              f"[{unit}]")
+    # E0 and <alpha> as the final parameter set will have them.
+    probe = ModelParams(**{**overrides, "radius": float(radius),
+                           "doubling_time": float(doubling_time),
+                           "l0": (division_length - 2.0) / 2.0 * radius,
+                           "stiffness": stiffness})
+    R, E0, alpha = probe.radius, probe.E0, probe.mean_growth_rate
+    scale = {"µm": R, "s": 1.0 / alpha, "Pa": E0, "pN/µm": E0 * R, "Pa s": E0 / alpha}
+    docs = ModelParams.field_docs()
+    values: dict[str, Any] = {"radius": float(radius), "doubling_time": float(doubling_time),
+                              "l0": probe.l0, "stiffness": stiffness}
+    for name, value in _PROGRAM.items():
+        doc = docs[name]
+        unit = doc[doc.rfind("[") + 1: doc.rfind("]")] if "[" in doc else "-"
+        values[name] = value * scale.get(unit, 1.0)
+    values.update(overrides)
+    return ModelParams(**values)
+
+
 def _code_compat(**kw: Any) -> ModelParams:
-    # Reduced units of the published C++ program: R = E0 = <alpha> = 1.
-    division = kw.pop("division_length", 4.5)
-    base = dict(
-        radius=1.0,
-        stiffness=1.0,
-        surface_stiffness_cyl=1.0,
-        surface_stiffness_sph=100.0,
-        adhesion_cyl=0.1,
-        adhesion_sph=0.1,
-        eta1=0.1,
-        eta0=0.001,
-        growth_rate=1.0,
-        growth_noise=0.2,
-        founder_length=2.0,
-        l0=(division - 2.0) / 2.0,
-        atol=1.0e-6,
-        dt_initial=1.0e-3,
-        dt_max=0.05,
-    )
-    base.update(kw)
-    return ModelParams(**base)
+    return code_compat(**kw)
 
 
 PRESETS = {"paper": _paper, "paper-3d": _paper_3d, "code-compat": _code_compat}
@@ -325,8 +398,10 @@ PRESETS = {"paper": _paper, "paper-3d": _paper_3d, "code-compat": _code_compat}
 def preset(name: str, **overrides: Any) -> ModelParams:
     """The named preset (``paper``, ``paper-3d``, ``code-compat``) with overrides.
 
-    ``code-compat`` also takes ``division_length`` (cylinder length at division
-    in units of R, default 4.5); the birth length is then (division_length-2)/2.
+    ``code-compat`` (:func:`code_compat`) scales the published program's reduced values
+    with its ``radius``, ``doubling_time`` and ``stiffness`` (overrides like any other)
+    and also takes ``division_length`` (cylinder length at division in units of R,
+    default 4.5); the birth length is then (division_length - 2)/2 R.
     """
     if name not in PRESETS:
         raise ConfigError(f"preset={name!r} is not known{did_you_mean(name, PRESETS)}: allowed "

@@ -1,4 +1,4 @@
-"""Parsing of quantities with units given on the command line or in files."""
+"""Durations with units: parsing what a user types and the one formatter for printing them."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import re
 
 from .errors import ConfigError
 
-__all__ = ["parse_duration"]
+__all__ = ["parse_duration", "format_duration"]
 
 _TIME_UNITS = {"s": 1.0, "sec": 1.0, "min": 60.0, "m": 60.0, "h": 3600.0, "hr": 3600.0}
 _PATTERN = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*([a-zA-Z]*)\s*$")
@@ -32,3 +32,40 @@ def parse_duration(text: str | float, name: str = "duration") -> float:
     if not math.isfinite(value) or value <= 0:
         raise ConfigError(f"{name}={text!r} must be a positive, finite duration")
     return value
+
+
+def format_duration(seconds: float, style: str = "text", digits: int | None = None) -> str:
+    """``seconds`` as text, in one of three styles.
+
+    ``"text"`` (messages, captions): hours from 1 h up, minutes from 1 min, else seconds,
+    with ``digits`` decimals (default: the shortest form, ``:g``), e.g. ``6 h``, ``35 min``,
+    ``2.50 h`` (``digits=2``).
+
+    ``"exact"`` (configuration files): the largest of h, min, s in which the value is a
+    whole number, else seconds, written so that :func:`parse_duration` reads back the
+    same double: ``6h``, ``90min``, ``0.1s``.
+
+    ``"clock"`` (elapsed times, ETAs): ``H:MM:SS`` rounded to the second; ``?`` when
+    unknown (NaN, negative).
+    """
+    if style == "clock":
+        if not math.isfinite(seconds) or seconds < 0:
+            return "?"
+        s = int(round(seconds))
+        return f"{s // 3600}:{s // 60 % 60:02d}:{s % 60:02d}"
+    if style == "exact":
+        for unit, scale in (("h", 3600.0), ("min", 60.0)):
+            if seconds >= scale and float(seconds / scale).is_integer():
+                return f"{seconds / scale:g}{unit}"
+        if seconds == 0:
+            return "0s"
+        short = f"{seconds:g}"
+        return f"{short if float(short) == seconds else repr(seconds)}s"
+    if style != "text":
+        raise ValueError(f"style={style!r}: allowed 'text', 'exact', 'clock'")
+    if not math.isfinite(seconds):
+        return "?"
+    unit, scale = next(((u, f) for u, f in (("h", 3600.0), ("min", 60.0))
+                        if abs(seconds) >= f), ("s", 1.0))
+    value = seconds / scale
+    return f"{value:g} {unit}" if digits is None else f"{value:.{digits}f} {unit}"

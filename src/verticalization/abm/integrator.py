@@ -38,6 +38,7 @@ from __future__ import annotations
 import numpy as np
 
 from .._jit import kernel
+from ..shapes import footprint_perimeter
 from .forces import (P_ALPHA, P_ALPHA_SD, P_ATOL, P_DTMAX, P_DTMIN, P_L0, P_LDIV, P_NOISE_F,
                      P_NOISE_T, P_QUASI3D, P_R, P_RTOL, P_SKIN, velocities)
 from .neighbours import build_pairs, max_end_displacement
@@ -95,15 +96,6 @@ def draw_growth_rate(rng, mean, sd):
         a = mean + sd * normal(rng)
         if a > 0.0:
             return a
-
-
-@kernel
-def footprint_perimeter(l, nz, R):
-    """Perimeter of the projection of a spherocylinder on the surface [µm]."""
-    c2 = 1.0 - nz * nz
-    if c2 < 0.0:
-        c2 = 0.0
-    return 2.0 * l * np.sqrt(c2) + 2.0 * np.pi * R
 
 
 @kernel

@@ -2,16 +2,16 @@
 
 :class:`Simulation` owns the cell arrays, the integrator state, the random
 generator and the event tables, and runs the compiled loop of
-:mod:`.integrator`.  ``run()`` does, in order::
+:mod:`.integrator`.  ``advance_to(t)`` does::
 
-    for each frame time t_k (every frame_interval up to t_end):
-        advance(t_k)                 # compiled: steps, divisions, removals, events
-            on NEED_CAPACITY: double the cell arrays, continue
-            on NEED_PAIRS:    grow the pair buffer, continue
-            on FLUSH_EVENTS:  move the event rows to the tables / file, continue
-            on ERR_*:         raise IntegrationError (time, cell, quantity)
-        write the frame (cells + contact diagnostics) and flush the file
-        write a checkpoint when one is due
+    advance(t)                   # compiled: steps, divisions, removals, events
+        on NEED_CAPACITY: double the cell arrays, continue
+        on NEED_PAIRS:    grow the pair buffer, continue
+        on FLUSH_EVENTS:  move the event rows to the tables / file, continue
+        on ERR_*:         raise IntegrationError (time, cell, quantity)
+
+The frame loop over it (frames, checkpoints, progress, interrupts) is
+:func:`verticalization.runs.run_frames`; ``run()`` is a thin wrapper over it.
 
 Initial condition (Methods): one cell of cylinder length ``founder_l``,
 horizontal along x, at the rest penetration delta0 of a free cell, with a
@@ -21,7 +21,6 @@ growth rate drawn from N(<alpha>, (0.2 <alpha>)²) (redrawn if not positive).
 from __future__ import annotations
 
 import math
-import sys
 import time as _time
 from typing import Any
 
@@ -303,140 +302,35 @@ class Simulation:
             self.ist[counter] = 0
 
     def run(self, t_end: float, frame_interval: float | None = None, writer: Any = None,
-            progress: bool | None = None, checkpoint_every: int | None = None,
-            checkpoint_interval: float | None = None, checkpoint_wall: float | None = None,
-            log_interval: float = 30.0) -> "Simulation":
-        """Run to ``t_end`` [s], writing a frame every ``frame_interval`` [s].
+            progress: bool | None = None, checkpoint_every: float | None = None,
+            checkpoint_wall: float | None = None, log_interval: float = 30.0,
+            max_cells: int | None = None) -> "Simulation":
+        """Run to ``t_end`` [s], writing a frame every ``frame_interval`` [s] (default: one
+        frame at ``t_end``) to ``writer`` (a TrajectoryWriter, or None).
 
-        The loop::
-
-            frame 0 (a fresh run with an empty file only)
-            for t_k in (k * frame_interval > current time, and t_end):
-                advance_to(t_k)            # in a worker thread while progress is shown
-                write the frame            # flushed: complete frames survive a kill
-                write a checkpoint if due  # and always after the last frame
-                report progress
-
-        Frame times are the multiples of ``frame_interval`` counted from t = 0, not
-        from the current time, so a run resumed from a checkpoint stops the integrator
-        at the same times as one that was never interrupted and continues it bit for
-        bit (the integrator clips its steps at every stop).
-
-        Checkpoints (with a ``writer``) are written after a frame when any criterion
-        is due: every ``checkpoint_every`` frames; when ``checkpoint_interval``
-        simulated seconds or ``checkpoint_wall`` wall-clock seconds have passed since
-        the last one; and after the last frame.  With all three None a checkpoint
-        follows every frame.  The checkpoint also records ``t_end`` and
-        ``frame_interval``, so that ``verticalization run --resume`` knows the plan.
-
-        ``progress`` (None or True: shown; False: silent), on stderr: on a terminal a
-        live bar (simulated time, cells, steps/s, ETA); elsewhere (a CI log, a cluster
-        job's output file) one plain status line every ``log_interval`` wall-clock
-        seconds (checked at frames and, during long frames, every second) and one at
-        the end.  While progress is shown the integration runs in a worker thread (the
-        compiled loop releases the GIL).
-
-        Ctrl-C (SIGINT, in the main thread with Python's default handler) finishes the
-        frame being integrated, writes it and a checkpoint, and then raises
-        KeyboardInterrupt, so that the file resumes from exactly there; a second Ctrl-C
-        raises at once (the simulation object must then not be used any more).
+        A thin wrapper over :func:`verticalization.runs.run_frames`, which documents the
+        frame loop, the checkpoint schedule (``checkpoint_every`` simulated seconds,
+        ``checkpoint_wall`` wall-clock seconds; both None: after every frame), the
+        progress output (``progress`` None/True shown, False silent; ``log_interval``),
+        ``max_cells`` and interrupts (SIGINT/SIGTERM finish the frame, write it and a
+        checkpoint, then raise :class:`~verticalization.runs.RunInterrupted`, a
+        KeyboardInterrupt).
         """
-        import signal
-        import threading
+        from ..runs import RunPlan, run_frames
 
-        if not t_end > self.time:
-            raise ConfigError(f"t_end={t_end!r} s must exceed the current time {self.time:g} s")
         if frame_interval is None:
             frame_interval = t_end - self.time
-        if not frame_interval > 0 or not math.isfinite(frame_interval):
-            raise ConfigError(f"frame_interval={frame_interval!r} s must be > 0")
-        for name, value in (("checkpoint_interval", checkpoint_interval),
-                            ("checkpoint_wall", checkpoint_wall)):
-            if value is not None and not value > 0:
-                raise ConfigError(f"{name}={value!r} s must be > 0 (or None)")
-        if checkpoint_every is None and checkpoint_interval is None and checkpoint_wall is None:
-            checkpoint_every = 1
-        # The multiples k * frame_interval in (now, t_end), then t_end itself.
-        k = max(int(math.floor(self.time / frame_interval)), 0)
-        while k * frame_interval <= self.time:
-            k += 1
-        times = []
-        while k * frame_interval < t_end - 1e-9 * frame_interval:
-            times.append(k * frame_interval)
-            k += 1
-        times.append(float(t_end))
-        report = _Progress(self, t_end, progress, log_interval)
-        if (writer is not None and self.time == 0.0 and self.ist[ig.S_STEPS] == 0
-                and getattr(writer, "n_frames", 0) == 0):
-            writer.write_frame(self.time, self.cells())
-        last_ckpt_time, last_ckpt_wall = self.time, _time.perf_counter()
-        # Ctrl-C: the first finishes the frame being integrated, writes it and a
-        # checkpoint, then raises KeyboardInterrupt; a second raises at once.  (Only when
-        # Python's default handler is in place, in the main thread.)
-        interrupts: list[float] = []
-        previous = None
+        plan = RunPlan(t_end, frame_interval, checkpoint_every, checkpoint_wall, log_interval,
+                       max_cells)
+        return run_frames(self, plan, writer, progress)
 
-        def on_sigint(signum: int, frame: Any) -> None:
-            interrupts.append(self.time)
-            if len(interrupts) > 1:
-                raise KeyboardInterrupt
-            report.note("interrupted: finishing the current frame, then saving it and a "
-                        "checkpoint (Ctrl-C again to leave at once)")
+    @staticmethod
+    def resume(path, t_end: float | None = None, **options: Any):
+        """Continue the run in the trajectory file ``path`` from its checkpoint
+        (:func:`verticalization.runs.resume`; ``t_end`` [s] extends it); returns the path."""
+        from ..runs import resume
 
-        if (threading.current_thread() is threading.main_thread()
-                and signal.getsignal(signal.SIGINT) is signal.default_int_handler):
-            previous = signal.signal(signal.SIGINT, on_sigint)
-        try:
-            for k, t in enumerate(times):
-                if not report.enabled:
-                    self.advance_to(float(t), writer)
-                else:
-                    # The compiled loop releases the GIL: integrate in a worker thread
-                    # and report from this one, so that the bar moves during long frames.
-                    failure: list[BaseException] = []
-                    # Completion is signalled by an Event, not Thread.join: in CPython
-                    # < 3.13 a join interrupted by Ctrl-C may return early afterwards.
-                    done = threading.Event()
-
-                    def work(target: float = float(t), failure: list = failure,
-                             done: threading.Event = done) -> None:
-                        try:
-                            self.advance_to(target, writer)
-                        except BaseException as exc:  # re-raised in this thread
-                            failure.append(exc)
-                        finally:
-                            done.set()
-
-                    worker = threading.Thread(target=work, name="verticalization-advance",
-                                              daemon=True)
-                    worker.start()
-                    while not done.wait(report.poll):
-                        report.update(frame=False)
-                    if failure:
-                        raise failure[0]
-                if writer is not None:
-                    writer.write_frame(self.time, self.cells())
-                    now = _time.perf_counter()
-                    due = (k == len(times) - 1 or interrupts
-                           or (checkpoint_every and (k + 1) % checkpoint_every == 0)
-                           or (checkpoint_interval is not None and self.time - last_ckpt_time
-                               >= checkpoint_interval * (1.0 - 1e-9))
-                           or (checkpoint_wall is not None
-                               and now - last_ckpt_wall >= checkpoint_wall))
-                    if due:
-                        arrays, attrs = self.checkpoint()
-                        attrs["t_end"] = float(t_end)
-                        attrs["frame_interval"] = float(frame_interval)
-                        writer.write_checkpoint(self.time, arrays, attrs)
-                        last_ckpt_time, last_ckpt_wall = self.time, _time.perf_counter()
-                report.update(frame=True)
-                if interrupts:
-                    raise KeyboardInterrupt
-        finally:
-            if previous is not None:
-                signal.signal(signal.SIGINT, previous)
-            report.close()
-        return self
+        return resume(path, t_end=t_end, **options)
 
     # --- checkpoints --------------------------------------------------------------------
     _STATE_ARRAYS = ("pos", "dirn", "length", "cf", "ci", "ref_pos", "ref_dir", "ref_len",
@@ -469,134 +363,3 @@ class Simulation:
         sim.rst[:] = arrays["rst"]
         sim.rng[:] = arrays["rng"]
         return sim
-
-
-class _Progress:
-    """Progress of :meth:`Simulation.run`: a tqdm bar on a terminal, plain lines elsewhere.
-
-    The ETA extrapolates the measured cost (wall seconds per simulated second), which
-    grows as the colony grows: the cost of the second half of the run so far against
-    the first gives an exponential growth rate ``h >= 0``, and the remaining time is
-    ``r (exp(h tau) - 1) / h`` for ``tau`` simulated seconds left at the current cost
-    ``r``.  It is an estimate (``~``), not a promise.
-    """
-
-    def __init__(self, sim: Simulation, t_end: float, enabled: bool | None,
-                 log_interval: float = 30.0, stream: Any = None) -> None:
-        self.sim = sim
-        self.t_end = float(t_end)
-        self.t0 = sim.time
-        self.stream = sys.stderr if stream is None else stream
-        try:
-            tty = bool(self.stream.isatty())
-        except (AttributeError, ValueError):
-            tty = False
-        self.enabled = True if enabled is None else bool(enabled)
-        self.log_interval = max(float(log_interval), 0.0)
-        self.wall0 = _time.perf_counter()
-        self.last_line = -math.inf
-        self.printed = math.nan  # simulated time of the last plain line
-        self.samples: list[tuple[float, float, int]] = [(0.0, self.t0, sim.stats["steps"])]
-        self.bar = None
-        self.poll = 0.5
-        if self.enabled and tty:
-            from tqdm import tqdm
-
-            self.bar = tqdm(total=round((self.t_end - self.t0) / 60.0, 3), unit="min",
-                            desc="simulated", file=self.stream, leave=True, dynamic_ncols=True,
-                            bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.1f}/{total:.1f} "
-                                       "min [{elapsed}{postfix}]")
-        elif self.enabled:
-            self.poll = min(1.0, self.log_interval) if self.log_interval > 0 else 1.0
-
-    # --- measurements ---------------------------------------------------------------------
-    def _sample(self) -> tuple[float, float, int]:
-        wall = _time.perf_counter() - self.wall0
-        point = (wall, float(self.sim.rst[ig.R_T]), int(self.sim.ist[ig.S_STEPS]))
-        if point[1] > self.samples[-1][1] or point[0] - self.samples[-1][0] > 5.0:
-            self.samples.append(point)
-        return point
-
-    def _steps_per_s(self, now: tuple[float, float, int]) -> float:
-        # Over the last ~5 s of wall time.
-        ref = self.samples[0]
-        for sample in reversed(self.samples):
-            if now[0] - sample[0] >= 5.0:
-                ref = sample
-                break
-        dt = now[0] - ref[0]
-        return (now[2] - ref[2]) / dt if dt > 0 else 0.0
-
-    def eta(self, now: tuple[float, float, int] | None = None) -> float:
-        """Estimated wall seconds left (NaN when too early to tell)."""
-        now = self._sample() if now is None else now
-        wall, t, _ = now
-        span = t - self.t0
-        left = self.t_end - t
-        if left <= 0:
-            return 0.0
-        if span <= 0 or wall <= 0 or len(self.samples) < 3:
-            return math.nan
-        mid_t = self.t0 + 0.5 * span
-        mid = min(self.samples, key=lambda s: abs(s[1] - mid_t))
-        if not self.t0 < mid[1] < t:
-            rate = wall / span
-            return rate * left
-        r1 = mid[0] / (mid[1] - self.t0)
-        r2 = (wall - mid[0]) / (t - mid[1])
-        half = 0.5 * span
-        h = max(0.0, math.log(r2 / r1) / half) if r1 > 0 and r2 > 0 else 0.0
-        rate = r2 * math.exp(min(h * 0.5 * (t - mid[1]), 50.0))
-        x = h * left
-        if x < 1e-9:
-            return rate * left
-        return rate * math.expm1(min(x, 50.0)) / h
-
-    # --- output -----------------------------------------------------------------------------
-    @staticmethod
-    def _clock(seconds: float) -> str:
-        if not math.isfinite(seconds) or seconds < 0:
-            return "?"
-        seconds = int(round(seconds))
-        return f"{seconds // 3600}:{seconds // 60 % 60:02d}:{seconds % 60:02d}"
-
-    def update(self, frame: bool = True) -> None:
-        if not self.enabled:
-            return
-        now = self._sample()
-        sim = self.sim
-        rate = self._steps_per_s(now)
-        eta = self.eta(now)
-        if self.bar is not None:
-            self.bar.n = min(round((now[1] - self.t0) / 60.0, 3), self.bar.total)
-            self.bar.set_postfix_str(f"{sim.n_cells} cells, {rate:.0f} steps/s, "
-                                     f"ETA ~{self._clock(eta)}", refresh=True)
-            return
-        if now[0] - self.last_line < self.log_interval:
-            return
-        if not frame and self.log_interval <= 0:
-            return
-        self._line(now, rate, eta)
-
-    def _line(self, now: tuple[float, float, int], rate: float, eta: float) -> None:
-        self.last_line = now[0]
-        self.printed = now[1]
-        done = (now[1] - self.t0) / max(self.t_end - self.t0, 1e-300)
-        print(f"run: t = {now[1] / 60.0:.1f}/{self.t_end / 60.0:.1f} min ({100.0 * done:.0f}%), "
-              f"{self.sim.n_cells} cells, {rate:.0f} steps/s, elapsed {self._clock(now[0])}, "
-              f"ETA ~{self._clock(eta)}", file=self.stream, flush=True)
-
-    def note(self, text: str) -> None:
-        if self.bar is not None:
-            self.bar.write(text, file=self.stream)
-        else:
-            print(text, file=self.stream, flush=True)
-
-    def close(self) -> None:
-        if self.bar is not None:
-            self.bar.close()
-            self.bar = None
-        elif self.enabled:
-            now = self._sample()
-            if self.printed != now[1]:
-                self._line(now, self._steps_per_s(now), self.eta(now))

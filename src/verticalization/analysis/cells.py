@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .. import shapes
 from .summary import VERTICAL_NZ
 
 __all__ = ["VERTICAL_NZ", "verticality", "is_vertical", "projected_length",
@@ -42,8 +43,10 @@ def projected_length(length, director) -> np.ndarray:
 
 
 def footprint_perimeter(length, director, radius: float) -> np.ndarray:
-    """Perimeter of the footprint stadium ``2 L + 2 π R`` [µm]."""
-    return 2.0 * projected_length(length, director) + 2.0 * np.pi * radius
+    """Perimeter of the footprint stadium ``2 L + 2 π R`` [µm]
+    (:func:`verticalization.shapes.footprint_perimeter`, the engine's own)."""
+    return shapes.footprint_perimeter(np.asarray(length, dtype=np.float64).reshape(-1),
+                                      verticality(director), float(radius))
 
 
 def stadium_area(length, director, radius: float) -> np.ndarray:

@@ -21,12 +21,10 @@ from typing import Any, Iterable
 import numpy as np
 
 from ..io import EVENT_KINDS, Trajectory
+from ..params import VERTICAL_NZ  # re-exported: a cell is vertical when |n_z| > 0.5
 from .footprint import basal_radius
 
 __all__ = ["VERTICAL_NZ", "frame_summary", "run_summary"]
-
-#: A cell is vertical when its verticality |n_z| exceeds this value.
-VERTICAL_NZ = 0.5
 
 
 def _json_float(value: float) -> float | None:

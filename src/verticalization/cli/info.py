@@ -10,6 +10,7 @@ import numpy as np
 
 from ..analysis.summary import run_summary
 from ..io import Trajectory
+from ..params import doubling_time_of
 
 #: Frames listed in the human-readable table unless --all is given.
 DEFAULT_ROWS = 12
@@ -26,7 +27,7 @@ def _text(summary: dict, shown: int | None) -> str:
         f"written by verticalization {summary['package_version']} at {summary['created']}",
         f"model: {'quasi-3D' if p.get('quasi_3d') else 'full 3D'}, {p.get('contact_law')} "
         f"contact law; R = {p.get('radius'):g} µm, l0 = {p.get('l0'):g} µm, "
-        f"doubling time {p.get('doubling_time', 0.0) / 60.0:g} min; seed {summary['seed']}",
+        f"doubling time {doubling_time_of(p) / 60.0:g} min; seed {summary['seed']}",
     ]
     n = summary["n_frames"]
     if n:

@@ -155,7 +155,24 @@ class Trajectory:
         return int(self._times.shape[0])
 
     def __len__(self) -> int:
+        """Number of frames: ``len(traj)``."""
         return self.n_frames
+
+    def __getitem__(self, index: int | slice) -> dict[str, np.ndarray] | list[dict]:
+        """``traj[i]``: frame ``i`` as :meth:`frame` gives it (negative ``i`` counts from
+        the end); ``traj[a:b:c]``: a list of those frames."""
+        if isinstance(index, slice):
+            return [self.frame(i) for i in range(*index.indices(self.n_frames))]
+        if isinstance(index, bool) or not isinstance(index, numbers.Integral):
+            raise TypeError(f"trajectory indices must be integers or slices, got "
+                            f"{type(index).__name__}")
+        return self.frame(index)
+
+    def __iter__(self) -> Iterator[dict[str, np.ndarray]]:
+        """``for cells in traj``: every frame in order (see :meth:`iter_frames` for the
+        times as well)."""
+        for i in range(self.n_frames):
+            yield self.frame(i)
 
     @property
     def times(self) -> np.ndarray:

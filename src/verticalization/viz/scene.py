@@ -21,7 +21,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import ConfigError
-from ..params import ModelParams
+from ..params import VERTICAL_NZ, ModelParams
+from ..units import format_duration
 
 __all__ = [
     "COLORS",
@@ -129,7 +130,7 @@ class Scene:
         norm = np.linalg.norm(d, axis=1, keepdims=True)
         self.director = d / np.where(norm > 0, norm, 1.0)
         self.length = np.asarray(self.length, dtype=np.float64).reshape(-1)
-        self.vertical = np.abs(self.director[:, 2]) > 0.5
+        self.vertical = np.abs(self.director[:, 2]) > VERTICAL_NZ
 
     @classmethod
     def from_trajectory(cls, traj, frame: int = -1, forces: bool = False) -> "Scene":
@@ -158,7 +159,7 @@ class Scene:
 
     def caption(self) -> str:
         t = self.time
-        when = f"{t / 3600.0:.2f} h" if t >= 3600.0 else f"{t / 60.0:.1f} min"
+        when = format_duration(t, digits=2 if t >= 3600.0 else 1)
         nv = int(self.vertical.sum())
         cells = "1 cell" if self.n_cells == 1 else f"{self.n_cells} cells"
         return (f"t = {when}   {cells}, {nv} vertical"

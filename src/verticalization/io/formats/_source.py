@@ -11,6 +11,7 @@ from typing import Iterator, Sequence
 import numpy as np
 
 from ...errors import ConfigError, did_you_mean
+from ...params import VERTICAL_NZ
 from ..trajectory import Trajectory
 
 __all__ = ["FrameSelection", "open_source", "select_frames", "parse_frame_spec", "atomic_output",
@@ -109,7 +110,7 @@ def atomic_output(path: str | os.PathLike, overwrite: bool, what: str) -> Iterat
 
 def vertical(director: np.ndarray) -> np.ndarray:
     """The classification of docs/architecture.md: ``|n_z| > 0.5``."""
-    return np.abs(np.asarray(director)[:, 2]) > 0.5
+    return np.abs(np.asarray(director)[:, 2]) > VERTICAL_NZ
 
 
 def choose(value: str, allowed, what: str) -> str:

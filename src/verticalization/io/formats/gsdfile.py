@@ -29,6 +29,7 @@ import numpy as np
 from ..trajectory import Trajectory
 from ._optional import require
 from ._source import FrameSelection, atomic_output, open_source, select_frames
+from ._source import vertical as _vertical
 
 __all__ = ["TYPES", "director_quaternion", "write_gsd"]
 
@@ -79,7 +80,7 @@ def _frame(hoomd, k: int, time: float, cells: dict[str, np.ndarray], radius: flo
     frame.configuration.box = [extent, extent, height, 0.0, 0.0, 0.0]
     frame.particles.N = n
     frame.particles.types = list(TYPES)
-    vertical = np.abs(cells["director"][:, 2]) > 0.5
+    vertical = _vertical(cells["director"])
     frame.particles.typeid = vertical.astype(np.uint32)
     frame.particles.position = cells["position"].astype(np.float32).reshape(n, 3)
     frame.particles.orientation = director_quaternion(cells["director"]).astype(

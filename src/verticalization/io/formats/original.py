@@ -36,14 +36,12 @@ from __future__ import annotations
 import math
 import os
 import warnings
-from dataclasses import fields
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
 from ...errors import ConfigError
-from ...params import ModelParams, growth_rate_from_doubling_time, preset, stiffness_from_young
+from ...params import ModelParams
 from ._source import atomic_output
 from .segmentation import DataWarning, unknown_fields
 
@@ -135,33 +133,10 @@ def _is_number(text: str) -> bool:
 def original_params(radius: float, doubling_time: float, division_length: float = 4.5,
                     stiffness: float | None = None) -> ModelParams:
     """The ``code-compat`` parameters in physical units for the given R [µm], doubling
-    time [s], division length [R] and E0 [Pa]: every field is scaled by the unit in its
-    documentation (µm by R, s by 1/<alpha>, Pa by E0, pN/µm by E0 R, Pa s by E0/<alpha>)."""
-    for name, value, low in (("radius_um", radius, 0.0), ("doubling_time", doubling_time, 0.0),
-                             ("division_length", division_length, 2.0)):
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or \
-                not math.isfinite(value) or value <= low:
-            raise ConfigError(f"{name}={value!r} is out of range: allowed {low:g} < {name}")
-    e0 = stiffness_from_young(450.0, 0.49) if stiffness is None else stiffness
-    if isinstance(e0, bool) or not isinstance(e0, (int, float)) or not math.isfinite(e0) \
-            or e0 <= 0:
-        raise ConfigError(f"stiffness={e0!r} Pa is out of range: allowed 0 < stiffness")
-    reduced = preset("code-compat", division_length=float(division_length))
-    l0 = reduced.l0 * radius
-    alpha = growth_rate_from_doubling_time(doubling_time, radius, l0)
-    scale = {"µm": radius, "s": 1.0 / alpha, "1/s": alpha, "Pa": e0, "pN/µm": e0 * radius,
-             "Pa s": e0 / alpha}
-    docs = ModelParams.field_docs()
-    values: dict[str, Any] = {}
-    for f in fields(ModelParams):
-        value = getattr(reduced, f.name)
-        doc = docs[f.name]
-        unit = doc[doc.rfind("[") + 1: doc.rfind("]")] if "[" in doc else "-"
-        if isinstance(value, float) and unit in scale:
-            value = value * scale[unit]
-        values[f.name] = value
-    values.update(doubling_time=float(doubling_time), growth_rate=alpha, stiffness=e0)
-    return ModelParams(**values)
+    time [s], division length [R] and E0 [Pa] (:func:`verticalization.params.code_compat`)."""
+    from ...params import code_compat
+
+    return code_compat(radius, doubling_time, division_length, stiffness)
 
 
 def import_original(path: str | os.PathLike, out: str | os.PathLike, radius: float,

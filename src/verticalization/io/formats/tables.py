@@ -27,7 +27,7 @@ import numpy as np
 from ...errors import ConfigError
 from ..trajectory import Trajectory
 from ._optional import require
-from ._source import FrameSelection, atomic_output, open_source, select_frames
+from ._source import FrameSelection, atomic_output, open_source, select_frames, vertical
 
 __all__ = ["COLUMNS", "COLUMN_UNITS", "cell_table", "to_dataframe", "write_csv",
            "write_parquet"]
@@ -78,7 +78,7 @@ def cell_table(source: Trajectory | str | os.PathLike, frames: FrameSelection = 
                         parts[col].append(values[:, j])
                 else:
                     parts[name].append(values)
-            parts["vertical"].append((np.abs(cells["director"][:, 2]) > 0.5).astype(np.int8))
+            parts["vertical"].append(vertical(cells["director"]).astype(np.int8))
     dtypes = {"frame": np.int64, "id": np.int64, "parent": np.int64, "n_contacts": np.int32,
               "vertical": np.int8}
     return {name: (np.concatenate(chunks) if chunks else

@@ -23,6 +23,7 @@ import h5py
 import numpy as np
 
 from ...errors import ConfigError
+from ...params import VERTICAL_NZ
 from ..layout import FRAME_FIELDS
 from ..trajectory import Trajectory
 from ._source import FrameSelection, atomic_output, open_source, select_frames
@@ -101,7 +102,7 @@ def write_vtkhdf(source: Trajectory | str | os.PathLike, out: str | os.PathLike,
                         arrays["centre" if name == "position" else name][c0: c0 + n] = values
                     nz = np.abs(cells["director"][:, 2])
                     arrays["nz_abs"][c0: c0 + n] = nz
-                    arrays["vertical"][c0: c0 + n] = (nz > 0.5).astype(np.int8)
+                    arrays["vertical"][c0: c0 + n] = (nz > VERTICAL_NZ).astype(np.int8)
                 steps = vtk.create_group("Steps")
                 steps.attrs["NSteps"] = np.int64(nf)
                 steps.create_dataset("Values", data=np.array([traj.time(k) for k in index],

@@ -1,0 +1,111 @@
+"""Progress of a run: the live bar on odd terminals, the compiling notice, the ETA."""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+import os
+import pty
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from verticalization import preset
+from verticalization.abm.simulation import Simulation
+from verticalization.progress import COMPILING, DEFAULT_WIDTH, Progress, estimate_remaining
+
+DATA = Path(__file__).parent / "data"
+
+
+def test_bar_on_a_terminal_whose_size_is_not_set():
+    """A fresh pseudo-terminal reports 0 x 0 (as under `script` or some IDE shells): the
+    bar is drawn at the default width instead of not at all."""
+    master, slave = pty.openpty()
+    try:
+        assert os.get_terminal_size(slave).columns == 0
+        stream = os.fdopen(slave, "w", closefd=False)
+        sim = Simulation(preset("paper"), seed=1)
+        bar = Progress(sim, 1200.0, None, stream=stream)
+        assert bar.bar is not None and bar.bar.ncols == DEFAULT_WIDTH
+        sim.advance_to(1200.0)
+        bar.update()
+        bar.close()
+        stream.flush()
+        text = os.read(master, 65536).decode()
+    finally:
+        os.close(master)
+        os.close(slave)
+    assert "simulated: 100%" in text and "cells" in text and "ETA" in text
+
+
+def test_compiling_notice_while_numba_compiles():
+    """numba's own compile event (what a cold cache triggers) switches the bar's status
+    to the notice; afterwards it shows the rate and the ETA again."""
+    from numba.core import event
+
+    sim = Simulation(preset("paper"), seed=1)
+    lines = io.StringIO()
+    report = Progress(sim, 1200.0, True, log_interval=0.0, stream=lines)
+    with event.trigger_event("numba:compile", data={}):
+        assert report.compiling()
+        report.update(frame=False)
+    assert not report.compiling()
+    sim.advance_to(600.0)
+    report.update(frame=True)
+    text = lines.getvalue().splitlines()
+    assert text[0] == f"run: {COMPILING}"
+    assert text[-1].startswith("run: t = 10.0/20.0 min") and "steps/s" in text[-1]
+
+
+def _synthetic(k, c, p, t_start, t_end, n=400):
+    """Samples of a run whose cost is exactly dW = k N dt with N = c t^p."""
+    t = np.linspace(t_start, t_end, n)
+    N = c * t**p
+    W = k * c * (t ** (p + 1) - t_start ** (p + 1)) / (p + 1)
+    return list(zip(W, t, N))
+
+
+@pytest.mark.parametrize("p", [0.0, 1.0, 2.0, 3.5])
+def test_estimator_is_exact_for_a_power_law_colony(p):
+    k, c = 2e-3, 0.05
+    samples = _synthetic(k, c, p, 3600.0, 30000.0)
+    t_end = 36000.0
+    want = k * c * (t_end ** (p + 1) - 30000.0 ** (p + 1)) / (p + 1)
+    assert estimate_remaining(samples, t_end) == pytest.approx(want, rel=1e-3)
+    assert estimate_remaining(samples, 30000.0) == 0.0
+    assert math.isnan(estimate_remaining(samples[:1], t_end))
+
+
+def _record():
+    rows = [r for r in (DATA / "progress_paper_10h.csv").read_text().splitlines()
+            if not r.startswith("#")]
+    table = list(csv.DictReader(rows))
+    wall = np.array([float(r["wall_s"]) for r in table])
+    t = np.array([float(r["time_s"]) for r in table])
+    n = np.array([float(r["n_cells"]) for r in table])
+    return wall, t, n
+
+
+def test_estimator_on_a_recorded_run():
+    """The recorded progress of a real 10 h standard run (paper preset, l0 = 1 µm,
+    seed 1; one sample per simulated minute): from a fifth of the wall time on, the
+    estimated time left is within a factor 1.6 of what the run then took, and within
+    30 % from halfway (the issue's case: 4 to 50 times too long at 63-97 %)."""
+    wall, t, n = _record()
+    total = wall[-1]
+    t_end = t[-1]
+    worst_early, worst_late = 1.0, 1.0
+    for i in range(len(t) - 1):
+        if wall[i] < 0.2 * total or total - wall[i] < 2.0:
+            continue
+        est = estimate_remaining(list(zip(wall[:i + 1], t[:i + 1], n[:i + 1])), t_end)
+        ratio = est / (total - wall[i])
+        worst = max(ratio, 1.0 / ratio)
+        if wall[i] < 0.5 * total:
+            worst_early = max(worst_early, worst)
+        else:
+            worst_late = max(worst_late, worst)
+    assert worst_early < 1.6, worst_early
+    assert worst_late < 1.3, worst_late
