@@ -110,7 +110,7 @@ def test_missing_and_odd_files(tmp_path):
 
 def test_code_compat_division_length():
     p = resolve(preset="code-compat", overrides={"division_length": 5.0}).params
-    assert p.l0 == 1.5 and p.division_length == 5.0
+    assert p.l0 == pytest.approx(1.5 * 0.8) and p.division_length == pytest.approx(5.0 * 0.8)
     with pytest.raises(ConfigError, match="division_length=1.5 is out of range"):
         resolve(preset="code-compat", overrides={"division_length": 1.5})
     with pytest.raises(ConfigError, match="unknown parameter 'division_length'"):
@@ -143,4 +143,4 @@ def test_params_to_toml_lists_every_field_and_unset_ones():
     assert "[run]" not in text
     assert set(tomllib.loads(text)) == {"preset", "params", "derived"}
     assert set(RUN_DEFAULTS) == {"seed", "t_end", "frame_interval", "checkpoint_every",
-                                 "checkpoint_wall", "log_interval", "out"}
+                                 "checkpoint_wall", "log_interval", "max_cells", "out"}

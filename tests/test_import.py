@@ -180,16 +180,15 @@ def engine_to_original(run, R, alpha, e0):
 def test_original_params_are_code_compat_in_physical_units():
     R, td = 0.8, 35 * 60.0
     p = original_params(R, td)
-    reduced = preset("code-compat")
     l0 = 1.25 * R
     alpha = growth_rate_from_doubling_time(td, R, l0)
     e0 = 450.0 / (2 - 2 * 0.49**2)
     assert p.radius == R and math.isclose(p.l0, l0) and math.isclose(p.founder_l, 2 * R)
     assert math.isclose(p.mean_growth_rate, alpha) and math.isclose(p.E0, e0)
     assert math.isclose(p.E_sph, 100 * e0) and math.isclose(p.sigma_cyl, 0.1 * e0 * R)
-    assert math.isclose(p.eta1, reduced.eta1 * e0 / alpha)
-    assert math.isclose(p.eta0, reduced.eta0 * e0 / alpha)
-    assert math.isclose(p.dt_max, reduced.dt_max / alpha)
+    assert math.isclose(p.eta1, 0.1 * e0 / alpha)
+    assert math.isclose(p.eta0, 0.001 * e0 / alpha)
+    assert math.isclose(p.dt_max, 0.05 / alpha)
     assert math.isclose(p.division_length, 4.5 * R)
     assert math.isclose(original_params(R, td, 5.0).l0, 1.5 * R)
 

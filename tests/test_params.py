@@ -21,11 +21,16 @@ def test_paper_derived_values():
 def test_paper_3d_and_code_compat():
     p = preset("paper-3d")
     assert p.eta0 == 20.0 and not p.quasi_3d
+    # code-compat: the published program's ratios in physical units (R = 0.8 µm,
+    # 35 min); tests/test_runs.py checks every ratio.
     c = preset("code-compat")
-    assert (c.radius, c.E0, c.mean_growth_rate) == (1.0, 1.0, 1.0)
-    assert (c.E_cyl, c.E_sph, c.sigma_cyl, c.sigma_sph) == (1.0, 100.0, 0.1, 0.1)
-    assert (c.eta1, c.eta0, c.founder_l, c.division_length) == (0.1, 0.001, 2.0, 4.5)
-    assert preset("code-compat", division_length=5.0).l0 == 1.5
+    R, E0, alpha = c.radius, c.E0, c.mean_growth_rate
+    assert (R, c.doubling_time) == (0.8, 35 * 60.0) and math.isclose(E0, p.E0)
+    ratios = (c.E_cyl / E0, c.E_sph / E0, c.sigma_cyl / (E0 * R), c.sigma_sph / (E0 * R))
+    assert ratios == pytest.approx((1.0, 100.0, 0.1, 0.1))
+    assert (c.eta1 * alpha / E0, c.eta0 * alpha / E0) == pytest.approx((0.1, 0.001))
+    assert (c.founder_l / R, c.division_length / R) == pytest.approx((2.0, 4.5))
+    assert preset("code-compat", division_length=5.0).l0 == pytest.approx(1.5 * R)
 
 
 def test_growth_rate_formula():

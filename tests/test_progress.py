@@ -109,3 +109,14 @@ def test_estimator_on_a_recorded_run():
             worst_late = max(worst_late, worst)
     assert worst_early < 1.6, worst_early
     assert worst_late < 1.3, worst_late
+
+
+def test_estimator_stops_at_max_cells():
+    k, c, p = 2e-3, 0.05, 2.0
+    samples = _synthetic(k, c, p, 3600.0, 20000.0)
+    t_cap = 30000.0                        # where N = c t^2 reaches the cap
+    cap = c * t_cap**2
+    want = k * c * (t_cap ** 3 - 20000.0 ** 3) / 3
+    assert estimate_remaining(samples, 1e6, max_cells=cap) == pytest.approx(want, rel=1e-3)
+    assert estimate_remaining(samples, 25000.0, max_cells=cap) < want
+    assert estimate_remaining(samples, 1e6, max_cells=10) == 0.0

@@ -6,7 +6,7 @@ by N lines, one per cell::
     x y z nx ny nz l a contact fmag Fx Fy lineage
 
 in its reduced units: lengths in R, time in 1/<alpha>, forces in E0 R² (the program sets
-R = E0 = <alpha> = 1; the ``code-compat`` preset).  The lines of the first frame may lack
+R = E0 = <alpha> = 1; the ``code-compat`` preset is its parameter set in physical units).  The lines of the first frame may lack
 the ``lineage`` column.  Columns, as read here:
 
 * ``x y z`` centre, ``nx ny nz`` director, ``l`` cylinder length;
@@ -136,6 +136,11 @@ def original_params(radius: float, doubling_time: float, division_length: float 
     time [s], division length [R] and E0 [Pa] (:func:`verticalization.params.code_compat`)."""
     from ...params import code_compat
 
+    for name, value, low in (("radius_um", radius, 0.0), ("doubling_time", doubling_time, 0.0),
+                             ("division_length", division_length, 2.0)):
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or \
+                not math.isfinite(value) or value <= low:
+            raise ConfigError(f"{name}={value!r} is out of range: allowed {low:g} < {name}")
     return code_compat(radius, doubling_time, division_length, stiffness)
 
 
