@@ -323,14 +323,14 @@ def _plan_of(cfg: "RunConfig") -> RunPlan:
 
 
 def _check_new_output(out: Path, overwrite: bool) -> None:
-    if out.is_dir():
-        raise ConfigError(f"trajectory file {out} is a directory: give a file name with --out")
-    if out.exists() and not overwrite:
-        raise ConfigError(f"trajectory file {out} already exists: choose another --out, pass "
-                          f"--overwrite to replace it, or --resume {out} to continue it")
-    if not out.parent.is_dir():
-        raise ConfigError(f"cannot write trajectory {out}: directory {out.parent} does not "
-                          f"exist")
+    from .io.formats._source import check_new_file
+
+    try:
+        check_new_file(out, overwrite, "trajectory file", how="--overwrite")
+    except ConfigError as exc:
+        if out.is_file():
+            raise ConfigError(f"{exc}, or --resume {out} to continue it") from None
+        raise
 
 
 def start(cfg: "RunConfig", *, overwrite: bool = False, progress: bool | None = None,
