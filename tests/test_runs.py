@@ -185,3 +185,12 @@ def test_a_30_min_code_compat_run_is_quick_and_info_tells_its_doubling_time(tmp_
     p = preset("code-compat", growth_rate=2 * preset("code-compat").mean_growth_rate)
     assert doubling_time_of(p) == pytest.approx(17.5 * 60.0)
     assert math.isclose(doubling_time_of(p.to_dict()), doubling_time_of(p))
+
+
+def test_params_says_what_the_preset_is():
+    out = CliRunner().invoke(cli, ["params", "--preset", "code-compat", "--set",
+                                   "doubling_time=20min"]).output
+    assert "published C++ program" in out and "physical units for R = 0.8 µm" in " ".join(
+        line.lstrip("# ") for line in out.splitlines())
+    assert "doubling time 20 min" in out
+    assert "quasi-3D" in CliRunner().invoke(cli, ["params"]).output

@@ -40,6 +40,7 @@ import json
 import math
 import os
 import re
+import textwrap
 import tomllib
 from dataclasses import dataclass, fields
 from pathlib import Path
@@ -47,7 +48,7 @@ from typing import Any, Mapping
 
 from . import __version__
 from .errors import ConfigError, did_you_mean
-from .params import PRESETS, ModelParams, preset as make_preset
+from .params import PRESETS, ModelParams, describe_preset, preset as make_preset
 from .units import format_duration, parse_duration
 
 __all__ = [
@@ -390,6 +391,9 @@ def params_to_toml(params: ModelParams, preset_name: str = "paper",
     configuration for ``verticalization run --config``.
     """
     out = [f"# verticalization {__version__}: resolved parameters (preset {preset_name!r})."]
+    if preset_name in PRESETS:
+        out += [f"# {line}" for line in textwrap.wrap(describe_preset(preset_name, params) + ".",
+                                                       88)]
     if header:
         out += [f"# {line}" for line in header.splitlines()]
     out += ["# Units: lengths µm, times s, forces pN; so moduli Pa (pN/µm²), viscosities Pa s,",

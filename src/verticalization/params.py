@@ -56,6 +56,7 @@ __all__ = [
     "VERTICAL_NZ",
     "preset",
     "code_compat",
+    "describe_preset",
     "doubling_time_of",
     "stiffness_from_young",
     "adhesion_from_penetration",
@@ -393,6 +394,25 @@ def _code_compat(**kw: Any) -> ModelParams:
 
 
 PRESETS = {"paper": _paper, "paper-3d": _paper_3d, "code-compat": _code_compat}
+
+
+def describe_preset(name: str, params: ModelParams | None = None) -> str:
+    """One line saying what the preset ``name`` is (for ``params`` with its values)."""
+    if name == "paper":
+        return ("paper: the parameters of the paper's simulations, quasi-3D (cells that lose "
+                "surface contact are removed), in µm, s, pN")
+    if name == "paper-3d":
+        return ("paper-3d: the paper's parameters in full 3D (no removal, ambient viscosity "
+                "eta0 = 20 Pa s), in µm, s, pN")
+    if name == "code-compat":
+        p = code_compat() if params is None else params
+        return (f"code-compat: the published C++ program's parameter ratios (surface moduli E0 "
+                f"and 100 E0, adhesion 0.1 E0 R, drags 0.1 and 0.001 E0/<alpha>, founder 2R, "
+                f"division at {p.division_length / p.radius:g} R) in physical units for R = "
+                f"{p.radius:g} µm, doubling time {doubling_time_of(p) / 60.0:g} min, E0 = "
+                f"{p.E0:.4g} Pa")
+    raise ConfigError(f"preset={name!r} is not known{did_you_mean(name, PRESETS)}: allowed "
+                      f"{', '.join(PRESETS)}")
 
 
 def preset(name: str, **overrides: Any) -> ModelParams:
