@@ -144,3 +144,21 @@ def test_params_to_toml_lists_every_field_and_unset_ones():
     assert set(tomllib.loads(text)) == {"preset", "params", "derived"}
     assert set(RUN_DEFAULTS) == {"seed", "t_end", "frame_interval", "checkpoint_every",
                                  "checkpoint_wall", "log_interval", "max_cells", "out"}
+
+
+def test_one_duration_formatter():
+    from verticalization.units import format_duration, parse_duration
+
+    rng = __import__("numpy").random.default_rng(3)
+    for value in [1.0, 0.1, 59.999, 90.0, 5400.0, 21600.0, *rng.uniform(0.01, 1e5, 50)]:
+        text = format_duration(float(value), "exact")
+        assert parse_duration(text) == value, text
+    assert [format_duration(v, "exact") for v in (21600.0, 5400.0, 30.0)] == \
+        ["6h", "90min", "30s"]
+    assert [format_duration(v) for v in (21600.0, 9000.0, 11400.0, 600.0, 12.5)] == \
+        ["6 h", "2.5 h", "190 min", "10 min", "12.5 s"]
+    assert format_duration(9000.0, digits=2) == "2.50 h"
+    assert format_duration(3725.4, "clock") == "1:02:05"
+    assert format_duration(float("nan"), "clock") == "?"
+    with pytest.raises(ValueError):
+        format_duration(1.0, "roman")

@@ -37,9 +37,9 @@ def parse_duration(text: str | float, name: str = "duration") -> float:
 def format_duration(seconds: float, style: str = "text", digits: int | None = None) -> str:
     """``seconds`` as text, in one of three styles.
 
-    ``"text"`` (messages, captions): hours from 1 h up, minutes from 1 min, else seconds,
-    with ``digits`` decimals (default: the shortest form, ``:g``), e.g. ``6 h``, ``35 min``,
-    ``2.50 h`` (``digits=2``).
+    ``"text"`` (messages, captions): with ``digits`` decimals in hours from 1 h up, minutes
+    from 1 min, else seconds (``2.50 h``); without, in the largest unit in which the value
+    has at most two decimals (``6 h``, ``2.5 h``, ``190 min``, ``12.5 s``).
 
     ``"exact"`` (configuration files): the largest of h, min, s in which the value is a
     whole number, else seconds, written so that :func:`parse_duration` reads back the
@@ -65,7 +65,14 @@ def format_duration(seconds: float, style: str = "text", digits: int | None = No
         raise ValueError(f"style={style!r}: allowed 'text', 'exact', 'clock'")
     if not math.isfinite(seconds):
         return "?"
-    unit, scale = next(((u, f) for u, f in (("h", 3600.0), ("min", 60.0))
-                        if abs(seconds) >= f), ("s", 1.0))
-    value = seconds / scale
-    return f"{value:g} {unit}" if digits is None else f"{value:.{digits}f} {unit}"
+    units = (("h", 3600.0), ("min", 60.0), ("s", 1.0))
+    if digits is None:
+        # The largest unit in which the value has at most two decimals (190 min, not
+        # 3.16667 h; 2.5 h), else seconds.
+        for unit, scale in units:
+            value = seconds / scale
+            if abs(value) >= 1.0 and abs(round(value, 2) - value) <= 1e-9 * abs(value):
+                return f"{round(value, 2):g} {unit}"
+        return f"{seconds:g} s"
+    unit, scale = next(((u, f) for u, f in units if abs(seconds) >= f), ("s", 1.0))
+    return f"{seconds / scale:.{digits}f} {unit}"
