@@ -7,6 +7,7 @@ import io
 import math
 import os
 import pty
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -19,13 +20,15 @@ from verticalization.progress import COMPILING, DEFAULT_WIDTH, Progress, estimat
 DATA = Path(__file__).parent / "data"
 
 
-def test_bar_on_a_terminal_whose_size_is_not_set():
+def test_bar_on_a_terminal_whose_size_is_not_set(monkeypatch):
     """A fresh pseudo-terminal reports 0 x 0 (as under `script` or some IDE shells): the
-    bar is drawn at the default width instead of not at all."""
+    bar is drawn at the default width instead of not at all.  (tqdm asks the size of
+    sys.stderr itself, so the pseudo-terminal stands in for it.)"""
     master, slave = pty.openpty()
     try:
         assert os.get_terminal_size(slave).columns == 0
         stream = os.fdopen(slave, "w", closefd=False)
+        monkeypatch.setattr(sys, "stderr", stream)
         sim = Simulation(preset("paper"), seed=1)
         bar = Progress(sim, 1200.0, None, stream=stream)
         assert bar.bar is not None and bar.bar.ncols == DEFAULT_WIDTH

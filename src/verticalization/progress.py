@@ -32,8 +32,9 @@ from .units import format_duration
 
 __all__ = ["Progress", "estimate_remaining", "DEFAULT_WIDTH", "COMPILING"]
 
-#: Width of the bar [columns] on a terminal that reports no size.
+#: Width [columns] and height [rows] taken for a terminal that reports no size.
 DEFAULT_WIDTH = 100
+DEFAULT_ROWS = 24
 #: What the bar says while the kernels compile.
 COMPILING = "compiling kernels (first run only)"
 
@@ -160,9 +161,11 @@ class Progress:
             from tqdm import tqdm
 
             width = self._terminal_width()
+            # A terminal of 0 x 0 also makes tqdm take -1 rows and draw nothing at all.
             self.bar = tqdm(total=round((self.t_end - self.t0) / 60.0, 3), unit="min",
                             desc="simulated", file=self.stream, leave=True,
                             dynamic_ncols=width is None, ncols=width,
+                            nrows=None if width is None else DEFAULT_ROWS,
                             bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.1f}/{total:.1f} "
                                        "min [{elapsed}{postfix}]")
         elif self.enabled:
