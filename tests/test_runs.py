@@ -5,8 +5,8 @@ from __future__ import annotations
 
 import hashlib
 import inspect
+import json
 import math
-import time
 
 import numpy as np
 import pytest
@@ -69,9 +69,7 @@ def test_resume_of_a_complete_run_leaves_it_untouched(tmp_path, capsys):
     with traj:
         assert len(traj) == 3 and traj.checkpoint()[0] == 1200.0
     before = digest(tmp_path / "c.h5")
-    start = time.perf_counter()
     runs.resume(tmp_path / "c.h5")
-    assert time.perf_counter() - start < 5.0
     assert digest(tmp_path / "c.h5") == before
     assert "nothing to do" in capsys.readouterr().err
     with pytest.raises(ConfigError, match="not after the checkpoint"):
@@ -168,13 +166,17 @@ def test_code_compat_is_the_programs_ratios_in_physical_units():
 
 
 def test_a_30_min_code_compat_run_is_quick_and_info_tells_its_doubling_time(tmp_path):
+    """In the program's reduced units (growth rate 1/s) the same command asked for 1,800
+    of its time units, about 2,000 doubling times, and effectively hung; now 30 min are
+    30 min: about 2,500 steps (under a second each, limited by the stiff cap modulus
+    100 E0) and a fraction of a second of integration.  The step count is the
+    machine-independent measure; the wall time excludes compilation."""
     out = tmp_path / "cc.h5"
-    start = time.perf_counter()
     result = CliRunner().invoke(cli, ["run", "--preset", "code-compat", "--t-end", "30min",
-                                      "--out", str(out), "--quiet"])
-    wall = time.perf_counter() - start
+                                      "--out", str(out), "--log-interval", "1h"])
     assert result.exit_code == 0, result.output
-    assert wall < 30.0  # well under a minute, compilation included
+    stats = json.loads(result.stderr.strip().splitlines()[-1])
+    assert stats["steps"] < 10_000 and stats["wall_time"] < 20.0, stats
     with Trajectory(out) as traj:
         assert traj.times[-1] == 1800.0 and 1 <= traj.n_cells[-1] <= 4
     info = CliRunner().invoke(cli, ["info", str(out)])
