@@ -188,6 +188,8 @@ class Progress:
         point = (wall, float(self.sim.time), int(self.sim.n_cells), int(self.sim.stats["steps"]))
         if point[1] > self.samples[-1][1] or point[0] - self.samples[-1][0] > 5.0:
             self.samples.append(point)
+            if len(self.samples) > 4000:  # a long run: keep every other old sample
+                self.samples = self.samples[:-1000:2] + self.samples[-1000:]
         return point
 
     def _steps_per_s(self, now: tuple[float, float, int, int]) -> float:
