@@ -10,6 +10,11 @@ time, cells, the wall time actually left, the estimate of
 of the run so far), each with its ratio to the truth.  Also: the worst ratio over every
 sample from 20 % and from 50 % of the wall time on, for the recent-window fractions 0.1,
 0.25 (the default) and 0.5, to show how much the choice matters.
+
+The same again with a machine-independent clock, the work ``sum N dsteps`` (cells times
+accepted steps, to which the force evaluations are proportional): on a shared machine the
+wall time per step and cell changes with the load of other jobs, which no estimator can
+foresee; the work shows how well the model itself fits.
 """
 
 from __future__ import annotations
@@ -44,34 +49,47 @@ def previous_eta(wall, t, t_end):
     return rate * left if x < 1e-9 else rate * math.expm1(min(x, 50.0)) / h
 
 
-def load(path):
+def load(path, clock="wall"):
+    """``(clock, t, N)`` of a record; clock ``"wall"`` [s] or ``"work"`` (sum N dsteps,
+    in cell-steps)."""
     rows = [r for r in Path(path).read_text().splitlines() if not r.startswith("#")]
     table = list(csv.DictReader(rows))
-    return tuple(np.array([float(r[k]) for r in table])
-                 for k in ("wall_s", "time_s", "n_cells"))
+    wall, t, n, steps = (np.array([float(r[k]) for r in table])
+                         for k in ("wall_s", "time_s", "n_cells", "steps"))
+    if clock == "work":
+        wall = np.concatenate([[0.0], np.cumsum(0.5 * (n[1:] + n[:-1]) * np.diff(steps))])
+    return wall, t, n
 
 
 def main() -> None:
     path = sys.argv[1] if len(sys.argv) > 1 else DEFAULT
-    wall, t, n = load(path)
+    for clock in ("wall", "work"):
+        table(path, clock)
+        print()
+
+
+def table(path, clock) -> None:
+    wall, t, n = load(path, clock)
     total, t_end = wall[-1], t[-1]
-    print(f"{path}: {t_end / 3600:g} h, {int(n[-1])} cells, {total:.0f} s of wall time")
-    print(f"{'wall %':>7} {'t [h]':>6} {'cells':>6} {'left [s]':>9} {'new [s]':>9} {'ratio':>6} "
-          f"{'old [s]':>10} {'ratio':>7}")
+    unit = "s" if clock == "wall" else "cell-steps"
+    print(f"{path} with the {clock} clock: {t_end / 3600:g} h, {int(n[-1])} cells, "
+          f"{total:.4g} {unit} in all")
+    print(f"{clock + ' %':>7} {'t [h]':>6} {'cells':>6} {'left':>10} {'new':>10} {'ratio':>6} "
+          f"{'old':>11} {'ratio':>7}")
     for share in (0.2, 0.3, 0.5, 0.63, 0.8, 0.9, 0.97):
         i = int(np.searchsorted(wall, share * total))
         left = total - wall[i]
         new = estimate_remaining(list(zip(wall[:i + 1], t[:i + 1], n[:i + 1])), t_end)
         old = previous_eta(wall[:i + 1], t[:i + 1], t_end)
-        print(f"{100 * wall[i] / total:7.0f} {t[i] / 3600:6.2f} {int(n[i]):6d} {left:9.1f} "
-              f"{new:9.1f} {new / left:6.2f} {old:10.1f} {old / left:7.1f}")
-    print("\nworst ratio max(est/true, true/est) over every sample, by recent-window fraction")
+        print(f"{100 * wall[i] / total:7.0f} {t[i] / 3600:6.2f} {int(n[i]):6d} {left:10.4g} "
+              f"{new:10.4g} {new / left:6.2f} {old:11.4g} {old / left:7.1f}")
+    print("worst ratio max(est/true, true/est) over every sample, by recent-window fraction")
     print(f"{'fraction':>8} {'from 20 %':>10} {'from 50 %':>10}")
     for fraction in (0.1, 0.25, 0.5):
         worst = {0.2: 1.0, 0.5: 1.0}
         for i in range(len(t) - 1):
             left = total - wall[i]
-            if wall[i] < 0.2 * total or left < 2.0:
+            if wall[i] < 0.2 * total or left < 0.001 * total:
                 continue
             est = estimate_remaining(list(zip(wall[:i + 1], t[:i + 1], n[:i + 1])), t_end,
                                      fraction=fraction)

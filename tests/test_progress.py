@@ -81,37 +81,44 @@ def test_estimator_is_exact_for_a_power_law_colony(p):
     assert math.isnan(estimate_remaining(samples[:1], t_end))
 
 
-def _record():
+def _record(clock):
+    """The recorded run with the wall clock or with the work, sum N dsteps (cell-steps:
+    what the wall time would be on a machine of constant speed)."""
     rows = [r for r in (DATA / "progress_paper_10h.csv").read_text().splitlines()
             if not r.startswith("#")]
     table = list(csv.DictReader(rows))
-    wall = np.array([float(r["wall_s"]) for r in table])
-    t = np.array([float(r["time_s"]) for r in table])
-    n = np.array([float(r["n_cells"]) for r in table])
+    wall, t, n, steps = (np.array([float(r[k]) for r in table])
+                         for k in ("wall_s", "time_s", "n_cells", "steps"))
+    if clock == "work":
+        wall = np.concatenate([[0.0], np.cumsum(0.5 * (n[1:] + n[:-1]) * np.diff(steps))])
     return wall, t, n
 
 
-def test_estimator_on_a_recorded_run():
-    """The recorded progress of a real 10 h standard run (paper preset, l0 = 1 µm,
-    seed 1; one sample per simulated minute): from a fifth of the wall time on, the
-    estimated time left is within a factor 1.6 of what the run then took, and within
-    30 % from halfway (the issue's case: 4 to 50 times too long at 63-97 %)."""
-    wall, t, n = _record()
-    total = wall[-1]
-    t_end = t[-1]
-    worst_early, worst_late = 1.0, 1.0
+def _worst_ratio(clock, start):
+    wall, t, n = _record(clock)
+    total, t_end = wall[-1], t[-1]
+    worst = 1.0
     for i in range(len(t) - 1):
-        if wall[i] < 0.2 * total or total - wall[i] < 2.0:
+        left = total - wall[i]
+        if wall[i] < start * total or left < 0.001 * total:
             continue
         est = estimate_remaining(list(zip(wall[:i + 1], t[:i + 1], n[:i + 1])), t_end)
-        ratio = est / (total - wall[i])
-        worst = max(ratio, 1.0 / ratio)
-        if wall[i] < 0.5 * total:
-            worst_early = max(worst_early, worst)
-        else:
-            worst_late = max(worst_late, worst)
-    assert worst_early < 1.6, worst_early
-    assert worst_late < 1.3, worst_late
+        worst = max(worst, est / left, left / est)
+    return worst
+
+
+@pytest.mark.parametrize("clock, start, bound", [
+    ("work", 0.2, 1.5), ("work", 0.5, 1.25), ("wall", 0.3, 2.2), ("wall", 0.5, 1.35)])
+def test_estimator_on_a_recorded_run(clock, start, bound):
+    """The recorded progress of a real 10 h standard run (paper preset, l0 = 1 µm,
+    seed 1, one sample per simulated minute; 1,063 cells at the end; 2,138 s on the shared
+    2-core machine whose load rose from 4 to 17 meanwhile).  From ``start`` (a share of
+    the clock) on, the estimated time left is within ``bound`` times what the run then
+    took.  With the work clock (cells x steps, free of the machine's load) it is within
+    1.5x from a fifth of the run on and 1.25x from halfway; the estimator it replaced was
+    5 to 17 times too long there (`python benchmarks/eta_record.py`), as in the issue
+    (4 to 50 times)."""
+    assert _worst_ratio(clock, start) < bound
 
 
 def test_estimator_stops_at_max_cells():

@@ -51,7 +51,7 @@ def _execute(work, path, quiet: bool) -> None:
     except RunInterrupted as exc:
         _interrupted(exc, path)
     except KeyboardInterrupt:  # before the frame loop installed its handlers
-        click.echo("interrupted before the run started: nothing was written", err=True)
+        click.echo("interrupted before the frame loop started", err=True)
         sys.exit(130)
     if sim is not None and not quiet:
         click.echo(summary(sim, path), err=True)
