@@ -7,6 +7,7 @@ import io
 import math
 import os
 import pty
+import select
 import sys
 from pathlib import Path
 
@@ -36,7 +37,10 @@ def test_bar_on_a_terminal_whose_size_is_not_set(monkeypatch):
         bar.update()
         bar.close()
         stream.flush()
-        text = os.read(master, 65536).decode()
+        chunks = []
+        while select.select([master], [], [], 1.0)[0]:  # everything written so far
+            chunks.append(os.read(master, 65536))
+        text = b"".join(chunks).decode()
     finally:
         os.close(master)
         os.close(slave)
