@@ -306,8 +306,9 @@ def run_frames(sim: "Simulation", plan: RunPlan, writer: Any = None,
                 if signals.pending:
                     raise RunInterrupted(signals.signum, sim.time)
                 if full:
-                    report.note(f"run: stopped at t = {format_duration(sim.time)} with "
-                                f"{sim.n_cells} cells (max_cells = {plan.max_cells})")
+                    if report.enabled:
+                        report.note(f"run: stopped at t = {format_duration(sim.time)} "
+                                    f"with {sim.n_cells} cells (max_cells = {plan.max_cells})")
                     break
     finally:
         if gate is not None:
