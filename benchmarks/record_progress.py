@@ -36,24 +36,23 @@ def main() -> None:
     sim = Simulation(preset(args.preset, l0=args.l0), seed=args.seed)
     sim.advance_to(1e-9)  # compile (or load) the kernels outside the record
     sim = Simulation(preset(args.preset, l0=args.l0), seed=args.seed)
-    rows = [(0.0, 0.0, 1, 0)]
-    wall0 = time.perf_counter()
-    k = 1
-    while k * every <= t_end + 1e-9:
-        sim.advance_to(k * every)
-        rows.append((sim.time, time.perf_counter() - wall0, sim.n_cells, sim.stats["steps"]))
-        if abs(sim.time % 3600.0) < 1e-6:
-            print(f"t = {sim.time / 3600.0:4.1f} h  {sim.n_cells:5d} cells  "
-                  f"wall {rows[-1][1]:7.1f} s  load {os.getloadavg()[0]:.2f}", flush=True)
-        k += 1
     with open(args.out, "w") as fh:
         fh.write(f"# progress of: preset {args.preset}, l0 = {args.l0} um, seed {args.seed}, "
                  f"one sample every {every:g} s simulated\n")
-        fh.write(f"# machine: {platform.machine()} {os.cpu_count()} cores, load at end "
+        fh.write(f"# machine: {platform.machine()} {os.cpu_count()} cores, load at start "
                  f"{os.getloadavg()[0]:.2f} (shared machine); wall time excludes compilation\n")
-        fh.write("time_s,wall_s,n_cells,steps\n")
-        for t, w, n, s in rows:
-            fh.write(f"{t:.6g},{w:.4f},{n},{s}\n")
+        fh.write("time_s,wall_s,n_cells,steps\n0,0.0000,1,0\n")
+        wall0 = time.perf_counter()
+        k = 1
+        while k * every <= t_end + 1e-9:
+            sim.advance_to(k * every)
+            wall = time.perf_counter() - wall0
+            fh.write(f"{sim.time:.6g},{wall:.4f},{sim.n_cells},{sim.stats['steps']}\n")
+            fh.flush()  # a partial record is usable
+            if abs(sim.time % 3600.0) < 1e-6:
+                print(f"t = {sim.time / 3600.0:4.1f} h  {sim.n_cells:5d} cells  "
+                      f"wall {wall:7.1f} s  load {os.getloadavg()[0]:.2f}", flush=True)
+            k += 1
 
 
 if __name__ == "__main__":
