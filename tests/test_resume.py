@@ -7,6 +7,7 @@ import os
 import signal
 import subprocess
 import sys
+import time
 
 import numpy as np
 import pytest
@@ -168,6 +169,39 @@ def test_sigterm_saves_the_frame_then_resumes(tmp_path, reference_5h):
     assert status == 143, rest
     assert "interrupted (SIGTERM): finishing" in rest and "Traceback" not in rest
     _check_saved_and_resume(path, reference_5h)
+
+
+def test_a_later_second_ctrl_c_leaves_at_once(tmp_path):
+    """One frame from 0 to 7 h (tens of seconds of integration): Ctrl-C once it is past
+    250 min, again 1.5 s later -- the run leaves mid-frame with status 130, and the file
+    keeps its complete frame (frame 0) and reads back."""
+    path = tmp_path / "left.h5"
+    code = ("import signal; signal.signal(signal.SIGINT, signal.default_int_handler); "
+            "from verticalization.cli.main import main; main()")
+    child = subprocess.Popen(
+        [sys.executable, "-c", code, *RUN[:7], "--frame-interval", "7h", "--t-end", "7h",
+         "--out", str(path), "--log-interval", "1s"],
+        stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, start_new_session=True,
+        env={**os.environ, "PYTHONUNBUFFERED": "1"})
+    try:
+        for line in child.stderr:
+            if line.startswith("run: t = ") and float(line.split("=")[1].split("/")[0]) >= 250:
+                break
+        else:
+            pytest.fail("the run ended before it could be interrupted")
+        child.send_signal(signal.SIGINT)
+        time.sleep(1.5)
+        child.send_signal(signal.SIGINT)
+        rest = child.stderr.read()
+        child.wait(timeout=60)
+    finally:
+        if child.poll() is None:
+            child.kill()
+        child.stderr.close()
+    assert child.returncode == 130, rest
+    assert "left at once" in rest and "Traceback" not in rest
+    with Trajectory(path) as traj:
+        assert traj.n_frames == 1 and traj.checkpoint() is None
 
 
 def test_a_second_interrupt_leaves_at_once_only_after_the_repeat_window(monkeypatch):

@@ -34,8 +34,8 @@ def _interrupted(exc, path) -> None:
 
     if exc.immediate:
         click.echo(f"left at once: {path} keeps its complete frames (the last at t = "
-                   f"{format_duration(exc.time)}) and its previous checkpoint; continue with "
-                   f"`verticalization run --resume {path}`", err=True)
+                   f"{format_duration(exc.time)}) and the checkpoint written before, if any; "
+                   f"`verticalization run --resume {path}` continues from there", err=True)
     else:
         click.echo(f"stopped: {path} has the frame at t = {format_duration(exc.time)} and a "
                    f"checkpoint there; continue with `verticalization run --resume {path}`",
