@@ -16,7 +16,7 @@ import warnings
 
 import click
 
-from ._common import OneLineGroup, check_output, duration_option
+from ._common import OneLineGroup, check_input, check_output, duration_option
 
 
 def _run_with_warnings(func, *args, **kwargs):
@@ -36,16 +36,20 @@ def _run_with_warnings(func, *args, **kwargs):
 
 def _report(out) -> None:
     from ..io import Trajectory
+    from ..io.formats.segmentation import describe_times
 
     with Trajectory(out) as traj:
-        n, cells = traj.n_frames, int(traj.n_cells.sum())
-        span = (traj.times[-1] - traj.times[0]) / 60.0 if n else 0.0
-    click.echo(f"wrote {out}: {n} frames over {span:.1f} min, {cells} cell records", err=True)
+        times, cells = traj.times, int(traj.n_cells.sum())
+        meta = traj.meta
+    unit = ""
+    if "time_unit" in meta:
+        unit = f"; times read in {meta['time_unit']} ({meta.get('time_unit_from', 'given')})"
+    click.echo(f"wrote {out}: {describe_times(times)}, {cells} cell records{unit}", err=True)
 
 
 @click.group("import", cls=OneLineGroup)
 def command() -> None:
-    """Import segmentations (csv) or the original program's output (original)."""
+    """Import segmentations or the original program's output."""
 
 
 @command.command("csv")
@@ -54,8 +58,8 @@ def command() -> None:
 @click.option("--columns", default=None, metavar="NAME=COL,...",
               help="map names to the file's columns: time, x, y, z, nx, ny, nz, length "
                    "(cylinder) or total_length (tip to tip), id")
-@click.option("--time-unit", default="s", show_default=True, help="unit of the time column: "
-              "s, min or h")
+@click.option("--time-unit", default=None, help="unit of the time column: s, min or h "
+              "[default: the unit in its name (t_min, time [h]), else s]")
 @click.option("--radius-um", type=float, default=0.8, show_default=True,
               help="cell radius R [µm]")
 @click.option("--doubling-time", default=None, help="mean doubling time, e.g. 35min "
@@ -66,10 +70,21 @@ def command() -> None:
 @click.option("--overwrite", is_flag=True, help="replace an existing --out file")
 def import_csv_command(path, out, columns, time_unit, radius_um, doubling_time, l0, delimiter,
                        overwrite):
-    """Import a segmentation table CELLS.csv (one row per cell per time point)."""
+    """Import a segmentation table (a row per cell per time).
+
+    CELLS.csv has one row per cell per time point (time, centre, orientation, length).
+    """
+    import math
+
+    from ..errors import ConfigError
     from ..io.formats import import_csv, parse_columns
 
     parse_columns(columns)
+    for option, value in (("--radius-um", radius_um), ("--l0", l0)):
+        if value is not None and not (math.isfinite(value) and value > 0):
+            raise ConfigError(f"{option} {value!r} is out of range: allowed a positive length "
+                              f"in µm")
+    check_input(path, "segmentation file")
     check_output(out, overwrite, "trajectory file")
     _run_with_warnings(import_csv, path, out, columns=columns, time_unit=time_unit,
                        radius=radius_um,
@@ -91,11 +106,15 @@ def import_csv_command(path, out, columns, time_unit, radius_um, doubling_time, 
 @click.option("--overwrite", is_flag=True, help="replace an existing --out file")
 def import_original_command(path, out, radius_um, doubling_time, division_length,
                             stiffness_pa, overwrite):
-    """Import FILE.txt written by the paper's C++ program (reduced units)."""
+    """Import the output of the paper's C++ program.
+
+    FILE.txt is in the program's reduced units; --radius-um and --doubling-time convert it.
+    """
     from ..io.formats import import_original, original_params
 
     t_double = duration_option(doubling_time, "--doubling-time")
     original_params(radius_um, t_double, division_length, stiffness_pa)  # validate first
+    check_input(path, "input file")
     check_output(out, overwrite, "trajectory file")
     _run_with_warnings(import_original, path, out, radius=radius_um, doubling_time=t_double,
                        division_length=division_length, stiffness=stiffness_pa,

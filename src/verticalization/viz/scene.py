@@ -45,6 +45,8 @@ COLORS = {
     "text": (1.0, 1.0, 1.0),
 }
 VIEWS = ("top", "perspective")
+#: The legend's name for the forces drawn on imported data.
+IMPORTED_FORCE_LABEL = "model contact force, from overlaps"
 
 
 def pair_forces(cells: dict[str, np.ndarray], params: ModelParams, vectors: bool = False
@@ -111,7 +113,10 @@ class Scene:
     """One frame to draw.
 
     ``position`` (N, 3) [µm], ``director`` (N, 3), ``length`` (N,) [µm]; ``pairs``
-    (M, 2) and ``force`` (M,) [pN] when forces are drawn.
+    (M, 2) and ``force`` (M,) [pN] when forces are drawn.  ``label`` is a second caption
+    line (``imported from cells.csv (segmentation CSV)``); ``force_label`` names the
+    forces in the legend (for imported data: the model's contact law applied to the
+    overlaps of the imported cells, not a measured force).
     """
 
     position: np.ndarray
@@ -122,6 +127,7 @@ class Scene:
     pairs: np.ndarray | None = None
     force: np.ndarray | None = None
     label: str = ""
+    force_label: str = "contact force"
     vertical: np.ndarray = field(init=False)
 
     def __post_init__(self) -> None:
@@ -132,9 +138,9 @@ class Scene:
         self.length = np.asarray(self.length, dtype=np.float64).reshape(-1)
         self.vertical = np.abs(self.director[:, 2]) > VERTICAL_NZ
 
-    @classmethod
-    def from_trajectory(cls, traj, frame: int = -1, forces: bool = False) -> "Scene":
-        """The scene of frame ``frame`` of an open trajectory (forces recomputed)."""
+    @staticmethod
+    def check_frame(traj, frame: int) -> int:
+        """The index of frame ``frame`` (negative from the end) of ``traj``, checked."""
         n = traj.n_frames
         if n == 0:
             raise ConfigError(f"{traj.path} holds no frames to draw")
@@ -143,15 +149,24 @@ class Scene:
         if not -n <= frame < n:
             raise ConfigError(f"frame {frame} is out of range: {traj.path} has {n} frames "
                               f"(allowed {-n} to {n - 1})")
-        k = int(frame) % n
+        return int(frame) % n
+
+    @classmethod
+    def from_trajectory(cls, traj, frame: int = -1, forces: bool = False) -> "Scene":
+        """The scene of frame ``frame`` of an open trajectory (forces recomputed)."""
+        k = cls.check_frame(traj, frame)
         cells = traj.frame(k, ["position", "director", "length"])
         params = traj.params
         pairs = force = None
         if forces:
             pairs, force = pair_forces(cells, params)
         t = traj.time(k)
+        from ..io.formats.provenance import imported_from, source_label
+
+        source = imported_from(traj.meta, traj.params_dict)
         return cls(cells["position"], cells["director"], cells["length"], params.radius, t,
-                   pairs, force)
+                   pairs, force, label=source_label(source),
+                   force_label=IMPORTED_FORCE_LABEL if source else "contact force")
 
     @property
     def n_cells(self) -> int:
@@ -163,7 +178,7 @@ class Scene:
         nv = int(self.vertical.sum())
         cells = "1 cell" if self.n_cells == 1 else f"{self.n_cells} cells"
         return (f"t = {when}   {cells}, {nv} vertical"
-                + (f"   {self.label}" if self.label else ""))
+                + (f"\n{self.label}" if self.label else ""))
 
     def centre(self) -> np.ndarray:
         """In-plane centre of the colony (2,) [µm]."""
