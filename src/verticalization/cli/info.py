@@ -11,7 +11,7 @@ import numpy as np
 from ..analysis.summary import run_summary
 from ..io import Trajectory
 from ..io.formats.provenance import imported_from, source_label
-from ..params import doubling_time_of
+from ..params import VERTICAL_NZ, doubling_time_of
 
 #: Frames listed in the human-readable table unless --all is given.
 DEFAULT_ROWS = 12
@@ -93,7 +93,7 @@ def _text(summary: dict, shown: int | None) -> str:
                          f"{'-' if n_core is None else n_core:>10} {_core(row):>13}")
         if shown is not None and shown < n:
             lines.append(f"({shown} of {n} frames shown; --all lists every frame)")
-        lines.append(f"vertical: |n_z| > 0.5.  core: the cells whose centre lies within half "
+        lines.append(f"vertical: |n_z| > {VERTICAL_NZ:g}.  core: the cells whose centre lies within half "
                      f"the basal radius of the colony centre; core vertical: their vertical "
                      f"fraction ('-' with fewer than {MIN_CORE_CELLS} core cells)")
     return "\n".join(lines)

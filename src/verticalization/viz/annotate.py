@@ -13,13 +13,14 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from ..params import VERTICAL_NZ
 from .scene import COLORS, nice_number
 
 __all__ = ["Annotations", "draw_annotations", "legend_entries"]
 
 #: The legend's text: |n_z| as the paper writes it.
-HORIZONTAL_LABEL = "horizontal  |n$_z$| < 0.5"
-VERTICAL_LABEL = "vertical  |n$_z$| > 0.5"
+HORIZONTAL_LABEL = f"horizontal  |n$_z$| < {VERTICAL_NZ:g}"
+VERTICAL_LABEL = f"vertical  |n$_z$| > {VERTICAL_NZ:g}"
 
 
 @dataclass
