@@ -19,14 +19,13 @@ foresee; the work shows how well the model itself fits.
 
 from __future__ import annotations
 
-import csv
 import math
 import sys
 from pathlib import Path
 
 import numpy as np
 
-from verticalization.progress import estimate_remaining
+from verticalization.progress import estimate_remaining, read_record
 
 DEFAULT = Path(__file__).resolve().parent.parent / "tests" / "data" / "progress_paper_10h.csv"
 
@@ -50,15 +49,7 @@ def previous_eta(wall, t, t_end):
 
 
 def load(path, clock="wall"):
-    """``(clock, t, N)`` of a record; clock ``"wall"`` [s] or ``"work"`` (sum N dsteps,
-    in cell-steps)."""
-    rows = [r for r in Path(path).read_text().splitlines() if not r.startswith("#")]
-    table = list(csv.DictReader(rows))
-    wall, t, n, steps = (np.array([float(r[k]) for r in table])
-                         for k in ("wall_s", "time_s", "n_cells", "steps"))
-    if clock == "work":
-        wall = np.concatenate([[0.0], np.cumsum(0.5 * (n[1:] + n[:-1]) * np.diff(steps))])
-    return wall, t, n
+    return read_record(path, clock)
 
 
 def main() -> None:

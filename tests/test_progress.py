@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import csv
 import io
 import math
 import os
@@ -16,7 +15,8 @@ import pytest
 
 from verticalization import preset
 from verticalization.abm.simulation import Simulation
-from verticalization.progress import COMPILING, DEFAULT_WIDTH, Progress, estimate_remaining
+from verticalization.progress import (COMPILING, DEFAULT_WIDTH, Progress, estimate_remaining,
+                                      read_record)
 
 DATA = Path(__file__).parent / "data"
 
@@ -86,16 +86,7 @@ def test_estimator_is_exact_for_a_power_law_colony(p):
 
 
 def _record(clock):
-    """The recorded run with the wall clock or with the work, sum N dsteps (cell-steps:
-    what the wall time would be on a machine of constant speed)."""
-    rows = [r for r in (DATA / "progress_paper_10h.csv").read_text().splitlines()
-            if not r.startswith("#")]
-    table = list(csv.DictReader(rows))
-    wall, t, n, steps = (np.array([float(r[k]) for r in table])
-                         for k in ("wall_s", "time_s", "n_cells", "steps"))
-    if clock == "work":
-        wall = np.concatenate([[0.0], np.cumsum(0.5 * (n[1:] + n[:-1]) * np.diff(steps))])
-    return wall, t, n
+    return read_record(DATA / "progress_paper_10h.csv", clock)
 
 
 def _worst_ratio(clock, start):

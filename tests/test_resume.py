@@ -103,22 +103,21 @@ def test_sigkill_mid_run_then_resume_is_bit_identical(tmp_path, reference_5h):
     assert_same_run(reference_5h, path)
 
 
-def _interrupt_child(path, send):
-    """Start a 5 h run in its own process group, call ``send(pid)`` once it reports
-    t >= 150 min, and return (exit status, the rest of its stderr).
+def _interrupt_child(path, send, extra=("--t-end", "5h", "--log-interval", "0s"), at=150.0):
+    """Start a run in its own process group, call ``send(pid)`` once it reports
+    t >= ``at`` min, and return (exit status, the rest of its stderr).
 
     A process started in the background by a non-interactive shell (as CI may be)
     inherits SIGINT ignored; the child gets Python's own Ctrl-C handler back."""
     code = ("import signal; signal.signal(signal.SIGINT, signal.default_int_handler); "
             "from verticalization.cli.main import main; main()")
     child = subprocess.Popen(
-        [sys.executable, "-c", code, *RUN,
-         "--t-end", "5h", "--out", str(path), "--log-interval", "0s"],
+        [sys.executable, "-c", code, *RUN, *extra, "--out", str(path)],
         stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, start_new_session=True,
         env={**os.environ, "PYTHONUNBUFFERED": "1"})
     try:
         for line in child.stderr:
-            if line.startswith("run: t = ") and float(line.split("=")[1].split("/")[0]) >= 150:
+            if line.startswith("run: t = ") and float(line.split("=")[1].split("/")[0]) >= at:
                 break
         else:
             pytest.fail("the run ended before it could be interrupted")
@@ -176,29 +175,15 @@ def test_a_later_second_ctrl_c_leaves_at_once(tmp_path):
     250 min, again 1.5 s later -- the run leaves mid-frame with status 130, and the file
     keeps its complete frame (frame 0) and reads back."""
     path = tmp_path / "left.h5"
-    code = ("import signal; signal.signal(signal.SIGINT, signal.default_int_handler); "
-            "from verticalization.cli.main import main; main()")
-    child = subprocess.Popen(
-        [sys.executable, "-c", code, *RUN[:7], "--frame-interval", "7h", "--t-end", "7h",
-         "--out", str(path), "--log-interval", "1s"],
-        stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, start_new_session=True,
-        env={**os.environ, "PYTHONUNBUFFERED": "1"})
-    try:
-        for line in child.stderr:
-            if line.startswith("run: t = ") and float(line.split("=")[1].split("/")[0]) >= 250:
-                break
-        else:
-            pytest.fail("the run ended before it could be interrupted")
-        child.send_signal(signal.SIGINT)
+
+    def send(pid):
+        os.kill(pid, signal.SIGINT)
         time.sleep(1.5)
-        child.send_signal(signal.SIGINT)
-        rest = child.stderr.read()
-        child.wait(timeout=60)
-    finally:
-        if child.poll() is None:
-            child.kill()
-        child.stderr.close()
-    assert child.returncode == 130, rest
+        os.kill(pid, signal.SIGINT)
+
+    status, rest = _interrupt_child(path, send, ("--frame-interval", "7h", "--t-end", "7h",
+                                                 "--log-interval", "1s"), at=250.0)
+    assert status == 130, rest
     assert "left at once" in rest and "Traceback" not in rest
     with Trajectory(path) as traj:
         assert traj.n_frames == 1 and traj.checkpoint() is None

@@ -30,7 +30,7 @@ from typing import Any, Sequence
 
 from .units import format_duration
 
-__all__ = ["Progress", "estimate_remaining", "DEFAULT_WIDTH", "COMPILING"]
+__all__ = ["COMPILING", "DEFAULT_WIDTH", "Progress", "estimate_remaining", "read_record"]
 
 #: Width [columns] and height [rows] taken for a terminal that reports no size.
 DEFAULT_WIDTH = 100
@@ -121,6 +121,28 @@ def estimate_remaining(samples: Sequence[Sequence[float]], t_end: float,
         t_end = min(t_end, t * (max_cells / n) ** (1.0 / p))
     x = math.log(t_end / t) * (p + 1.0)
     return k * n * t * math.expm1(min(x, 700.0)) / (p + 1.0)
+
+
+def read_record(path, clock: str = "wall") -> tuple:
+    """A recorded run's progress (a CSV with ``time_s, wall_s, n_cells, steps``, ``#``
+    comments; what ``benchmarks/record_progress.py`` writes) as arrays ``(clock, t, N)``.
+
+    ``clock``: ``"wall"`` [s] or ``"work"``, the sum of ``N dsteps`` [cell-steps] (what
+    the wall time is on a machine of constant speed: the force evaluations are
+    proportional to it)."""
+    import csv
+
+    import numpy as np
+
+    with open(path, newline="") as fh:
+        table = list(csv.DictReader(line for line in fh if not line.startswith("#")))
+    wall, t, n, steps = (np.array([float(row[k]) for row in table])
+                         for k in ("wall_s", "time_s", "n_cells", "steps"))
+    if clock == "work":
+        wall = np.concatenate([[0.0], np.cumsum(0.5 * (n[1:] + n[:-1]) * np.diff(steps))])
+    elif clock != "wall":
+        raise ValueError(f"clock={clock!r}: allowed 'wall', 'work'")
+    return wall, t, n
 
 
 class Progress:
