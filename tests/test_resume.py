@@ -235,7 +235,8 @@ def test_signal_handlers_only_in_the_main_thread_and_restored():
     Simulation(preset("paper"), seed=1).run(1200.0, frame_interval=600.0, writer=main,
                                            progress=False)
     assert (signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)) == before
-    if before == (signal.default_int_handler, signal.SIG_DFL):
+    if before == (signal.default_int_handler, signal.SIG_DFL) and \
+            threading.current_thread() is threading.main_thread():
         assert all(h[0] is not before[0] and h[1] is not before[1] for h in main.seen)
     other = HandlerProbe()
     thread = threading.Thread(target=lambda: Simulation(preset("paper"), seed=1).run(
