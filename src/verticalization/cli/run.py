@@ -14,6 +14,7 @@ again, and the result is bit-identical to a run that was never interrupted.
 
 from __future__ import annotations
 
+import os
 import sys
 
 import click
@@ -36,10 +37,14 @@ def _interrupted(exc, path) -> None:
         click.echo(f"left at once: {path} keeps its complete frames (the last at t = "
                    f"{format_duration(exc.time)}) and the checkpoint written before, if any; "
                    f"`verticalization run --resume {path}` continues from there", err=True)
-    else:
-        click.echo(f"stopped: {path} has the frame at t = {format_duration(exc.time)} and a "
-                   f"checkpoint there; continue with `verticalization run --resume {path}`",
-                   err=True)
+        # The integrating thread may still be inside a compiled call, which would keep
+        # the process alive until it returns; the file is closed, so leave now.
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(exc.exit_status)
+    click.echo(f"stopped: {path} has the frame at t = {format_duration(exc.time)} and a "
+               f"checkpoint there; continue with `verticalization run --resume {path}`",
+               err=True)
     sys.exit(exc.exit_status)
 
 
