@@ -11,6 +11,7 @@ import numpy as np
 from ..analysis.summary import run_summary
 from ..io import Trajectory
 from ..io.formats.provenance import imported_from, source_label
+from ..params import VERTICAL_NZ, doubling_time_of
 
 #: Frames listed in the human-readable table unless --all is given.
 DEFAULT_ROWS = 12
@@ -55,7 +56,7 @@ def _header(summary: dict) -> list[str]:
         f"written by verticalization {summary['package_version']} at {summary['created']}",
         f"model: {'quasi-3D' if p.get('quasi_3d') else 'full 3D'}, {p.get('contact_law')} "
         f"contact law; R = {p.get('radius'):g} µm, l0 = {p.get('l0'):g} µm, "
-        f"doubling time {p.get('doubling_time', 0.0) / 60.0:g} min; seed {summary['seed']}",
+        f"doubling time {doubling_time_of(p) / 60.0:g} min; seed {summary['seed']}",
     ]
 
 
@@ -92,7 +93,7 @@ def _text(summary: dict, shown: int | None) -> str:
                          f"{'-' if n_core is None else n_core:>10} {_core(row):>13}")
         if shown is not None and shown < n:
             lines.append(f"({shown} of {n} frames shown; --all lists every frame)")
-        lines.append(f"vertical: |n_z| > 0.5.  core: the cells whose centre lies within half "
+        lines.append(f"vertical: |n_z| > {VERTICAL_NZ:g}.  core: the cells whose centre lies within half "
                      f"the basal radius of the colony centre; core vertical: their vertical "
                      f"fraction ('-' with fewer than {MIN_CORE_CELLS} core cells)")
     return "\n".join(lines)

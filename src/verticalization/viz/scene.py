@@ -21,7 +21,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import ConfigError
-from ..params import ModelParams
+from ..params import VERTICAL_NZ, ModelParams
+from ..units import format_duration
 
 __all__ = [
     "COLORS",
@@ -135,7 +136,7 @@ class Scene:
         norm = np.linalg.norm(d, axis=1, keepdims=True)
         self.director = d / np.where(norm > 0, norm, 1.0)
         self.length = np.asarray(self.length, dtype=np.float64).reshape(-1)
-        self.vertical = np.abs(self.director[:, 2]) > 0.5
+        self.vertical = np.abs(self.director[:, 2]) > VERTICAL_NZ
 
     @staticmethod
     def check_frame(traj, frame: int) -> int:
@@ -173,7 +174,7 @@ class Scene:
 
     def caption(self) -> str:
         t = self.time
-        when = f"{t / 3600.0:.2f} h" if t >= 3600.0 else f"{t / 60.0:.1f} min"
+        when = format_duration(t, digits=2 if t >= 3600.0 else 1)
         nv = int(self.vertical.sum())
         cells = "1 cell" if self.n_cells == 1 else f"{self.n_cells} cells"
         return (f"t = {when}   {cells}, {nv} vertical"
