@@ -46,6 +46,8 @@ __all__ = [
 ]
 
 CONTACT_LAWS = ("smooth", "exact")
+SURFACE_LAWS = ("paper",)
+INTEGRATORS = ("rkf45",)
 
 
 def stiffness_from_young(youngs_modulus: float, poisson_ratio: float) -> float:
@@ -118,6 +120,7 @@ class ModelParams:
     # --- model variant --------------------------------------------------------------
     quasi_3d: bool = _doc("remove cells that lose surface contact (quasi-3D model)", True)
     contact_law: str = _doc("cell-cell contact: 'smooth' (default) or 'exact' (paper)", "smooth")
+    surface_law: str = _doc("cell-surface law: 'paper' (elasticity and adhesion)", "paper")
     smooth_angle: float = _doc(
         "smooth contact: relative angle [rad] below which near-parallel pairs are blended", 0.1
     )
@@ -128,6 +131,7 @@ class ModelParams:
     )
     noise: float = _doc("noise amplitude relative to E0 R^2 (force) and E0 R^3 (torque)", 1.0e-8)
     # --- integrator -----------------------------------------------------------------
+    integrator: str = _doc("stepper: 'rkf45' (adaptive Runge-Kutta-Fehlberg 4(5))", "rkf45")
     atol: float = _doc("absolute error tolerance per step [µm]", 1.0e-6)
     rtol: float = _doc("relative error tolerance per step [-]", 0.0)
     dt_initial: float = _doc("first trial step [s]", 1.0)
@@ -171,6 +175,10 @@ class ModelParams:
             raise ConfigError(
                 f"contact_law={self.contact_law!r} is not known: allowed {', '.join(CONTACT_LAWS)}"
             )
+        for name, allowed in (("surface_law", SURFACE_LAWS), ("integrator", INTEGRATORS)):
+            if getattr(self, name) not in allowed:
+                raise ConfigError(f"{name}={getattr(self, name)!r} is not known: allowed "
+                                  f"{', '.join(allowed)}")
         if not isinstance(self.quasi_3d, bool):
             raise ConfigError(f"quasi_3d={self.quasi_3d!r} must be true or false")
 

@@ -1,139 +1,227 @@
-"""Assembly of the generalized forces and velocities of all cells.
+"""Force terms and the assembly of the generalized forces and velocities of all cells.
 
 Total energy (Supplementary "Equations of motion"):
 
-    E = Σ_i (E_el,i + E_ad,i) + Σ_{i<j} E_cell-cell,ij ,
+    E = Σ_i E_surface,i + Σ_{i<j} E_pair,ij ,
 
-so that for each cell F_r = -∂E/∂r and F_n = -∂E/∂n.  The pair terms come
-from :func:`.contact.pair_contact` over the Verlet list, the surface terms
-from :func:`.surface.surface_all`; the fixed per-step noise is added,
-and :func:`.drag.constrained_velocity` turns the forces into velocities with
-the surface-contact moments computed in the same pass.
+so that for each cell F_r = -∂E/∂r and F_n = -∂E/∂n.  Each term is one function with
+one signature, chosen by a parameter slot:
 
-The model parameters travel as one float64 vector ``prm`` whose slots are the
-module constants below (built by :func:`pack_params`), so that the compiled
-loop has a fixed signature.
+* a **pair law** ``pair_term(law, ri, ni, li, rj, nj, lj, prm, out) -> E_ij`` writes the
+  generalized forces ``F_ri, F_ni, F_rj, F_nj`` into ``out`` (4, 3) (slot ``pair_law``:
+  0 the paper's point-contact Hertz law, 1 the smooth near-parallel Hertz law of
+  :mod:`.contact`, 2 an attractive test law, below).  The energy may have either sign:
+  every listed pair with a non-zero energy contributes (an attractive pair is kept);
+* a **surface law** ``surface_term(law, z, nz, l, prm) -> (E, dE/dz, dE/dnz, A0, A1, A2)``
+  (slot ``surface_law``: 0 the paper's elasticity and adhesion, :func:`.surface.surface_all`),
+  which also returns the contact-area moments of the surface drag.
 
-Per-cell contact diagnostics (docs/architecture.md) are accumulated on the way:
-the sum of in-plane contact-force magnitudes, the net contact force, the
-contact part of F_n (for the torque of the z components of contact forces,
-``|F_n,z| sqrt(1 - n_z²)``) and the number of contacts.
+The fixed per-step noise (and external load) is added, and :func:`.drag.constrained_velocity`
+turns the forces into velocities.
+
+Assembly, deterministic on any number of threads (numba ``prange``):
+
+1. per pair p (parallel): energy and the four generalized forces into row p of
+   ``pair_out`` (P, 5, 3) (row 0: energy; rows 1-4: F_ri, F_ni, F_rj, F_nj);
+2. per cell i (parallel): the cell's pair rows are gathered in ascending pair order through
+   the list's index (``pair_start``, ``pair_entry``, built with the list), then its surface
+   term and mobility solve.  Every sum has a fixed order, so the result does not depend on
+   the thread count, and it equals that of a serial loop over the pairs in list order;
+3. the total energy is summed serially (pairs in order, then cells).
+
+Per-cell contact diagnostics (columns ``D_*`` of :mod:`.layout`): the sum of the in-plane
+magnitudes of the pair forces, the net pair force, the pair part of F_n (for the torque of the
+z components of contact forces, ``|F_n,z| sqrt(1 - n_z²)``) and the number of interacting pairs.
+
+Attractive test law (``pair_law = 2``; for tests of the assembly, not a model of cells):
+the smooth Hertz law plus a well ``E_w(d) = -A (1 - s²)²``, ``s = (d - 2R)/w`` for
+``|s| < 1`` (0 outside), with ``A`` = slot ``well_depth`` [pN µm] and ``w`` = ``well_width``
+[µm]: negative energy, and attraction for ``2R < d < 2R + w``.
 """
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
+from numba import prange
 
 from .._jit import kernel
-from .contact import pair_contact
+from .contact import _distance_and_gradient, pair_contact
 from .drag import constrained_velocity
+from .layout import (D_FN, D_FORCE, D_FSUM, D_NCONTACT, LAW_CODES, N_DIAG, N_PRM, P_E0,
+                     P_ECYL, P_EPS, P_ESPH, P_ETA0, P_ETA1R, P_LAW, P_PHIC, P_R, P_SCYL,
+                     P_SSPH, P_SURFACE, P_WELL_DEPTH, P_WELL_WIDTH, pack_params)
 from .surface import surface_all
 
-__all__ = ["pack_params", "velocities", "N_PRM"]
+__all__ = ["pack_params", "velocities", "assemble", "pair_term", "surface_term", "pair_range",
+           "pair_index", "N_PRM", "LAW_CODES"]
 
-# Slots of the parameter vector.
-P_R, P_E0, P_ECYL, P_ESPH, P_SCYL, P_SSPH, P_EPS = 0, 1, 2, 3, 4, 5, 6
-P_ETA0, P_ETA1R, P_LAW, P_PHIC, P_SKIN = 7, 8, 9, 10, 11
-P_ATOL, P_RTOL, P_DTMIN, P_DTMAX, P_QUASI3D = 12, 13, 14, 15, 16
-P_L0, P_LDIV, P_ALPHA, P_ALPHA_SD, P_NOISE_F, P_NOISE_T = 17, 18, 19, 20, 21, 22
-N_PRM = 23
-
-LAW_CODES = {"exact": 0, "smooth": 1}
-
-
-def pack_params(p) -> np.ndarray:
-    """The parameter vector of a :class:`~verticalization.params.ModelParams`."""
-    v = np.zeros(N_PRM)
-    v[P_R] = p.radius
-    v[P_E0] = p.E0
-    v[P_ECYL] = p.E_cyl
-    v[P_ESPH] = p.E_sph
-    v[P_SCYL] = p.sigma_cyl
-    v[P_SSPH] = p.sigma_sph
-    v[P_EPS] = p.adhesion_cutoff * p.radius
-    v[P_ETA0] = p.eta0
-    v[P_ETA1R] = p.eta1 / p.radius
-    v[P_LAW] = LAW_CODES[p.contact_law]
-    v[P_PHIC] = p.smooth_angle
-    v[P_SKIN] = p.skin * p.radius
-    v[P_ATOL] = p.atol
-    v[P_RTOL] = p.rtol
-    v[P_DTMIN] = p.dt_min
-    v[P_DTMAX] = p.dt_max
-    v[P_QUASI3D] = 1.0 if p.quasi_3d else 0.0
-    v[P_L0] = p.l0
-    v[P_LDIV] = p.division_length
-    v[P_ALPHA] = p.mean_growth_rate
-    v[P_ALPHA_SD] = p.growth_noise * p.mean_growth_rate
-    v[P_NOISE_F] = p.noise_force
-    v[P_NOISE_T] = p.noise_torque
-    return v
+LAW_WELL = 2
 
 
 @kernel
-def velocities(pos, dirn, length, n, pairs, npairs, prm, noise, v, diag, pair_buf):
-    """Velocities of all cells and their contact diagnostics; returns the energy.
+def pair_range(prm):
+    """Largest centre-line distance d_p [µm] at which the selected pair law interacts.
+
+    Hertz laws: 2R (the smooth law's blended d is >= d_p); the test law: 2R + w."""
+    r = 2.0 * prm[P_R]
+    if int(prm[P_LAW]) == LAW_WELL:
+        r += prm[P_WELL_WIDTH]
+    return r
+
+
+@kernel
+def pair_term(law, ri, ni, li, rj, nj, lj, prm, out):
+    """Energy [pN µm] of one pair under pair law ``law``; forces into ``out`` (4, 3)."""
+    R = prm[P_R]
+    if law != LAW_WELL:
+        return pair_contact(ri, ni, li, rj, nj, lj, R, prm[P_E0], law, prm[P_PHIC], out)
+    w = prm[P_WELL_WIDTH]
+    two_r = 2.0 * R
+    d, gri, gni, gnj = _distance_and_gradient(ri, ni, 0.5 * li, rj, nj, 0.5 * lj, 1,
+                                              prm[P_PHIC], two_r + w)
+    energy = 0.0
+    f = 0.0  # -dE/dd [pN]
+    if d < two_r:
+        delta = two_r - d
+        c = prm[P_E0] * math.sqrt(R)
+        sd = math.sqrt(delta)
+        energy += c * delta * delta * sd
+        f += 2.5 * c * delta * sd
+    s = (d - two_r) / w
+    if abs(s) < 1.0:
+        A = prm[P_WELL_DEPTH]
+        q = 1.0 - s * s
+        energy -= A * q * q
+        f -= 4.0 * A * s * q / w
+    for k in range(3):
+        out[0, k] = f * gri[k]
+        out[1, k] = f * gni[k]
+        out[2, k] = -f * gri[k]
+        out[3, k] = f * gnj[k]
+    return energy
+
+
+@kernel
+def surface_term(law, z, nz, l, prm):
+    """``(E, dE/dz, dE/dnz, A0, A1, A2)`` of one cell under surface law ``law``."""
+    # law 0, the only one so far: the paper's elasticity and adhesion (Supplementary
+    # "Cell-to-surface interactions").
+    return surface_all(z, nz, l, prm[P_R], prm[P_ECYL], prm[P_ESPH], prm[P_SCYL],
+                       prm[P_SSPH], prm[P_EPS])
+
+
+@kernel
+def pair_index(pairs, npairs, n, start, entry):
+    """Each cell's pairs in ascending pair order: ``entry[start[i]:start[i+1]]`` holds
+    ``2 p + side`` (side 0: the cell is ``pairs[p, 0]``, 1: ``pairs[p, 1]``)."""
+    for i in range(n + 1):
+        start[i] = 0
+    for p in range(npairs):
+        start[pairs[p, 0] + 1] += 1
+        start[pairs[p, 1] + 1] += 1
+    for i in range(n):
+        start[i + 1] += start[i]
+    fill = np.empty(n, dtype=np.int64)
+    for i in range(n):
+        fill[i] = start[i]
+    for p in range(npairs):
+        a = pairs[p, 0]
+        b = pairs[p, 1]
+        entry[fill[a]] = 2 * p
+        fill[a] += 1
+        entry[fill[b]] = 2 * p + 1
+        fill[b] += 1
+
+
+@kernel(parallel=True)
+def _pair_pass(pos, dirn, length, pairs, npairs, prm, out):
+    law = int(prm[P_LAW])
+    for p in prange(npairs):
+        i = pairs[p, 0]
+        j = pairs[p, 1]
+        row = out[p]
+        row[0, 0] = pair_term(law, pos[i], dirn[i], length[i], pos[j], dirn[j], length[j],
+                              prm, row[1:5])
+
+
+@kernel
+def _cell(i, pos, dirn, length, start, entry, pout, prm, noise, v, diag, buf):
+    """Gather cell i's pair forces in list order, add its surface term, solve its mobility."""
+    for k in range(N_DIAG):
+        diag[i, k] = 0.0
+    F = buf[i]
+    for k in range(6):
+        F[k] = 0.0
+    for q in range(start[i], start[i + 1]):
+        e = entry[q]
+        p = e >> 1
+        if pout[p, 0, 0] == 0.0:
+            continue  # not interacting
+        side = 2 * (e & 1)
+        fr = pout[p, 1 + side]
+        fn = pout[p, 2 + side]
+        for k in range(3):
+            F[k] += fr[k]
+            F[3 + k] += fn[k]
+            diag[i, D_FORCE + k] += fr[k]
+            diag[i, D_FN + k] += fn[k]
+        diag[i, D_FSUM] += np.sqrt(fr[0] ** 2 + fr[1] ** 2)
+        diag[i, D_NCONTACT] += 1.0
+    es, dz, dnz, A0, A1, A2 = surface_term(int(prm[P_SURFACE]), pos[i, 2], dirn[i, 2],
+                                           length[i], prm)
+    buf[i, 6] = es
+    for k in range(6):
+        F[k] += noise[i, k]
+    F[2] -= dz
+    F[5] -= dnz
+    constrained_velocity(dirn[i], F[0:3], F[3:6], length[i], prm[P_ETA0], prm[P_ETA1R], A0, A1,
+                         A2, v[i, 0:3], v[i, 3:6])
+
+
+@kernel(parallel=True)
+def _cell_pass(pos, dirn, length, n, start, entry, pout, prm, noise, v, diag, buf):
+    for i in prange(n):
+        _cell(i, pos, dirn, length, start, entry, pout, prm, noise, v, diag, buf)
+
+
+@kernel
+def assemble(pos, dirn, length, n, pairs, npairs, start, entry, pout, prm, noise, v, diag,
+             buf):
+    """Velocities of all cells and their contact diagnostics; returns the energy [pN µm].
 
     Parameters
     ----------
     pos, dirn : (C, 3) centres [µm] and unit directors; only the first n rows are used.
     length : (C,) cylinder lengths [µm].
-    pairs : (P, 2) int32 Verlet pairs, the first ``npairs`` used.
+    pairs : (P, 2) int32 pair list, the first ``npairs`` used; ``start`` (C + 1,) and
+        ``entry`` (2P,) its per-cell index (:func:`pair_index`).
+    pout : (P, 5, 3) scratch: per-pair energy and generalized forces.
     prm : (N_PRM,) parameter vector of :func:`pack_params`.
-    noise : (C, 6) fixed noise forces of this step (F_r [pN], F_n [pN µm]).
+    noise : (C, 6) fixed generalized forces of this step (F_r [pN], F_n [pN µm]).
     v : (C, 6) output: ṙ [µm/s] and ṅ [1/s].
-    diag : (C, 8) output: in-plane contact-force magnitude sum [pN], net
-        contact force (3) [pN], contact F_n (3) [pN µm], number of contacts.
-    pair_buf : (4, 3) scratch.
+    diag : (C, N_DIAG) output: diagnostics (module docstring).
+    buf : (C, >= 7) scratch.
     """
-    R = prm[P_R]
-    E0 = prm[P_E0]
-    law = int(prm[P_LAW])
-    phi_c = prm[P_PHIC]
+    _pair_pass(pos, dirn, length, pairs, npairs, prm, pout)
+    _cell_pass(pos, dirn, length, n, start, entry, pout, prm, noise, v, diag, buf)
     energy = 0.0
-    F = np.zeros((n, 6))
-    for i in range(n):
-        for k in range(8):
-            diag[i, k] = 0.0
     for p in range(npairs):
-        i = pairs[p, 0]
-        j = pairs[p, 1]
-        e = pair_contact(pos[i], dirn[i], length[i], pos[j], dirn[j], length[j], R, E0, law,
-                         phi_c, pair_buf)
-        if e <= 0.0:
-            continue
-        energy += e
-        for k in range(3):
-            F[i, k] += pair_buf[0, k]
-            F[i, 3 + k] += pair_buf[1, k]
-            F[j, k] += pair_buf[2, k]
-            F[j, 3 + k] += pair_buf[3, k]
-            diag[i, 1 + k] += pair_buf[0, k]
-            diag[i, 4 + k] += pair_buf[1, k]
-            diag[j, 1 + k] += pair_buf[2, k]
-            diag[j, 4 + k] += pair_buf[3, k]
-        diag[i, 0] += np.sqrt(pair_buf[0, 0] ** 2 + pair_buf[0, 1] ** 2)
-        diag[j, 0] += np.sqrt(pair_buf[2, 0] ** 2 + pair_buf[2, 1] ** 2)
-        diag[i, 7] += 1.0
-        diag[j, 7] += 1.0
-    Fr = np.empty(3)
-    Fn = np.empty(3)
-    vr = np.empty(3)
-    vn = np.empty(3)
+        energy += pout[p, 0, 0]
     for i in range(n):
-        nz = dirn[i, 2]
-        es, dz, dnz, A0, A1, A2 = surface_all(pos[i, 2], nz, length[i], R, prm[P_ECYL],
-                                              prm[P_ESPH], prm[P_SCYL], prm[P_SSPH],
-                                              prm[P_EPS])
-        energy += es
-        for k in range(3):
-            Fr[k] = F[i, k] + noise[i, k]
-            Fn[k] = F[i, 3 + k] + noise[i, 3 + k]
-        Fr[2] -= dz
-        Fn[2] -= dnz
-        constrained_velocity(dirn[i], Fr, Fn, length[i], prm[P_ETA0], prm[P_ETA1R], A0, A1, A2,
-                             vr, vn)
-        for k in range(3):
-            v[i, k] = vr[k]
-            v[i, 3 + k] = vn[k]
+        energy += buf[i, 6]
     return energy
+
+
+@kernel
+def velocities(pos, dirn, length, n, pairs, npairs, prm, noise, v, diag, pair_buf):
+    """:func:`assemble` for a bare pair list (builds its index and scratch; for tests and
+    one-off evaluations).  ``pair_buf`` is unused (kept for the signature)."""
+    start = np.empty(n + 1, dtype=np.int64)
+    entry = np.empty(max(2 * npairs, 1), dtype=np.int64)
+    pair_index(pairs, npairs, n, start, entry)
+    pout = np.zeros((max(npairs, 1), 5, 3))
+    buf = np.zeros((max(n, 1), 8))
+    return assemble(pos, dirn, length, n, pairs, npairs, start, entry, pout, prm, noise, v,
+                    diag, buf)

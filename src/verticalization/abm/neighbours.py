@@ -1,13 +1,23 @@
 """Verlet pair list with a skin, built through a cell list: O(N) per step.
 
-Two cells can touch only when the distance between their centre-line segments
-is below 2R.  The list holds every pair closer than 2R + skin when it is
-built.  The distance between two segments changes by at most the largest
-displacement of any of their four end points (each point of a segment is a
-convex combination of its ends), so the list stays complete while every end
-point has moved less than skin/2 since the build; :func:`max_end_displacement`
-measures that and the integrator rebuilds when it exceeds ``0.45 skin``
-(a margin for the Runge-Kutta stages, which sample states near the step).
+Two cells interact only when the distance between their centre-line segments
+is below the pair law's range ``r_c`` (2R for the Hertz laws).  The list holds
+every pair closer than ``r_c + skin`` when it is built.  The point at parameter
+``lam`` of a segment is a convex combination of its two ends, so it moves by at
+most the larger of their displacements, and the distance between two segments
+changes by at most ``D_i + D_j``, ``D_i`` the largest end-point displacement of
+cell i since the build (growth included).  Hence a pair missing from the list is
+still farther apart than ``r_c`` at any state where
+
+    D_(1) + D_(2) < skin      (the two largest displacements over all cells),
+
+which :func:`list_covers` checks.  The integrator checks it before *every* force
+evaluation, Runge-Kutta stages included (a trial step whose stage fails it is
+abandoned: the list is rebuilt, or the step shortened when the list is already
+fresh), so no evaluation can miss a pair.  Independently it rebuilds after an
+accepted step when an end point has moved more than ``0.45 skin``, which keeps
+such abandoned steps rare.  :func:`missed_pairs` is the brute-force check of the
+debug mode (``Simulation.check_pairs``).
 
 The build bins centres in a uniform 3D grid of bin edge
 ``w = max(l) + 2R + skin``: the centres of two cells whose segments are closer
@@ -18,11 +28,12 @@ than ``2R + skin`` are closer than ``l_i/2 + l_j/2 + 2R + skin <= w``, so only t
 from __future__ import annotations
 
 import numpy as np
+from numba import prange
 
 from .._jit import kernel
-from .geometry import segment_closest
+from .geometry import segment_closest, segment_distance
 
-__all__ = ["build_pairs", "max_end_displacement"]
+__all__ = ["build_pairs", "max_end_displacement", "list_covers", "missed_pairs"]
 
 
 @kernel
@@ -127,3 +138,60 @@ def max_end_displacement(pos, dirn, length, ref_pos, ref_dir, ref_len, n):
             if d2 > worst:
                 worst = d2
     return np.sqrt(worst)
+
+
+@kernel(parallel=True)
+def _end_displacements(pos, dirn, length, ref_pos, ref_dir, ref_len, n, out):
+    for i in prange(n):
+        h = 0.5 * length[i]
+        h0 = 0.5 * ref_len[i]
+        worst = 0.0
+        for sign in (-1.0, 1.0):
+            d2 = 0.0
+            for k in range(3):
+                e = (pos[i, k] + sign * h * dirn[i, k]) - (ref_pos[i, k] + sign * h0 * ref_dir[i, k])
+                d2 += e * e
+            if d2 > worst:
+                worst = d2
+        out[i] = np.sqrt(worst)
+
+
+@kernel
+def list_covers(pos, dirn, length, ref_pos, ref_dir, ref_len, n, skin, buf):
+    """Whether a list built at the reference state holds every interacting pair of the
+    state (pos, dirn, length): the two largest end-point displacements sum to < skin.
+
+    ``buf`` (C,) is scratch (receives each cell's largest end displacement [µm]).
+    """
+    if n < 2:
+        return True
+    _end_displacements(pos, dirn, length, ref_pos, ref_dir, ref_len, n, buf)
+    d1 = 0.0
+    d2 = 0.0
+    for i in range(n):
+        d = buf[i]
+        if d > d1:
+            d2 = d1
+            d1 = d
+        elif d > d2:
+            d2 = d
+    return d1 + d2 < skin
+
+
+@kernel
+def missed_pairs(pos, dirn, length, n, pairs, npairs, r_c):
+    """Pairs closer than ``r_c`` (centre-line segment distance) absent from the list:
+    brute force over all N(N-1)/2 pairs (debug mode; O(N²) memory and time)."""
+    listed = np.zeros((n, n), dtype=np.bool_)
+    for p in range(npairs):
+        listed[pairs[p, 0], pairs[p, 1]] = True
+    missed = 0
+    for i in range(n):
+        for j in range(i + 1, n):
+            if listed[i, j]:
+                continue
+            d = segment_distance(pos[i], dirn[i], 0.5 * length[i], pos[j], dirn[j],
+                                 0.5 * length[j])
+            if d < r_c:
+                missed += 1
+    return missed

@@ -20,6 +20,7 @@ growth rate drawn from N(<alpha>, (0.2 <alpha>)²) (redrawn if not positive).
 
 from __future__ import annotations
 
+import json
 import math
 import sys
 import time as _time
@@ -30,23 +31,22 @@ import numpy as np
 from ..errors import ConfigError, IntegrationError
 from ..params import ModelParams
 from . import integrator as ig
-from .forces import pack_params
+from . import layout as lay
+from .layout import ENGINE, EVENTS, Layout, State, pack_params
 from .neighbours import build_pairs
 from .rng import seed_state
+from .topology import draw_growth_rate, init_cell
 
 __all__ = ["Simulation"]
 
-EVENT_COLUMNS = {
-    "divisions": (("time", 0, 1), ("parent", 1, 1), ("child_a", 2, 1), ("child_b", 3, 1),
-                  ("position", 4, 3), ("director", 7, 3)),
-    "removals": (("time", 0, 1), ("id", 1, 1), ("position", 2, 3), ("director", 5, 3),
-                 ("length", 8, 1)),
-    "reorientations": (("id", 0, 1), ("time", 1, 1), ("position", 2, 3), ("length", 5, 1),
-                       ("force_inplane_sum", 6, 1), ("pressure", 7, 1), ("torque", 8, 1),
-                       ("nz", 9, 1), ("time_vertical", 10, 1)),
-}
-_INT_COLUMNS = {"parent", "child_a", "child_b", "id"}
-_WIDTH = {"divisions": ig.EV_DIV, "removals": ig.EV_REM, "reorientations": ig.EV_REO}
+#: ``{kind: ((name, offset, width), ...)}`` of the event rows (from the layout).
+EVENT_COLUMNS = {kind: tuple((c.name, ENGINE.offset(kind, c.name), c.width) for c in cols)
+                 for kind, cols in EVENTS.items()}
+_INT_COLUMNS = {kind: {c.name for c in cols if c.dtype == "i8"} for kind, cols in EVENTS.items()}
+_WIDTH = {kind: ENGINE.width(kind) for kind in EVENTS}
+# Checkpointed tables and the layout table each is read by.
+_CKPT_TABLES = {"cf": "cell_float", "ci": "cell_int", "ist": "int_state", "rst": "real_state"}
+_PER_CELL = ("pos", "dirn", "length", "cf", "ci", "ref_pos", "ref_dir", "ref_len", "noise")
 
 
 def _rows_to_table(kind: str, rows: np.ndarray) -> dict[str, np.ndarray]:
@@ -55,10 +55,39 @@ def _rows_to_table(kind: str, rows: np.ndarray) -> dict[str, np.ndarray]:
         block = rows[:, col:col + width]
         if width == 1:
             block = block[:, 0]
-        if name in _INT_COLUMNS:
+        if name in _INT_COLUMNS[kind]:
             block = block.astype(np.int64)
         out[name] = np.ascontiguousarray(block)
     return out
+
+
+def _legacy_layout() -> dict[str, list[list]]:
+    """The layout of checkpoints written before the layout was stored (schema 1)."""
+    def first(table: str, width: int) -> list[list]:
+        out, used = [], 0
+        for c in ENGINE.columns(table):
+            if used >= width:
+                break
+            out.append([c.name, c.width])
+            used += c.width
+        return out
+    return {"cf": first("cell_float", 18), "ci": first("cell_int", 3),
+            "ist": first("int_state", 14), "rst": first("real_state", 3)}
+
+
+def set_threads(n: int | None) -> int:
+    """Use ``n`` threads in the parallel kernels (None: all that numba was started with,
+    ``NUMBA_NUM_THREADS``); returns the number in use.  Results do not depend on it."""
+    import numba
+
+    top = numba.config.NUMBA_NUM_THREADS
+    if n is None:
+        n = top
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or not 1 <= n <= top:
+        raise ConfigError(f"threads={n!r} is not allowed: use an integer from 1 to {top} "
+                          f"(NUMBA_NUM_THREADS)")
+    numba.set_num_threads(int(n))
+    return int(n)
 
 
 class Simulation:
@@ -74,35 +103,46 @@ class Simulation:
         Initial size of the cell arrays (grown automatically).
     """
 
-    def __init__(self, params: ModelParams, seed: int = 0, capacity: int = 64) -> None:
+    def __init__(self, params: ModelParams, seed: int = 0, capacity: int = 64, *,
+                 layout: Layout | None = None) -> None:
         if not isinstance(params, ModelParams):
             raise ConfigError(f"params must be a ModelParams, got {type(params).__name__}")
         if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
             raise ConfigError(f"seed={seed!r} is not allowed: use an integer >= 0")
+        layout = ENGINE if layout is None else layout
+        if not isinstance(layout, Layout) or not layout.extends(ENGINE):
+            raise ConfigError("layout must be the engine's layout or one extended from it "
+                              "(Layout.extended): the compiled kernels address its columns")
+        if not ig.compiled_layout():
+            raise RuntimeError("the cached numba kernels were compiled for another engine "
+                               "layout: delete the kernel cache (__pycache__/*.nbi, *.nbc or "
+                               "$NUMBA_CACHE_DIR) and restart")
+        self.layout = layout
         self.params = params
         self.seed = int(seed)
         self.prm = pack_params(params)
         self.rng = seed_state(self.seed)
-        self.ist = np.zeros(ig.N_ISTATE, dtype=np.int64)
-        self.rst = np.zeros(ig.N_RSTATE)
-        self.rst[ig.R_DT] = params.dt_initial
+        self.ist = np.zeros(layout.width("int_state"), dtype=np.int64)
+        self.rst = np.zeros(layout.width("real_state"))
+        self.cf_init = layout.init_row("cell_float")
+        self.ci_init = layout.init_row("cell_int")
+        self.rst[lay.R_DT] = params.dt_initial
         self._alloc(max(int(capacity), 8))
-        self.pairs = np.zeros((256, 2), dtype=np.int32)
+        self._alloc_pairs(256)
         self.events: dict[str, list[np.ndarray]] = {k: [] for k in EVENT_COLUMNS}
         self.wall_time = 0.0
         R = params.radius
-        alpha = ig.draw_growth_rate(self.rng, self.prm[ig.P_ALPHA], self.prm[ig.P_ALPHA_SD])
+        alpha = draw_growth_rate(self.rng, self.prm[lay.P_ALPHA], self.prm[lay.P_ALPHA_SD])
         self.pos[0] = (0.0, 0.0, R - params.delta0)
         self.dirn[0] = (1.0, 0.0, 0.0)
-        ig.init_cell(0, 0, -1, 0.0, params.founder_l, alpha, self.cf, self.ci, self.length, R,
-                     params.division_length)
-        self.ist[ig.S_N] = 1
-        self.ist[ig.S_NEXT_ID] = 1
-        self.ist[ig.S_REBUILD] = 1
+        init_cell(self.state(), 0, 0, -1, 0.0, params.founder_l, alpha)
+        self.ist[lay.S_N] = 1
+        self.ist[lay.S_NEXT_ID] = 1
+        self.ist[lay.S_REBUILD] = 1
 
     @classmethod
     def from_cells(cls, params: ModelParams, position, director, length, seed: int = 0,
-                   growth_rate=None) -> "Simulation":
+                   growth_rate=None, *, layout: Layout | None = None) -> "Simulation":
         """A simulation starting from given cells instead of one founder.
 
         ``position`` (N, 3) [µm], ``director`` (N, 3) (normalised here),
@@ -122,48 +162,60 @@ class Simulation:
         if np.any(ln <= 0) or np.any(ln >= params.division_length):
             raise ConfigError(f"length must lie in (0, {params.division_length:g}) µm, the "
                               f"division length; got {ln.min():g} .. {ln.max():g}")
-        sim = cls(params, seed, capacity=2 * n + 8)
-        R = params.radius
+        sim = cls(params, seed, capacity=2 * n + 8, layout=layout)
+        st = sim.state()
         for i in range(n):
             if growth_rate is None:
-                alpha = ig.draw_growth_rate(sim.rng, sim.prm[ig.P_ALPHA], sim.prm[ig.P_ALPHA_SD])
+                alpha = draw_growth_rate(sim.rng, sim.prm[lay.P_ALPHA], sim.prm[lay.P_ALPHA_SD])
             else:
                 alpha = float(np.asarray(growth_rate, dtype=float).reshape(-1)[i])
                 if not alpha > 0:
                     raise ConfigError(f"growth_rate[{i}]={alpha!r} must be > 0 [1/s]")
-            ig.init_cell(i, i, -1, 0.0, ln[i], alpha, sim.cf, sim.ci, sim.length, R,
-                         params.division_length)
+            init_cell(st, i, i, -1, 0.0, ln[i], alpha)
         sim.pos[:n] = pos
         sim.dirn[:n] = dirn / norms[:, None]
         # A cell that starts tilted has not reoriented: armed once it lies down.
-        sim.ci[:n, ig.I_REORIENTED] = np.where(np.abs(sim.dirn[:n, 2]) > 0.25, ig.BORN_TILTED, 0)
-        sim.ist[ig.S_N] = n
-        sim.ist[ig.S_NEXT_ID] = n
-        sim.ist[ig.S_REBUILD] = 1
+        sim.ci[:n, lay.I_REORIENTED] = np.where(np.abs(sim.dirn[:n, 2]) > 0.25,
+                                                lay.BORN_TILTED, 0)
+        sim.ist[lay.S_N] = n
+        sim.ist[lay.S_NEXT_ID] = n
+        sim.ist[lay.S_REBUILD] = 1
         return sim
 
     # --- storage ------------------------------------------------------------------------
+    def state(self) -> State:
+        """The engine state as the compiled loop takes it (views of this object's arrays)."""
+        return State(**{name: getattr(self, name) for name in State._fields})
+
     def _alloc(self, cap: int) -> None:
         old = getattr(self, "pos", None)
-        n = int(self.ist[ig.S_N]) if old is not None else 0
+        n = int(self.ist[lay.S_N]) if old is not None else 0
         new = {
             "pos": np.zeros((cap, 3)), "dirn": np.zeros((cap, 3)), "length": np.zeros(cap),
-            "cf": np.zeros((cap, ig.N_CF)), "ci": np.zeros((cap, ig.N_CI), dtype=np.int64),
+            "cf": np.zeros((cap, self.layout.width("cell_float"))),
+            "ci": np.zeros((cap, self.layout.width("cell_int")), dtype=np.int64),
             "ref_pos": np.zeros((cap, 3)), "ref_dir": np.zeros((cap, 3)),
-            "ref_len": np.zeros(cap), "noise": np.zeros((cap, 6)), "diag": np.zeros((cap, 8)),
+            "ref_len": np.zeros(cap), "noise": np.zeros((cap, 6)),
+            "diag": np.zeros((cap, lay.N_DIAG)), "pair_start": np.zeros(cap + 1, np.int64),
         }
         for name, arr in new.items():
             if old is not None:
-                arr[:n] = getattr(self, name)[:n]
+                arr[:n + (name == "pair_start")] = getattr(self, name)[:n + (name == "pair_start")]
             setattr(self, name, arr)
+        self.cell_buf = np.zeros((cap, 8))
         self.work = np.zeros((10, cap, 8))
         ev = 2 * cap + 64
-        self.ev_div = np.zeros((ev, ig.EV_DIV))
-        self.ev_rem = np.zeros((ev, ig.EV_REM))
-        self.ev_reo = np.zeros((ev, ig.EV_REO))
+        self.ev_div = np.zeros((ev, lay.EV_DIV))
+        self.ev_rem = np.zeros((ev, lay.EV_REM))
+        self.ev_reo = np.zeros((ev, lay.EV_REO))
         if old is not None:
             # Pending rows were flushed before any reallocation.
-            assert self.ist[ig.S_NDIV] == self.ist[ig.S_NREM] == self.ist[ig.S_NREO] == 0
+            assert self.ist[lay.S_NDIV] == self.ist[lay.S_NREM] == self.ist[lay.S_NREO] == 0
+
+    def _alloc_pairs(self, cap: int) -> None:
+        self.pairs = np.zeros((cap, 2), dtype=np.int32)
+        self.pair_entry = np.zeros(2 * cap, dtype=np.int64)
+        self.pair_out = np.zeros((cap, 5, 3))
 
     # --- read-only views ----------------------------------------------------------------
     @property
@@ -182,15 +234,16 @@ class Simulation:
             "steps": int(self.ist[ig.S_STEPS]), "rejected": int(self.ist[ig.S_REJECTED]),
             "force_evaluations": int(self.ist[ig.S_EVALS]),
             "rebuilds": int(self.ist[ig.S_REBUILDS]), "dt": float(self.rst[ig.R_DT]),
+            "list_stale": int(self.ist[lay.S_STALE]),
             "wall_time": self.wall_time,
         }
 
     def cells(self) -> dict[str, np.ndarray]:
         """The per-cell fields of docs/architecture.md at the current state."""
         n = self.n_cells
-        diag = np.zeros((max(n, 1), 8))
+        diag = np.zeros((max(n, 1), lay.N_DIAG))
         pairs, npairs = self._current_pairs()
-        ig.evaluate(self.pos, self.dirn, self.length, n, pairs, npairs, self.prm, diag)
+        ig.evaluate_frame(self.pos, self.dirn, self.length, n, pairs, npairs, self.prm, diag)
         diag = diag[:n]
         nz = self.dirn[:n, 2]
         return {
@@ -201,19 +254,21 @@ class Simulation:
             "length": self.length[:n].copy(),
             "growth_rate": self.cf[:n, ig.C_ALPHA].copy(),
             "birth_time": self.cf[:n, ig.C_BIRTH].copy(),
-            "force_inplane_sum": diag[:, 0].copy(),
-            "contact_force": diag[:, 1:4].copy(),
-            "contact_torque": np.abs(diag[:, 6]) * np.sqrt(np.clip(1.0 - nz**2, 0.0, None)),
-            "n_contacts": diag[:, 7].astype(np.int32),
+            "force_inplane_sum": diag[:, lay.D_FSUM].copy(),
+            "contact_force": diag[:, lay.D_FORCE:lay.D_FORCE + 3].copy(),
+            "contact_torque": np.abs(diag[:, lay.D_FN + 2])
+            * np.sqrt(np.clip(1.0 - nz**2, 0.0, None)),
+            "n_contacts": diag[:, lay.D_NCONTACT].astype(np.int32),
         }
 
     def _current_pairs(self) -> tuple[np.ndarray, int]:
-        if self.ist[ig.S_REBUILD] == 0:
-            return self.pairs, int(self.ist[ig.S_NPAIRS])
+        if self.ist[lay.S_REBUILD] == 0 and ig.covered(self.state(), self.pos, self.dirn,
+                                                       self.length):
+            return self.pairs, int(self.ist[lay.S_NPAIRS])
         buf = np.zeros((max(256, 8 * self.n_cells), 2), dtype=np.int32)
         while True:
             count = build_pairs(self.pos, self.dirn, self.length, self.n_cells,
-                                self.params.radius, self.prm[ig.P_SKIN], buf)
+                                0.5 * ig.pair_range(self.prm), self.prm[lay.P_SKIN], buf)
             if count >= 0:
                 return buf, count
             buf = np.zeros((2 * -count, 2), dtype=np.int32)
@@ -232,8 +287,9 @@ class Simulation:
                                np.asarray(director_force, float).reshape(3)])
         if not np.all(np.isfinite(load)):
             raise ConfigError(f"external load {load.tolist()} must be finite")
-        self.cf[index, ig.C_EXT:ig.C_EXT + 6] = load
-        self.ist[ig.S_K1] = 0  # the next step draws its fixed forces anew
+        self.cf[index, lay.C_EXT:lay.C_EXT + 3] = load[:3]
+        self.cf[index, lay.C_EXT_N:lay.C_EXT_N + 3] = load[3:]
+        self.ist[lay.S_K1] = 0  # the next step draws its fixed forces anew
 
     def event_table(self, kind: str) -> dict[str, np.ndarray]:
         """All events of ``kind`` so far (divisions, removals, reorientations)."""
@@ -252,11 +308,7 @@ class Simulation:
         start = _time.perf_counter()
         try:
             while True:
-                status = ig.advance(
-                    float(t_end), self.pos, self.dirn, self.length, self.cf, self.ci,
-                    self.ref_pos, self.ref_dir, self.ref_len, self.pairs, self.ist, self.rst,
-                    self.prm, self.rng, self.noise, self.work, self.diag, self.ev_div,
-                    self.ev_rem, self.ev_reo)
+                status = ig.advance(float(t_end), self.state())
                 if status == ig.DONE:
                     self._flush_events(writer)
                     return
@@ -264,9 +316,9 @@ class Simulation:
                     self._flush_events(writer)
                     self._alloc(2 * self.pos.shape[0])
                 elif status == ig.NEED_PAIRS:
-                    need = int(self.ist[ig.S_NPAIRS])
-                    self.pairs = np.zeros((int(1.5 * need) + 64, 2), dtype=np.int32)
-                    self.ist[ig.S_NPAIRS] = 0
+                    need = int(self.ist[lay.S_NPAIRS])
+                    self._alloc_pairs(int(1.5 * need) + 64)
+                    self.ist[lay.S_NPAIRS] = 0
                 elif status == ig.FLUSH_EVENTS:
                     self._flush_events(writer)
                 else:
@@ -439,36 +491,80 @@ class Simulation:
         return self
 
     # --- checkpoints --------------------------------------------------------------------
-    _STATE_ARRAYS = ("pos", "dirn", "length", "cf", "ci", "ref_pos", "ref_dir", "ref_len",
-                     "noise")
-
     def checkpoint(self) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
-        """Arrays and attributes that resume this run bit for bit."""
+        """Arrays and attributes that resume this run bit for bit.
+
+        The arrays are the live rows of the per-cell state, the pair list, the
+        integrator state, the generator and ``layout`` (the JSON of
+        :meth:`.layout.Layout.describe` for the checkpointed tables, as uint8), by which
+        :meth:`from_checkpoint` maps the columns by name.
+        """
         n = self.n_cells
-        arrays = {name: getattr(self, name)[:n].copy() for name in self._STATE_ARRAYS}
-        arrays["pairs"] = self.pairs[: int(self.ist[ig.S_NPAIRS])].copy()
+        arrays = {name: getattr(self, name)[:n].copy() for name in _PER_CELL}
+        arrays["pairs"] = self.pairs[: int(self.ist[lay.S_NPAIRS])].copy()
         arrays["ist"] = self.ist.copy()
         arrays["rst"] = self.rst.copy()
         arrays["rng"] = self.rng.copy()
+        described = self.layout.describe()
+        text = json.dumps({key: described[table] for key, table in _CKPT_TABLES.items()})
+        arrays["layout"] = np.frombuffer(text.encode("utf-8"), dtype=np.uint8).copy()
         attrs = {"seed": self.seed, "params": self.params.to_json()}
         return arrays, attrs
 
     @classmethod
-    def from_checkpoint(cls, params: ModelParams, seed: int, arrays: dict[str, np.ndarray]
-                        ) -> "Simulation":
-        """Rebuild a simulation from :meth:`checkpoint`'s arrays."""
-        sim = cls(params, seed)
-        n = int(arrays["ist"][ig.S_N])
-        sim.ist[:] = 0
+    def from_checkpoint(cls, params: ModelParams, seed: int, arrays: dict[str, np.ndarray],
+                        *, layout: Layout | None = None) -> "Simulation":
+        """Rebuild a simulation from :meth:`checkpoint`'s arrays.
+
+        Columns are matched by name with the checkpoint's stored layout (a checkpoint
+        without one has the layout of the first file schema); columns the checkpoint
+        lacks keep their newborn value, columns this layout lacks are dropped.
+        """
+        sim = cls(params, seed, layout=layout)
+        if "layout" in arrays:
+            stored = json.loads(np.asarray(arrays["layout"], np.uint8).tobytes().decode("utf-8"))
+        else:
+            stored = _legacy_layout()
+        ist = _by_name(np.asarray(arrays["ist"]).reshape(1, -1), stored["ist"],
+                       sim.layout, "int_state", np.zeros((1, sim.ist.size), np.int64))[0]
+        n = int(ist[lay.S_N])
         sim._alloc(max(2 * n, 64))
-        for name in cls._STATE_ARRAYS:
-            getattr(sim, name)[:n] = arrays[name]
-        sim.pairs = np.zeros((max(256, 2 * len(arrays["pairs"])), 2), dtype=np.int32)
-        sim.pairs[: len(arrays["pairs"])] = arrays["pairs"]
-        sim.ist[:] = arrays["ist"]
-        sim.rst[:] = arrays["rst"]
+        for name in _PER_CELL:
+            key = {"cf": "cf", "ci": "ci"}.get(name)
+            if key is None:
+                getattr(sim, name)[:n] = arrays[name]
+            else:
+                init = sim.cf_init if key == "cf" else sim.ci_init
+                getattr(sim, name)[:n] = _by_name(np.asarray(arrays[name]), stored[key],
+                                                  sim.layout, _CKPT_TABLES[key],
+                                                  np.tile(init, (n, 1)))
+        pairs = np.asarray(arrays["pairs"])
+        sim._alloc_pairs(max(256, 2 * len(pairs)))
+        sim.pairs[: len(pairs)] = pairs
+        sim.ist[:] = ist
+        sim.rst[:] = _by_name(np.asarray(arrays["rst"]).reshape(1, -1), stored["rst"],
+                              sim.layout, "real_state", np.zeros((1, sim.rst.size)))[0]
         sim.rng[:] = arrays["rng"]
+        ig.reindex(sim.state())
         return sim
+
+
+def _by_name(block: np.ndarray, stored: list, layout: Layout, table: str,
+             out: np.ndarray) -> np.ndarray:
+    """Copy the columns of ``block`` (laid out as ``stored``: [[name, width], ...]) into
+    ``out`` (laid out as ``layout``'s ``table``) by name."""
+    col = 0
+    names = {c.name: c for c in layout.columns(table)}
+    for name, width in stored:
+        c = names.get(name)
+        if c is not None:
+            if c.width != width:
+                raise ConfigError(f"checkpoint column {name!r} of {table} has width {width}, "
+                                  f"this engine's {c.width}")
+            o = layout.offset(table, name)
+            out[:, o:o + width] = block[:, col:col + width]
+        col += width
+    return out
 
 
 class _Progress:
