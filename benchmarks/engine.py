@@ -1,12 +1,15 @@
 """Engine benchmarks: force-evaluation cost per cell, and the standard run.
 
-    python benchmarks/engine.py                 # both parts
+    python benchmarks/engine.py                 # both parts, 1 and 2 threads, seeds 1-3
     python benchmarks/engine.py --forces-only   # per-cell force cost only
+    python benchmarks/engine.py --threads 1 2 4 --sizes 10000
     python benchmarks/engine.py --law exact --t-end 3h --seeds 1 2 3
 
 Prints Markdown tables.  Part 1 times one evaluation of all generalized
 forces and velocities (pairs, surface, mobility) in a dense monolayer of N
-horizontal cells (N = 1e3, 1e4, 1e5), plus the Verlet-list build.  Part 2 runs
+horizontal cells (N = 1e3, 1e4, 1e5) with each thread count (one thread: the serial
+path; more: the parallel loops), plus the Verlet-list build.  The first line records the
+machine and its load average: timings on a shared machine scatter.  Part 2 runs
 the standard biofilm (preset ``paper``, l0 = 1 µm, 6 h, one founder) and
 reports wall time, accepted and rejected steps, force evaluations, the final
 cell count, the first time a cell is vertical and the core vertical fraction
@@ -24,10 +27,12 @@ import time
 import numpy as np
 
 from verticalization import preset
-from verticalization.abm import integrator as ig
-from verticalization.abm.forces import pack_params, velocities
+import numba
+
+from verticalization.abm import layout as lay
+from verticalization.abm.forces import assemble, pack_params, pair_index
 from verticalization.abm.neighbours import build_pairs
-from verticalization.abm.simulation import Simulation
+from verticalization.abm.simulation import Simulation, set_threads
 from verticalization.units import parse_duration
 
 
@@ -50,34 +55,51 @@ def dense_monolayer(n: int, params, seed: int = 0):
     return pos, dirs, lengths
 
 
-def time_forces(n: int, law: str, repeats: int | None = None) -> dict:
+def time_forces(n: int, law: str, threads: int, repeats: int | None = None) -> dict:
+    """One evaluation of all forces and velocities through the engine's own path (pair
+    list and its per-cell index built once, as the step loop has them)."""
     params = preset("paper", contact_law=law)
     prm = pack_params(params)
+    prm[lay.P_PARMIN] = 0.0 if threads > 1 else 1e18   # one thread: the serial path
     pos, dirs, lengths = dense_monolayer(n, params)
     pairs = np.zeros((8 * n, 2), dtype=np.int32)
+    skin = prm[lay.P_SKIN]
     t0 = time.perf_counter()
-    npairs = build_pairs(pos, dirs, lengths, n, params.radius, prm[11], pairs)
+    npairs = build_pairs(pos, dirs, lengths, n, params.radius, skin, pairs)
     t_build = time.perf_counter() - t0
     t0 = time.perf_counter()
-    npairs = build_pairs(pos, dirs, lengths, n, params.radius, prm[11], pairs)
+    npairs = build_pairs(pos, dirs, lengths, n, params.radius, skin, pairs)
     t_build = min(t_build, time.perf_counter() - t0)
+    start = np.zeros(n + 1, dtype=np.int64)
+    entry = np.zeros(2 * npairs, dtype=np.int64)
+    pair_index(pairs, npairs, n, start, entry)
+    pout = np.zeros((npairs, 5, 3))
+    buf = np.zeros((n, 8))
     noise = np.zeros((n, 6))
     v = np.zeros((n, 6))
-    diag = np.zeros((n, 8))
-    buf = np.zeros((4, 3))
-    velocities(pos, dirs, lengths, n, pairs, npairs, prm, noise, v, diag, buf)
-    repeats = repeats or max(3, int(2e6 / n))
-    best = np.inf
-    for _ in range(3):
-        t0 = time.perf_counter()
-        for _ in range(repeats):
-            velocities(pos, dirs, lengths, n, pairs, npairs, prm, noise, v, diag, buf)
-        best = min(best, (time.perf_counter() - t0) / repeats)
-    return {"N": n, "pairs": int(npairs), "contacts": int(diag[:, 7].sum() // 2),
+    diag = np.zeros((n, lay.N_DIAG))
+    previous = numba.get_num_threads()
+    numba.set_num_threads(threads)
+    try:
+        args = (pos, dirs, lengths, n, pairs, npairs, start, entry, pout, prm, noise, v, diag,
+                buf)
+        assemble(*args)
+        repeats = repeats or max(3, int(2e6 / n))
+        best = np.inf
+        for _ in range(3):
+            t0 = time.perf_counter()
+            for _ in range(repeats):
+                assemble(*args)
+            best = min(best, (time.perf_counter() - t0) / repeats)
+    finally:
+        numba.set_num_threads(previous)
+    return {"N": n, "threads": threads, "pairs": int(npairs),
+            "contacts": int(diag[:n, lay.D_NCONTACT].sum() // 2),
             "eval_us_per_cell": best / n * 1e6, "build_us_per_cell": t_build / n * 1e6}
 
 
-def standard_run(law: str, t_end: float, seed: int, atol: float | None) -> dict:
+def standard_run(law: str, t_end: float, seed: int, atol: float | None, threads: int = 1
+                 ) -> dict:
     from verticalization.analysis.summary import run_summary
     from verticalization.io import Trajectory, TrajectoryWriter
 
@@ -86,6 +108,7 @@ def standard_run(law: str, t_end: float, seed: int, atol: float | None) -> dict:
         changes["atol"] = atol
     params = preset("paper", l0=1.0, **changes)
     sim = Simulation(params, seed=seed)
+    set_threads(threads)
     with tempfile.TemporaryDirectory() as tmp:
         path = os.path.join(tmp, "run.h5")
         with TrajectoryWriter(path, params, seed) as writer:
@@ -93,7 +116,7 @@ def standard_run(law: str, t_end: float, seed: int, atol: float | None) -> dict:
         with Trajectory(path) as traj:
             summary = run_summary(traj)
     frames = {round(f["time_min"]): f for f in summary["frames"]}
-    out = {"law": law, "seed": seed, "atol_um": params.atol, **sim.stats,
+    out = {"law": law, "seed": seed, "threads": threads, "atol_um": params.atol, **sim.stats,
            "n_cells": sim.n_cells, "first_vertical_min": summary.get("first_vertical_time_min")}
     for hours in (4, 5, 6):
         f = frames.get(60 * hours)
@@ -123,20 +146,34 @@ def main(argv=None) -> int:
     ap.add_argument("--law", default="smooth", choices=["smooth", "exact"])
     ap.add_argument("--sizes", type=int, nargs="+", default=[1000, 10000, 100000])
     ap.add_argument("--t-end", default="6h")
-    ap.add_argument("--seeds", type=int, nargs="+", default=[1])
+    ap.add_argument("--seeds", type=int, nargs="+", default=[1, 2, 3])
     ap.add_argument("--atol", type=float, default=None, help="absolute tolerance [µm]")
+    ap.add_argument("--threads", type=int, nargs="+", default=[1, 2],
+                    help="thread counts to compare (<= NUMBA_NUM_THREADS)")
     args = ap.parse_args(argv)
+    print(f"machine: {os.cpu_count()} cores, NUMBA_NUM_THREADS={numba.config.NUMBA_NUM_THREADS}, "
+          f"threading layer {numba.config.THREADING_LAYER}; load average at start "
+          f"{' '.join(f'{x:.2f}' for x in os.getloadavg())}")
     if not args.run_only:
-        rows = [time_forces(n, args.law) for n in args.sizes]
-        print(f"\nForce evaluation, dense monolayer, contact law '{args.law}' (one core):\n")
-        print(_table(rows, ["N", "pairs", "contacts", "eval_us_per_cell", "build_us_per_cell"]))
+        rows = []
+        for n in args.sizes:
+            base = None
+            for threads in args.threads:
+                row = time_forces(n, args.law, threads)
+                base = base or row["eval_us_per_cell"]
+                row["speedup"] = base / row["eval_us_per_cell"]
+                rows.append(row)
+        print(f"\nForce evaluation, dense monolayer, contact law '{args.law}':\n")
+        print(_table(rows, ["N", "threads", "pairs", "contacts", "eval_us_per_cell", "speedup",
+                            "build_us_per_cell"]))
         sys.stdout.flush()
     if not args.forces_only:
         t_end = parse_duration(args.t_end, "--t-end")
-        rows = [standard_run(args.law, t_end, s, args.atol) for s in args.seeds]
+        rows = [standard_run(args.law, t_end, s, args.atol, threads) for threads in args.threads
+                for s in args.seeds]
         print(f"\nStandard run: paper preset, l0 = 1 µm, {args.t_end}, contact law "
               f"'{args.law}':\n")
-        print(_table(rows, ["seed", "atol_um", "wall_time", "steps", "rejected",
+        print(_table(rows, ["seed", "threads", "atol_um", "wall_time", "steps", "rejected",
                             "force_evaluations", "n_cells", "first_vertical_min",
                             "core_vertical_4h", "core_vertical_5h", "core_vertical_6h"]))
     return 0

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from .._jit import kernel
 from .forces import assemble, pair_range
-from .layout import P_CHECK, P_GUARD, P_SKIN, S_CHECKS, S_EVALS, S_MISSED, S_N, S_NPAIRS
+from .layout import P_CHECK, P_GUARD, P_PARMIN, P_SKIN, S_CHECKS, S_EVALS, S_MISSED, S_N, S_NPAIRS
 from .neighbours import list_covers, missed_pairs
 
 __all__ = ["evaluate", "covered"]
@@ -23,7 +23,7 @@ def covered(st, pos, dirn, length):
     if st.prm[P_GUARD] < 0.5:
         return True
     return list_covers(pos, dirn, length, st.ref_pos, st.ref_dir, st.ref_len, st.ist[S_N],
-                       st.prm[P_SKIN], st.cell_buf[:, 7])
+                       st.prm[P_SKIN], st.cell_buf[:, 7], st.ist[S_N] >= st.prm[P_PARMIN])
 
 
 @kernel

@@ -29,6 +29,9 @@ Assembly, deterministic on any number of threads (numba ``prange``):
    the thread count, and it equals that of a serial loop over the pairs in list order;
 3. the total energy is summed serially (pairs in order, then cells).
 
+Colonies below the ``parallel_min`` slot run both passes serially (``*_ser``), with the same
+per-element arithmetic and hence the same bits as the parallel ones (``*_par``).
+
 Per-cell contact diagnostics (columns ``D_*`` of :mod:`.layout`): the sum of the in-plane
 magnitudes of the pair forces, the net pair force, the pair part of F_n (for the torque of the
 z components of contact forces, ``|F_n,z| sqrt(1 - n_z²)``) and the number of interacting pairs.
@@ -50,7 +53,7 @@ from .._jit import kernel
 from .contact import _distance_and_gradient, pair_contact
 from .drag import constrained_velocity
 from .layout import (D_FN, D_FORCE, D_FSUM, D_NCONTACT, LAW_CODES, N_DIAG, N_PRM, P_E0,
-                     P_ECYL, P_EPS, P_ESPH, P_ETA0, P_ETA1R, P_LAW, P_PHIC, P_R, P_SCYL,
+                     P_ECYL, P_EPS, P_ESPH, P_ETA0, P_ETA1R, P_LAW, P_PARMIN, P_PHIC, P_R, P_SCYL,
                      P_SSPH, P_SURFACE, P_WELL_DEPTH, P_WELL_WIDTH, pack_params)
 from .surface import surface_all
 
@@ -135,15 +138,35 @@ def pair_index(pairs, npairs, n, start, entry):
         fill[b] += 1
 
 
+@kernel
+def _pair(p, pos, dirn, length, pairs, law, prm, out):
+    i = pairs[p, 0]
+    j = pairs[p, 1]
+    row = out[p]
+    row[0, 0] = pair_term(law, pos[i], dirn[i], length[i], pos[j], dirn[j], length[j], prm,
+                          row[1:5])
+
+
 @kernel(parallel=True)
-def _pair_pass(pos, dirn, length, pairs, npairs, prm, out):
+def _pair_pass_par(pos, dirn, length, pairs, npairs, prm, out):
     law = int(prm[P_LAW])
     for p in prange(npairs):
-        i = pairs[p, 0]
-        j = pairs[p, 1]
-        row = out[p]
-        row[0, 0] = pair_term(law, pos[i], dirn[i], length[i], pos[j], dirn[j], length[j],
-                              prm, row[1:5])
+        _pair(p, pos, dirn, length, pairs, law, prm, out)
+
+
+@kernel
+def _pair_pass_ser(pos, dirn, length, pairs, npairs, prm, out):
+    law = int(prm[P_LAW])
+    for p in range(npairs):
+        _pair(p, pos, dirn, length, pairs, law, prm, out)
+
+
+@kernel
+def _pair_pass(pos, dirn, length, pairs, npairs, prm, out, par):
+    if par:
+        _pair_pass_par(pos, dirn, length, pairs, npairs, prm, out)
+    else:
+        _pair_pass_ser(pos, dirn, length, pairs, npairs, prm, out)
 
 
 @kernel
@@ -181,9 +204,23 @@ def _cell(i, pos, dirn, length, start, entry, pout, prm, noise, v, diag, buf):
 
 
 @kernel(parallel=True)
-def _cell_pass(pos, dirn, length, n, start, entry, pout, prm, noise, v, diag, buf):
+def _cell_pass_par(pos, dirn, length, n, start, entry, pout, prm, noise, v, diag, buf):
     for i in prange(n):
         _cell(i, pos, dirn, length, start, entry, pout, prm, noise, v, diag, buf)
+
+
+@kernel
+def _cell_pass_ser(pos, dirn, length, n, start, entry, pout, prm, noise, v, diag, buf):
+    for i in range(n):
+        _cell(i, pos, dirn, length, start, entry, pout, prm, noise, v, diag, buf)
+
+
+@kernel
+def _cell_pass(pos, dirn, length, n, start, entry, pout, prm, noise, v, diag, buf, par):
+    if par:
+        _cell_pass_par(pos, dirn, length, n, start, entry, pout, prm, noise, v, diag, buf)
+    else:
+        _cell_pass_ser(pos, dirn, length, n, start, entry, pout, prm, noise, v, diag, buf)
 
 
 @kernel
@@ -204,8 +241,9 @@ def assemble(pos, dirn, length, n, pairs, npairs, start, entry, pout, prm, noise
     diag : (C, N_DIAG) output: diagnostics (module docstring).
     buf : (C, >= 7) scratch.
     """
-    _pair_pass(pos, dirn, length, pairs, npairs, prm, pout)
-    _cell_pass(pos, dirn, length, n, start, entry, pout, prm, noise, v, diag, buf)
+    par = n >= prm[P_PARMIN]
+    _pair_pass(pos, dirn, length, pairs, npairs, prm, pout, par)
+    _cell_pass(pos, dirn, length, n, start, entry, pout, prm, noise, v, diag, buf, par)
     energy = 0.0
     for p in range(npairs):
         energy += pout[p, 0, 0]

@@ -40,17 +40,17 @@ from .._jit import kernel
 from . import layout as _layout
 from .evaluation import covered, evaluate
 from .forces import pair_index, pair_range, velocities
-from .layout import (C_EXT, C_EXT_N, C_TDIV, ENGINE, P_DTMAX, P_DTMIN, P_INTEGRATOR,
+from .layout import (C_EXT, C_EXT_N, C_TDIV, P_DTMAX, P_DTMIN, P_INTEGRATOR,
                      P_NOISE_F, P_NOISE_T, P_SKIN, R_DT, R_ERR, R_T, S_ERR_CELL, S_FRESH, S_K1,
                      S_N, S_NPAIRS, S_NREO, S_REBUILD, S_REBUILDS, S_REJECTED, S_STALE,
                      S_STEPS)
 from .neighbours import build_pairs, max_end_displacement
-from .rkf45 import ACCEPT, REJECT, STALE, WHAT_DIRECTOR, WHAT_POSITION, rkf45_step
+from .rkf45 import ACCEPT, STALE, WHAT_DIRECTOR, WHAT_POSITION, rkf45_step
 from .rng import normal
 from .topology import DONE, FLUSH_EVENTS, NEED_CAPACITY, topology
 from .events import track_events
 
-__all__ = ["advance", "evaluate_frame", "rebuild", "step", "compiled_layout", "DONE",
+__all__ = ["advance", "evaluate_frame", "rebuild", "step", "DONE",
            "NEED_CAPACITY", "NEED_PAIRS", "FLUSH_EVENTS", "ERR_STEP", "ERR_NAN",
            "WHAT_POSITION", "WHAT_DIRECTOR", "covered", "pair_range", "reindex"]
 
@@ -59,8 +59,8 @@ globals().update({k: v for k, v in vars(_layout).items()
                   if k.isupper() and isinstance(v, int) and k not in globals()})
 
 # Status codes returned by advance().
+# (DONE, NEED_CAPACITY, FLUSH_EVENTS from .topology.)
 NEED_PAIRS, ERR_STEP, ERR_NAN = 2, 4, 5
-_ = (DONE, NEED_CAPACITY, FLUSH_EVENTS, ACCEPT, REJECT)
 
 
 @kernel
@@ -204,20 +204,3 @@ def evaluate_frame(pos, dirn, length, n, pairs, npairs, prm, diag):
     noise = np.zeros((n, 6))
     v = np.empty((n, 6))
     return velocities(pos, dirn, length, n, pairs, npairs, prm, noise, v, diag, noise)
-
-
-@kernel
-def _compiled_fingerprint():
-    # The layout constants as compiled into the kernels (see compiled_layout).
-    return (C_EXT, C_EXT_N, C_TDIV, S_N, S_FRESH, S_STALE, R_ERR, P_INTEGRATOR, P_SKIN)
-
-
-def compiled_layout() -> bool:
-    """Whether the compiled (possibly cached) kernels were built for :data:`.layout.ENGINE`."""
-    want = (ENGINE.offset("cell_float", "external_force"),
-            ENGINE.offset("cell_float", "external_director_force"),
-            ENGINE.offset("cell_float", "division_time"),
-            ENGINE.offset("int_state", "n_cells"), ENGINE.offset("int_state", "list_fresh"),
-            ENGINE.offset("int_state", "list_stale"), ENGINE.offset("real_state", "error"),
-            ENGINE.offset("parameters", "integrator"), ENGINE.offset("parameters", "skin"))
-    return tuple(int(x) for x in _compiled_fingerprint()) == want

@@ -24,11 +24,9 @@ The engine state travels through the compiled code as one :class:`State` (a name
 of arrays, which numba compiles as a record): the driver and every piece of the step loop
 take it whole instead of twenty positional arrays.
 
-Note on compiled caches: numba's on-disk cache is keyed by the source file of each kernel,
-not by the constants it imports, so after editing a declaration here the kernel cache must
-be cleared (delete the ``__pycache__/*.nbi``/``*.nbc`` files or ``$NUMBA_CACHE_DIR``); a
-:class:`~.simulation.Simulation` refuses to run with kernels compiled for another layout
-(:func:`verticalization.abm.integrator.compiled_layout`).
+Compiled caches: numba's on-disk cache key does not cover imported constants, so
+:func:`verticalization._jit.kernel` adds a hash of this sub-package's sources to it; an
+edit here recompiles the kernels once.
 
 This module imports neither numba nor the kernels, so the file layer can read it cheaply.
 """
@@ -196,6 +194,9 @@ PARAMETERS = (
        "evaluation (debug; Simulation.check_pairs)"),
     _p("list_guard", "-", lambda p: 1.0, "1: abandon trial steps whose stages leave the "
        "region where the list is complete (0 only to demonstrate the failure it prevents)"),
+    _p("parallel_min", "-", lambda p: 1000.0, "colonies of at least this many cells run the "
+       "per-cell and per-pair loops on all threads (smaller ones serially: same results, "
+       "less overhead)"),
     _p("well_depth", "pN µm", lambda p: 0.0, "depth of the attractive test law (tests only)"),
     _p("well_width", "µm", lambda p: 0.25 * p.radius, "width of the attractive test law"),
 )
@@ -302,7 +303,7 @@ R_T, R_DT, R_ERR = (_o("real_state", c.name) for c in REAL_STATE)
 N_RSTATE = ENGINE.width("real_state")
 (P_R, P_E0, P_ECYL, P_ESPH, P_SCYL, P_SSPH, P_EPS, P_ETA0, P_ETA1R, P_LAW, P_PHIC, P_SKIN,
  P_ATOL, P_RTOL, P_DTMIN, P_DTMAX, P_QUASI3D, P_L0, P_LDIV, P_ALPHA, P_ALPHA_SD, P_NOISE_F,
- P_NOISE_T, P_SURFACE, P_INTEGRATOR, P_CHECK, P_GUARD, P_WELL_DEPTH,
+ P_NOISE_T, P_SURFACE, P_INTEGRATOR, P_CHECK, P_GUARD, P_PARMIN, P_WELL_DEPTH,
  P_WELL_WIDTH) = (_o("parameters", c.name) for c, _ in PARAMETERS)
 N_PRM = ENGINE.width("parameters")
 D_FSUM, D_FORCE, D_FN, D_NCONTACT = (_o("diagnostics", c.name) for c in DIAGNOSTICS)

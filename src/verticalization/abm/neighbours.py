@@ -141,31 +141,52 @@ def max_end_displacement(pos, dirn, length, ref_pos, ref_dir, ref_len, n):
 
 
 @kernel(parallel=True)
-def _end_displacements(pos, dirn, length, ref_pos, ref_dir, ref_len, n, out):
+def _end_displacements_par(pos, dirn, length, ref_pos, ref_dir, ref_len, n, out):
     for i in prange(n):
-        h = 0.5 * length[i]
-        h0 = 0.5 * ref_len[i]
-        worst = 0.0
-        for sign in (-1.0, 1.0):
-            d2 = 0.0
-            for k in range(3):
-                e = (pos[i, k] + sign * h * dirn[i, k]) - (ref_pos[i, k] + sign * h0 * ref_dir[i, k])
-                d2 += e * e
-            if d2 > worst:
-                worst = d2
-        out[i] = np.sqrt(worst)
+        out[i] = _end_displacement(i, pos, dirn, length, ref_pos, ref_dir, ref_len)
 
 
 @kernel
-def list_covers(pos, dirn, length, ref_pos, ref_dir, ref_len, n, skin, buf):
+def _end_displacements_ser(pos, dirn, length, ref_pos, ref_dir, ref_len, n, out):
+    for i in range(n):
+        out[i] = _end_displacement(i, pos, dirn, length, ref_pos, ref_dir, ref_len)
+
+
+@kernel
+def _end_displacements(pos, dirn, length, ref_pos, ref_dir, ref_len, n, out, par):
+    if par:
+        _end_displacements_par(pos, dirn, length, ref_pos, ref_dir, ref_len, n, out)
+    else:
+        _end_displacements_ser(pos, dirn, length, ref_pos, ref_dir, ref_len, n, out)
+
+
+@kernel
+def _end_displacement(i, pos, dirn, length, ref_pos, ref_dir, ref_len):
+    h = 0.5 * length[i]
+    h0 = 0.5 * ref_len[i]
+    worst = 0.0
+    for sign in (-1.0, 1.0):
+        d2 = 0.0
+        for k in range(3):
+            e = ((pos[i, k] + sign * h * dirn[i, k])
+                 - (ref_pos[i, k] + sign * h0 * ref_dir[i, k]))
+            d2 += e * e
+        if d2 > worst:
+            worst = d2
+    return np.sqrt(worst)
+
+
+@kernel
+def list_covers(pos, dirn, length, ref_pos, ref_dir, ref_len, n, skin, buf, par=False):
     """Whether a list built at the reference state holds every interacting pair of the
     state (pos, dirn, length): the two largest end-point displacements sum to < skin.
 
-    ``buf`` (C,) is scratch (receives each cell's largest end displacement [µm]).
+    ``buf`` (C,) is scratch (receives each cell's largest end displacement [µm]);
+    ``par``: run the per-cell loop on all threads.
     """
     if n < 2:
         return True
-    _end_displacements(pos, dirn, length, ref_pos, ref_dir, ref_len, n, buf)
+    _end_displacements(pos, dirn, length, ref_pos, ref_dir, ref_len, n, buf, par)
     d1 = 0.0
     d2 = 0.0
     for i in range(n):

@@ -35,7 +35,7 @@ from numba import prange
 
 from .._jit import kernel
 from .evaluation import evaluate
-from .layout import C_ALPHA, P_ATOL, P_R, P_RTOL, S_ERR_CELL, S_ERR_WHAT, S_N
+from .layout import C_ALPHA, P_ATOL, P_PARMIN, P_R, P_RTOL, S_ERR_CELL, S_ERR_WHAT, S_N
 
 __all__ = ["rkf45_step", "ACCEPT", "REJECT", "STALE"]
 
@@ -54,68 +54,145 @@ _B1, _B3, _B4, _B5, _B6 = 16.0 / 135.0, 6656.0 / 12825.0, 28561.0 / 56430.0, -9.
 _E1, _E3, _E4, _E5, _E6 = 1.0 / 360.0, -128.0 / 4275.0, -2197.0 / 75240.0, 1.0 / 50.0, 2.0 / 55.0
 
 
+@kernel
+def _stage_cell(i, pos, dirn, length, cf, h, c, third, k1, k2, k3, k4, k5,
+                a1, a2, a3, a4, a5, pos_s, dir_s, len_s):
+    for k in range(3):
+        pos_s[i, k] = pos[i, k] + h * (a1 * k1[i, k] + a2 * k2[i, k] + a3 * k3[i, k]
+                                       + a4 * k4[i, k] + a5 * k5[i, k])
+    nn = 0.0
+    for k in range(3):
+        q = dirn[i, k] + h * (a1 * k1[i, 3 + k] + a2 * k2[i, 3 + k] + a3 * k3[i, 3 + k]
+                              + a4 * k4[i, 3 + k] + a5 * k5[i, 3 + k])
+        dir_s[i, k] = q
+        nn += q * q
+    nn = 1.0 / np.sqrt(nn)
+    for k in range(3):
+        dir_s[i, k] *= nn
+    len_s[i] = (length[i] + third) * np.exp(cf[i, C_ALPHA] * c * h) - third
+
+
 @kernel(parallel=True)
-def _stage_state(pos, dirn, length, cf, n, h, c, R, k1, k2, k3, k4, k5,
-                 a1, a2, a3, a4, a5, pos_s, dir_s, len_s):
+def _stage_state_par(pos, dirn, length, cf, n, h, c, R, k1, k2, k3, k4, k5,
+                     a1, a2, a3, a4, a5, pos_s, dir_s, len_s):
+    """The stage state y + h Σ a_j k_j (directors normalised, lengths exact at t + c h)."""
     third = 4.0 * R / 3.0
     for i in prange(n):
-        for k in range(3):
-            pos_s[i, k] = pos[i, k] + h * (a1 * k1[i, k] + a2 * k2[i, k] + a3 * k3[i, k]
-                                           + a4 * k4[i, k] + a5 * k5[i, k])
-        nn = 0.0
-        for k in range(3):
-            q = dirn[i, k] + h * (a1 * k1[i, 3 + k] + a2 * k2[i, 3 + k] + a3 * k3[i, 3 + k]
-                                  + a4 * k4[i, 3 + k] + a5 * k5[i, 3 + k])
-            dir_s[i, k] = q
-            nn += q * q
-        nn = 1.0 / np.sqrt(nn)
-        for k in range(3):
-            dir_s[i, k] *= nn
-        len_s[i] = (length[i] + third) * np.exp(cf[i, C_ALPHA] * c * h) - third
+        _stage_cell(i, pos, dirn, length, cf, h, c, third, k1, k2, k3, k4, k5,
+                    a1, a2, a3, a4, a5, pos_s, dir_s, len_s)
+
+
+@kernel
+def _stage_state_ser(pos, dirn, length, cf, n, h, c, R, k1, k2, k3, k4, k5,
+                     a1, a2, a3, a4, a5, pos_s, dir_s, len_s):
+    """The stage state y + h Σ a_j k_j (directors normalised, lengths exact at t + c h)."""
+    third = 4.0 * R / 3.0
+    for i in range(n):
+        _stage_cell(i, pos, dirn, length, cf, h, c, third, k1, k2, k3, k4, k5,
+                    a1, a2, a3, a4, a5, pos_s, dir_s, len_s)
+
+
+@kernel
+def _stage_state(pos, dirn, length, cf, n, h, c, R, k1, k2, k3, k4, k5,
+                 a1, a2, a3, a4, a5, pos_s, dir_s, len_s, par):
+    if par:
+        _stage_state_par(pos, dirn, length, cf, n, h, c, R, k1, k2, k3, k4, k5,
+                         a1, a2, a3, a4, a5, pos_s, dir_s, len_s)
+    else:
+        _stage_state_ser(pos, dirn, length, cf, n, h, c, R, k1, k2, k3, k4, k5,
+                         a1, a2, a3, a4, a5, pos_s, dir_s, len_s)
+
+
+@kernel
+def _solution_cell(i, pos, dirn, length, cf, h, R, atol, rtol, k1, k3, k4, k5, k6, y_new,
+                   err, what):
+    half = 0.5 * (length[i] + 4.0 * R / 3.0) * np.exp(cf[i, C_ALPHA] * h) - 2.0 * R / 3.0
+    er = 0.0
+    en = 0.0
+    dr = 0.0
+    bad = -1.0
+    for k in range(6):
+        incr = h * (_B1 * k1[i, k] + _B3 * k3[i, k] + _B4 * k4[i, k] + _B5 * k5[i, k]
+                    + _B6 * k6[i, k])
+        e = h * (_E1 * k1[i, k] + _E3 * k3[i, k] + _E4 * k4[i, k] + _E5 * k5[i, k]
+                 + _E6 * k6[i, k])
+        if k < 3:
+            y_new[i, k] = pos[i, k] + incr
+            er += e * e
+            dr += incr * incr
+        else:
+            y_new[i, k] = dirn[i, k - 3] + incr
+            en += e * e
+            dr += (incr * half) ** 2
+        if not np.isfinite(y_new[i, k]) and bad < 0.0:
+            bad = WHAT_POSITION if k < 3 else WHAT_DIRECTOR
+    err[i] = max(np.sqrt(er), np.sqrt(en) * half) / (atol + rtol * np.sqrt(dr))
+    what[i] = bad
 
 
 @kernel(parallel=True)
-def _solution(pos, dirn, length, cf, n, h, R, atol, rtol, k1, k3, k4, k5, k6, y_new, err,
-              what):
+def _solution_par(pos, dirn, length, cf, n, h, R, atol, rtol, k1, k3, k4, k5, k6, y_new, err,
+                  what):
     """5th-order solution into ``y_new`` and each cell's error ratio into ``err``;
     ``what[i]`` = -1, or what was first non-finite."""
     for i in prange(n):
-        half = 0.5 * (length[i] + 4.0 * R / 3.0) * np.exp(cf[i, C_ALPHA] * h) - 2.0 * R / 3.0
-        er = 0.0
-        en = 0.0
-        dr = 0.0
-        bad = -1.0
-        for k in range(6):
-            incr = h * (_B1 * k1[i, k] + _B3 * k3[i, k] + _B4 * k4[i, k] + _B5 * k5[i, k]
-                        + _B6 * k6[i, k])
-            e = h * (_E1 * k1[i, k] + _E3 * k3[i, k] + _E4 * k4[i, k] + _E5 * k5[i, k]
-                     + _E6 * k6[i, k])
-            if k < 3:
-                y_new[i, k] = pos[i, k] + incr
-                er += e * e
-                dr += incr * incr
-            else:
-                y_new[i, k] = dirn[i, k - 3] + incr
-                en += e * e
-                dr += (incr * half) ** 2
-            if not np.isfinite(y_new[i, k]) and bad < 0.0:
-                bad = WHAT_POSITION if k < 3 else WHAT_DIRECTOR
-        err[i] = max(np.sqrt(er), np.sqrt(en) * half) / (atol + rtol * np.sqrt(dr))
-        what[i] = bad
+        _solution_cell(i, pos, dirn, length, cf, h, R, atol, rtol, k1, k3, k4, k5, k6,
+                       y_new, err, what)
+
+
+@kernel
+def _solution_ser(pos, dirn, length, cf, n, h, R, atol, rtol, k1, k3, k4, k5, k6, y_new, err,
+                  what):
+    """5th-order solution into ``y_new`` and each cell's error ratio into ``err``;
+    ``what[i]`` = -1, or what was first non-finite."""
+    for i in range(n):
+        _solution_cell(i, pos, dirn, length, cf, h, R, atol, rtol, k1, k3, k4, k5, k6,
+                       y_new, err, what)
+
+
+@kernel
+def _solution(pos, dirn, length, cf, n, h, R, atol, rtol, k1, k3, k4, k5, k6, y_new, err,
+              what, par):
+    if par:
+        _solution_par(pos, dirn, length, cf, n, h, R, atol, rtol, k1, k3, k4, k5, k6, y_new,
+                      err, what)
+    else:
+        _solution_ser(pos, dirn, length, cf, n, h, R, atol, rtol, k1, k3, k4, k5, k6, y_new,
+                      err, what)
+
+
+@kernel
+def _accept_cell(i, pos, dirn, length, cf, h, third, y_new):
+    nn = 0.0
+    for k in range(3):
+        pos[i, k] = y_new[i, k]
+        nn += y_new[i, 3 + k] ** 2
+    nn = 1.0 / np.sqrt(nn)
+    for k in range(3):
+        dirn[i, k] = y_new[i, 3 + k] * nn
+    length[i] = (length[i] + third) * np.exp(cf[i, C_ALPHA] * h) - third
 
 
 @kernel(parallel=True)
-def _accept(pos, dirn, length, cf, n, h, R, y_new):
+def _accept_par(pos, dirn, length, cf, n, h, R, y_new):
     third = 4.0 * R / 3.0
     for i in prange(n):
-        nn = 0.0
-        for k in range(3):
-            pos[i, k] = y_new[i, k]
-            nn += y_new[i, 3 + k] ** 2
-        nn = 1.0 / np.sqrt(nn)
-        for k in range(3):
-            dirn[i, k] = y_new[i, 3 + k] * nn
-        length[i] = (length[i] + third) * np.exp(cf[i, C_ALPHA] * h) - third
+        _accept_cell(i, pos, dirn, length, cf, h, third, y_new)
+
+
+@kernel
+def _accept_ser(pos, dirn, length, cf, n, h, R, y_new):
+    third = 4.0 * R / 3.0
+    for i in range(n):
+        _accept_cell(i, pos, dirn, length, cf, h, third, y_new)
+
+
+@kernel
+def _accept(pos, dirn, length, cf, n, h, R, y_new, par):
+    if par:
+        _accept_par(pos, dirn, length, cf, n, h, R, y_new)
+    else:
+        _accept_ser(pos, dirn, length, cf, n, h, R, y_new)
 
 
 @kernel
@@ -137,30 +214,31 @@ def rkf45_step(st, h):
     diag_s = work[9]
     pos, dirn, length, cf = st.pos, st.dirn, st.length, st.cf
     zero = 0.0
+    par = n >= st.prm[P_PARMIN]
     _stage_state(pos, dirn, length, cf, n, h, _C2, R, k1, k1, k1, k1, k1,
-                 _A21, zero, zero, zero, zero, pos_s, dir_s, len_s)
+                 _A21, zero, zero, zero, zero, pos_s, dir_s, len_s, par)
     if not evaluate(st, pos_s, dir_s, len_s, k2, diag_s):
         return STALE, np.inf, h
     _stage_state(pos, dirn, length, cf, n, h, _C3, R, k1, k2, k1, k1, k1,
-                 _A31, _A32, zero, zero, zero, pos_s, dir_s, len_s)
+                 _A31, _A32, zero, zero, zero, pos_s, dir_s, len_s, par)
     if not evaluate(st, pos_s, dir_s, len_s, k3, diag_s):
         return STALE, np.inf, h
     _stage_state(pos, dirn, length, cf, n, h, _C4, R, k1, k2, k3, k1, k1,
-                 _A41, _A42, _A43, zero, zero, pos_s, dir_s, len_s)
+                 _A41, _A42, _A43, zero, zero, pos_s, dir_s, len_s, par)
     if not evaluate(st, pos_s, dir_s, len_s, k4, diag_s):
         return STALE, np.inf, h
     _stage_state(pos, dirn, length, cf, n, h, _C5, R, k1, k2, k3, k4, k1,
-                 _A51, _A52, _A53, _A54, zero, pos_s, dir_s, len_s)
+                 _A51, _A52, _A53, _A54, zero, pos_s, dir_s, len_s, par)
     if not evaluate(st, pos_s, dir_s, len_s, k5, diag_s):
         return STALE, np.inf, h
     _stage_state(pos, dirn, length, cf, n, h, _C6, R, k1, k2, k3, k4, k5,
-                 _A61, _A62, _A63, _A64, _A65, pos_s, dir_s, len_s)
+                 _A61, _A62, _A63, _A64, _A65, pos_s, dir_s, len_s, par)
     if not evaluate(st, pos_s, dir_s, len_s, k6, diag_s):
         return STALE, np.inf, h
     cell_err = st.cell_buf[:, 7]
     what = st.cell_buf[:, 6]
     _solution(pos, dirn, length, cf, n, h, R, st.prm[P_ATOL], st.prm[P_RTOL], k1, k3, k4, k5,
-              k6, y_new, cell_err, what)
+              k6, y_new, cell_err, what, par)
     err = 0.0
     bad = -1
     bad_what = 0
@@ -173,7 +251,7 @@ def rkf45_step(st, h):
     if bad >= 0 or not np.isfinite(err):
         err = 1.0e10
     if err <= 1.0:
-        _accept(pos, dirn, length, cf, n, h, R, y_new)
+        _accept(pos, dirn, length, cf, n, h, R, y_new, par)
         fac = 5.0 if err == 0.0 else min(5.0, max(0.2, 0.9 * err ** -0.2))
         return ACCEPT, err, h * fac
     st.ist[S_ERR_CELL] = bad

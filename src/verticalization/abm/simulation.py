@@ -113,10 +113,6 @@ class Simulation:
         if not isinstance(layout, Layout) or not layout.extends(ENGINE):
             raise ConfigError("layout must be the engine's layout or one extended from it "
                               "(Layout.extended): the compiled kernels address its columns")
-        if not ig.compiled_layout():
-            raise RuntimeError("the cached numba kernels were compiled for another engine "
-                               "layout: delete the kernel cache (__pycache__/*.nbi, *.nbc or "
-                               "$NUMBA_CACHE_DIR) and restart")
         self.layout = layout
         self.params = params
         self.seed = int(seed)
@@ -235,6 +231,8 @@ class Simulation:
             "force_evaluations": int(self.ist[ig.S_EVALS]),
             "rebuilds": int(self.ist[ig.S_REBUILDS]), "dt": float(self.rst[ig.R_DT]),
             "list_stale": int(self.ist[lay.S_STALE]),
+            "pair_checks": int(self.ist[lay.S_CHECKS]),
+            "missed_pairs": int(self.ist[lay.S_MISSED]),
             "wall_time": self.wall_time,
         }
 
@@ -290,6 +288,15 @@ class Simulation:
         self.cf[index, lay.C_EXT:lay.C_EXT + 3] = load[:3]
         self.cf[index, lay.C_EXT_N:lay.C_EXT_N + 3] = load[3:]
         self.ist[lay.S_K1] = 0  # the next step draws its fixed forces anew
+
+    def check_pairs(self, enable: bool = True) -> None:
+        """Debug mode: check the pair list against brute force at every force evaluation.
+
+        Counts the checked evaluations and the pairs within interaction range missing from
+        the list in :attr:`stats` (``pair_checks``, ``missed_pairs``; the latter is 0 by
+        construction).  O(N²) per evaluation: for tests and small colonies only.
+        """
+        self.prm[lay.P_CHECK] = 1.0 if enable else 0.0
 
     def event_table(self, kind: str) -> dict[str, np.ndarray]:
         """All events of ``kind`` so far (divisions, removals, reorientations)."""

@@ -137,14 +137,22 @@ def _resume(path: str, t_end, frame_interval, run_opts, quiet) -> None:
               help="trajectory file to write [default: run.h5]")
 @click.option("--overwrite", is_flag=True, help="replace an existing output file")
 @click.option("--quiet", is_flag=True, help="no progress output")
+@click.option("--threads", type=int, default=None, metavar="N",
+              help="threads of the engine's parallel loops (results do not depend on it) "
+                   "[default: NUMBA_NUM_THREADS, all cores]")
 def command(config, resume, preset_name, l0, t_end, frame_interval, seed, contact_law,
-            overrides, checkpoint_every, checkpoint_wall, log_interval, out, overwrite, quiet):
+            overrides, checkpoint_every, checkpoint_wall, log_interval, out, overwrite, quiet,
+            threads=None):
     """Grow a biofilm from one founder cell and write its trajectory (HDF5).
 
     With --resume RUN.h5, continue that run from its latest checkpoint instead
     (optionally to a later --t-end); the result is bit-identical to a run that was
     never interrupted.
     """
+    if threads is not None:
+        from ..abm.simulation import set_threads
+
+        set_threads(threads)
     run_opts = {
         "t_end": duration_option(t_end, "--t-end"),
         "frame_interval": duration_option(frame_interval, "--frame-interval"),
