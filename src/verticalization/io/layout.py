@@ -1,8 +1,9 @@
 """Names, shapes and dtypes of everything stored in a trajectory file.
 
 The per-cell fields and the event-table columns are the contract of
-``docs/architecture.md``; this module is their single machine-readable copy,
-used by the writer to validate and by the reader to build empty tables.
+``docs/architecture.md``; the event columns come from the engine's layout declaration
+(:mod:`verticalization.abm.layout`), the frame fields are declared here; the writer
+validates with them and the reader builds empty tables from them.
 The file layout, in full in ``docs/trajectory.md``, is in short::
 
     /                       attrs: schema, schema_version
@@ -22,6 +23,8 @@ The file layout, in full in ``docs/trajectory.md``, is in short::
 from __future__ import annotations
 
 import numpy as np
+
+from ..abm.layout import EVENT_COLUMNS as _ENGINE_EVENT_COLUMNS
 
 __all__ = [
     "SCHEMA",
@@ -56,36 +59,9 @@ FRAME_FIELDS: dict[str, tuple[tuple[int, ...], np.dtype]] = {
     "n_contacts": ((), np.dtype(np.int32)),
 }
 
-_F8, _I8 = np.dtype(np.float64), np.dtype(np.int64)
-
-EVENT_COLUMNS: dict[str, dict[str, tuple[tuple[int, ...], np.dtype]]] = {
-    "divisions": {
-        "time": ((), _F8),
-        "parent": ((), _I8),
-        "child_a": ((), _I8),
-        "child_b": ((), _I8),
-        "position": ((3,), _F8),
-        "director": ((3,), _F8),
-    },
-    "removals": {
-        "time": ((), _F8),
-        "id": ((), _I8),
-        "position": ((3,), _F8),
-        "director": ((3,), _F8),
-        "length": ((), _F8),
-    },
-    "reorientations": {
-        "id": ((), _I8),
-        "time": ((), _F8),
-        "position": ((3,), _F8),
-        "length": ((), _F8),
-        "force_inplane_sum": ((), _F8),
-        "pressure": ((), _F8),
-        "torque": ((), _F8),
-        "nz": ((), _F8),
-        "time_vertical": ((), _F8),
-    },
-}
+#: ``{kind: {column: (trailing shape, dtype)}}``, derived from the engine's one declaration
+#: of its event rows (:mod:`verticalization.abm.layout`).
+EVENT_COLUMNS: dict[str, dict[str, tuple[tuple[int, ...], np.dtype]]] = _ENGINE_EVENT_COLUMNS
 
 EVENT_KINDS = tuple(EVENT_COLUMNS)
 
