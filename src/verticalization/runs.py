@@ -450,7 +450,14 @@ def read_checkpoint(path) -> Checkpoint:
                 f"first one, or the file was imported); start it again with --overwrite")
         params, seed, meta, n_frames = traj.params, traj.seed, traj.meta, traj.n_frames
     time, arrays, attrs = ckpt
-    if attrs.get("params") not in (None, params.to_json()) or attrs.get("seed", seed) != seed:
+    from .params import ModelParams
+
+    # Compared as parameter sets, not as text: a file written before a parameter was added
+    # stores JSON without it, and reads back with that parameter's default.
+    stored_params = attrs.get("params")
+    if ((stored_params is not None and stored_params != params.to_json()
+         and ModelParams.from_dict(json.loads(stored_params)) != params)
+            or attrs.get("seed", seed) != seed):
         raise TrajectoryError(f"cannot resume {path}: its checkpoint was written with other "
                               f"parameters or another seed than the file records")
     stored = dict(meta.get("run", {})) if isinstance(meta.get("run"), dict) else {}

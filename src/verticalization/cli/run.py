@@ -92,9 +92,12 @@ def _execute(work, path, quiet: bool) -> None:
               help="trajectory file to write [default: run.h5]")
 @click.option("--overwrite", is_flag=True, help="replace an existing output file")
 @click.option("--quiet", is_flag=True, help="no progress output")
+@click.option("--threads", type=int, default=None, metavar="N",
+              help="threads of the engine's parallel loops (results do not depend on it) "
+                   "[default: NUMBA_NUM_THREADS, all cores]")
 def command(config, resume, preset_name, l0, t_end, frame_interval, seed, contact_law,
             overrides, checkpoint_every, checkpoint_wall, log_interval, max_cells, out, overwrite,
-            quiet):
+            quiet, threads=None):
     """Grow a biofilm from one founder cell and write its trajectory (HDF5).
 
     With --resume RUN.h5, continue that run from its latest checkpoint instead
@@ -105,6 +108,10 @@ def command(config, resume, preset_name, l0, t_end, frame_interval, seed, contac
     and exits with status 130 (SIGINT) or 143 (SIGTERM); a second Ctrl-C a second or
     more later leaves at once.
     """
+    if threads is not None:
+        from ..abm.simulation import set_threads
+
+        set_threads(threads)
     run_opts = {
         "t_end": duration_option(t_end, "--t-end"),
         "frame_interval": duration_option(frame_interval, "--frame-interval"),
