@@ -202,3 +202,64 @@ def test_continuum_chain_in_si_units_catches_a_unit_error(monkeypatch):
     monkeypatch.setattr(cfm, "cell_drag", lambda params, length: zeta_si * 1e12 * 1e-3 / 1e-6)
     bad = ContinuumFit(**opts).compute(groups).groups[0]
     assert bad["c_slow_um_per_s"] * 1e-6 != pytest.approx(c_si, rel=0.1)
+
+
+def _boot_groups(speeds_a):
+    """Two groups of per-run frame values of the 8-h runs' magnitudes (µm, s, pN): group A
+    with its runs' measured speeds ``speeds_a`` [µm/s], group B with three equal runs."""
+    def frames(phi_int, p_int, phi_t, p_t, n):
+        one = {"phi_int": np.array([phi_int]), "p_int": np.array([p_int]),
+               "phi_t": np.array([phi_t]), "p_t": np.array([p_t])}
+        return [dict(one) for _ in range(n)]
+
+    out = []
+    for phi_int, p_int, phi_t, p_t, c_runs in ((1.09, 28.9, 1.0, 18.5, speeds_a),
+                                               (1.17, 40.0, 1.1, 41.0, [1.1e-3] * 3)):
+        out.append({"_per_run": {1800.0: frames(phi_int, p_int, phi_t, p_t, len(c_runs))},
+                    "horizontal_footprint_um2": 5.3, "drag_per_cell": 8.6e4,
+                    "alpha_per_s": math.log(2.0) / 2100.0, "xi": 0.44, "mu_per_um": 0.44,
+                    "c_measured_runs_um_per_s": np.array(c_runs),
+                    "c_measured_um_per_s": float(np.mean(c_runs))})
+    return out
+
+
+def test_wave_speed_bootstrap_reproduces_the_chain_and_resamples_the_speeds():
+    """Equal runs: every replicate is the point estimate of the travelling-wave speed (the
+    chain lambda, phi_0, gamma, beta(mu, c), rho_t recomputed per replicate), so its SE is 0.
+    Runs with different measured speeds: beta, hence the wave speed, spreads, while eq. 2's
+    c* (independent of the measured speed) does not."""
+    from verticalization.analysis.continuum_fit import wave_speed
+
+    fit = ContinuumFit(durations=[1800.0], duration=1800.0, n_boot=40, seed=3)
+    groups = _boot_groups([9.4e-4] * 3)
+    fit._bootstrap_inner(groups, across=True)
+    lam = (40.0 - 28.9) / (1.17 - 1.09)
+    phi0 = 1.09 - 28.9 / lam
+    g = groups[0]
+    gamma = lam * 5.3 / 8.6e4
+    beta = beta_from_decay(0.44, 9.4e-4, g["alpha_per_s"], gamma, 0.44)
+    assert beta > g["alpha_per_s"]                     # a steady wave exists
+    for key, phi_t in (("c_wave", 1.0), ("c_wave_pressure", phi0 + 18.5 / lam)):
+        want = wave_speed(g["alpha_per_s"], beta, 0.44, gamma, phi0 / 5.3, phi_t / 5.3)
+        assert math.isfinite(want) and want > 0
+        assert g[f"{key}_lo_um_per_s"] == pytest.approx(want, rel=1e-9)
+        assert g[f"{key}_hi_um_per_s"] == pytest.approx(want, rel=1e-9)
+        assert g[f"{key}_se_um_per_s"] == pytest.approx(0.0, abs=1e-9 * want)
+        assert g[f"{key}_void_share"] == 0.0
+    # runs with different measured speeds: beta spreads.  In the isobaric phase the wave
+    # speed does not depend on beta (the paper's universality), in the non-isobaric one it
+    # does; eq. 2's c* never depends on the measured speed
+    for mu, spreads in ((0.44, False), (0.15, True)):
+        spread = _boot_groups([9.4e-4, 1.1e-3, 1.3e-3])
+        spread[0]["mu_per_um"] = mu
+        fit._bootstrap_inner(spread, across=True)
+        g = spread[0]
+        assert g["c_wave_void_share"] == 0.0
+        assert (g["c_wave_se_um_per_s"] > 1e-2 * g["c_wave_lo_um_per_s"]) == spreads
+        assert (g["c_wave_lo_um_per_s"] < 0.99 * g["c_wave_hi_um_per_s"]) == spreads
+        assert g["c_slow_se_um_per_s"] == pytest.approx(0.0, abs=1e-12)
+    # no steady wave where beta <= alpha (slow fronts, flat interior): void, not a number
+    void = _boot_groups([6e-4] * 3)
+    void[0]["mu_per_um"] = 0.02
+    fit._bootstrap_inner(void, across=True)
+    assert void[0]["c_wave_void_share"] == 1.0 and math.isnan(void[0]["c_wave_se_um_per_s"])

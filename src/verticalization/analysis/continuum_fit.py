@@ -358,19 +358,27 @@ class ContinuumFit(Analysis):
             self._bootstrap_inner(groups, across)
 
     def _bootstrap_inner(self, groups: list[dict], across: bool) -> None:
-        """Bootstrap SE and 16-84% range of eq. 2's c* (both rho_t readings): runs
-        resampled with replacement within each group and one fit window drawn from
-        ``durations`` per replicate; the line refitted each time."""
+        """Bootstrap SE and 16-84% range of eq. 2's c* and of the travelling-wave speed
+        (both rho_t readings): runs resampled with replacement within each group and one
+        fit window drawn from ``durations`` per replicate; the line refitted each time.  The
+        wave speed of a replicate also takes the replicate's gamma, rho_0 and rho_t, and beta
+        from the decay rate mu (fixed: the profile is not refitted) with the mean measured
+        speed of the replicate's runs; a replicate without a steady wave (beta <= alpha, or
+        rho_t <= rho_0) is left out of its SE and range and counted in ``*_void_share``."""
         rng = np.random.default_rng(self.seed)
-        reps = {"c_slow": [[] for _ in groups], "c_slow_pressure": [[] for _ in groups]}
+        reps = {key: [[] for _ in groups] for key in ("c_slow", "c_slow_pressure", "c_wave",
+                                                       "c_wave_pressure")}
         for _ in range(self.n_boot):
             d = self.durations[int(rng.integers(len(self.durations)))]
-            pts, picks = [], []
+            pts, picks, speeds = [], [], []
             for g in groups:
                 fr = g["_per_run"][d]
                 idx = rng.integers(len(fr), size=len(fr))
                 pick = [fr[i] for i in idx]
                 picks.append(pick)
+                c_runs = np.asarray(g["c_measured_runs_um_per_s"], float)
+                speeds.append(float(np.nanmean(c_runs[idx])) if c_runs.size == len(fr)
+                              else g["c_measured_um_per_s"])
                 pool = (lambda key: np.concatenate([f[key] for f in pick]))
                 pts.append((pool("phi_int"), pool("p_int"), pool("phi_t"), pool("p_t")))
             if across:
@@ -392,11 +400,20 @@ class ContinuumFit(Analysis):
                                                           phi0 / a_h, phi_t / a_h))
                 reps["c_slow_pressure"][k].append(slow_limit_speed(g["alpha_per_s"], gamma,
                                                                    phi0 / a_h, rho_tp))
+                alpha, xi = g["alpha_per_s"], g["xi"]
+                beta = beta_from_decay(g["mu_per_um"], speeds[k], alpha, gamma, xi)
+                for key, rt in (("c_wave", phi_t / a_h), ("c_wave_pressure", rho_tp)):
+                    ok = all(math.isfinite(x) for x in (beta, gamma, phi0, rt)) and beta > 0
+                    reps[key][k].append(wave_speed(alpha, beta, xi, gamma, phi0 / a_h, rt)
+                                        if ok else math.nan)
         for key, per_group in reps.items():
             for g, values in zip(groups, per_group):
                 v = np.asarray(values, float)
-                # eq. 2 is void (NaN) where rho_t <= rho_0: count those as c* = 0
-                v = np.where(np.isnan(v), 0.0, v)
+                if key.startswith("c_slow"):
+                    # eq. 2 is void (NaN) where rho_t <= rho_0: count those as c* = 0
+                    v = np.where(np.isnan(v), 0.0, v)
+                else:
+                    v = v[np.isfinite(v)]  # no steady wave: left out, counted below
                 g[f"{key}_se_um_per_s"] = float(v.std(ddof=1)) if v.size > 1 else math.nan
                 g[f"{key}_lo_um_per_s"], g[f"{key}_hi_um_per_s"] = (
                     (float(np.percentile(v, 16)), float(np.percentile(v, 84))) if v.size

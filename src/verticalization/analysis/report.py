@@ -346,6 +346,8 @@ def continuum_keys(g: dict[str, Any]) -> dict[str, Any]:
             k = f"{key}{suffix}_um_per_s"
             if k in g:
                 out[f"continuum_{key}{suffix}_um_per_h"] = _scaled(g[k], _H)
+        if f"{key}_void_share" in g:
+            out[f"continuum_{key}_void_share"] = g[f"{key}_void_share"]
     return out
 
 
