@@ -10,6 +10,7 @@ import pytest
 
 from verticalization import preset
 from verticalization.analysis.event_traces import (ContactThresholds, EventTraces,
+                                                   loading_rates, perimeter_ratio,
                                                    relaxation_times, threshold_ratio,
                                                    uniform_threshold)
 from verticalization.analysis.probe import ProbeResult, contact_records, probe_events
@@ -135,3 +136,36 @@ def test_probe_plots_never_overwrite(probe, tmp_path):
     assert len(files) == 3
     with pytest.raises(ConfigError, match="exists"):
         write_probe_plots(probe, tmp_path, labels=["planted"])
+
+
+def test_loading_rate_is_the_planted_ramp_of_the_pressure(probe):
+    """A's force rises as 50 + t/10 pN up to its peak at t = 100 s with n_z = 0, so its
+    pressure rises at 0.1 / (2 l + 2 pi R) pN/µm/s over any window before the peak."""
+    want = 0.1 / (2 * 1.5 + 2 * math.pi * R)
+    for w in (10.0, 30.0, 90.0):
+        assert loading_rates(probe, w)[0] == pytest.approx(want, rel=1e-9)
+    assert loading_rates(probe, 30.0, column="force_inplane_sum")[0] == pytest.approx(0.1)
+    assert np.isnan(loading_rates(probe, 2.0)[0])   # two samples: below min_samples = 3
+    with pytest.raises(Exception, match="window"):
+        loading_rates(probe, -1.0)
+
+
+def test_loading_rate_stops_at_birth_and_perimeter_ratio_is_the_projection():
+    """An event born at t = 10 s: samples before birth (its mother's) are not used.  The
+    full-perimeter pressure over the projected one is (2 l cos + 2 pi R) / (2 l + 2 pi R)."""
+    t = np.arange(0.0, 31.0, 2.0)
+    p = np.where(t < 10.0, 100.0 - t, 3.0 * t)            # mother falling, daughter rising
+    nz = np.where(t == 30.0, 0.2, 0.0)
+    ev = {"event": np.array([0]), "id": np.array([1]), "time": np.array([30.0]),
+          "time_vertical": np.array([40.0]), "birth_time": np.array([10.0]),
+          "length": np.array([2.0]), "pressure": np.array([90.0]),
+          "force_inplane_sum": np.array([1.0]), "torque": np.array([0.0]),
+          "complete": np.array([1])}
+    tr = {"event": np.zeros(t.size, int), "time": t, "force_inplane_sum": p, "pressure": p,
+          "torque": 0 * t, "nz": nz}
+    pr = ProbeResult(ev, tr, {k: np.zeros(0) for k in ("event", "neighbour", "force", "angle",
+                                                        "position")})
+    assert loading_rates(pr, 600.0)[0] == pytest.approx(3.0)
+    want = (4.0 * math.sqrt(1 - 0.04) + 2 * math.pi * R) / (4.0 + 2 * math.pi * R)
+    assert perimeter_ratio(pr, R)[0] == pytest.approx(want, rel=1e-12)
+    assert want < 1.0

@@ -31,13 +31,13 @@ import math
 import numpy as np
 
 from ..errors import ConfigError
-from .base import Analysis, new_axes, result
+from .base import Analysis, check_positive, new_axes, result
 from .orientation import RED
 from .probe import ProbeResult
 
 __all__ = ["EventTraces", "ContactThresholds", "threshold_ratio", "uniform_threshold",
            "write_probe_plots",
-           "relaxation_times"]
+           "relaxation_times", "loading_rates", "perimeter_ratio"]
 
 GREEN, PURPLE, MAGENTA = "#2e9d49", "#7b3fa0", "#d61fbd"
 LEVELS = (0.5, 1.0 / math.e)
@@ -79,6 +79,45 @@ def relaxation_times(probe: ProbeResult, level: float, column: str = "pressure")
         below = np.flatnonzero(y <= level * peak)
         if below.size:
             out[k] = t[below[0]] - t_r
+    return out
+
+
+def loading_rates(probe: ProbeResult, window: float = 30.0, column: str = "pressure",
+                  min_samples: int = 3) -> np.ndarray:
+    """Per event: the loading rate ``d(column)/dt`` before the peak [pN/µm/s for the pressure].
+
+    The least-squares slope of ``column`` against time over the trace samples in
+    ``[max(t_r - window, t_birth), t_r]`` (``window`` [s]); NaN where fewer than
+    ``min_samples`` samples lie there (a cell whose peak is its first sample after birth
+    has no loading history of its own: its pressure is inherited at division).
+    """
+    window = check_positive("window", window, "s")
+    ev, tr = probe.events, probe.traces
+    out = np.full(len(probe), np.nan)
+    for k in range(len(probe)):
+        sel = tr["event"] == k
+        t, y = tr["time"][sel], tr[column][sel]
+        t_r = ev["time"][k]
+        lo = max(t_r - window, ev["birth_time"][k])
+        use = (t >= lo - 1e-9) & (t <= t_r + 1e-9)
+        if use.sum() >= max(int(min_samples), 2):
+            out[k] = np.polyfit(t[use], y[use], 1)[0]
+    return out
+
+
+def perimeter_ratio(probe: ProbeResult, radius: float) -> np.ndarray:
+    """Per event: ``p_r`` normalised by the full perimeter ``2 l + 2 pi R`` over ``p_r``
+    normalised by the projected footprint's ``2 l sqrt(1 - n_z²) + 2 pi R`` (the probe's and
+    the engine's), with ``n_z`` of the trace sample at t_r; <= 1, NaN without that sample."""
+    ev, tr = probe.events, probe.traces
+    out = np.full(len(probe), np.nan)
+    for k in range(len(probe)):
+        sel = (tr["event"] == k) & (np.abs(tr["time"] - ev["time"][k]) < 1e-9)
+        if sel.any():
+            nz = float(tr["nz"][sel][0])
+            l = float(ev["length"][k])
+            out[k] = ((2.0 * l * math.sqrt(max(0.0, 1.0 - nz * nz)) + 2.0 * math.pi * radius)
+                      / (2.0 * l + 2.0 * math.pi * radius))
     return out
 
 

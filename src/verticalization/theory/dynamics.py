@@ -43,7 +43,7 @@ from ..errors import ConfigError, IntegrationError
 from .model_cell import ModelCell
 from .piston import Pistons
 
-__all__ = ["SqueezeResult", "squeeze"]
+__all__ = ["SqueezeResult", "squeeze", "Overshoot", "overshoot"]
 
 
 @dataclass(frozen=True)
@@ -119,3 +119,56 @@ def squeeze(cell: ModelCell, eta0: float, eta1: float, p_rate: float, p_max: flo
     t_on = float(sol.t_events[1][0]) if sol.t_events[1].size else math.nan
     return SqueezeResult(sol.t, sol.y[0], sol.y[1], p_rate * sol.t, p_rate * t_cross, t_cross,
                          p_rate * t_on)
+
+
+@dataclass(frozen=True)
+class Overshoot:
+    """Outcome of :func:`overshoot`: per loading rate ``rates`` [pN/µm/s], the pressure
+    ``p_cross`` [pN/µm] at which ``n_z`` reaches the stop value (the ``p_r`` the engine would
+    log for a monotone ramp: the force peak since birth is the last sample before the
+    crossing) and ``p_onset`` [pN/µm] (tilt at half the detachment angle), NaN where the
+    ramp reached ``p_max`` first; the linear threshold ``p_t`` and the quasi-static
+    verticalization pressure ``p_v`` [pN/µm] of the same cell."""
+
+    rates: np.ndarray
+    p_cross: np.ndarray
+    p_onset: np.ndarray
+    p_t: float
+    p_v: float
+
+    @property
+    def ratio(self) -> np.ndarray:
+        """Predicted ``p_r / p_t`` at each rate."""
+        return self.p_cross / self.p_t
+
+    @property
+    def onset_ratio(self) -> np.ndarray:
+        """``p_onset / p_t`` at each rate."""
+        return self.p_onset / self.p_t
+
+
+def overshoot(cell: ModelCell, eta0: float, eta1: float, rates, p_max_factor: float = 8.0,
+              **kwargs) -> Overshoot:
+    """Dynamic overshoot of the reorientation pressure: :func:`squeeze` at each loading rate.
+
+    ``rates`` [pN/µm/s] loading rates ``dp/dt`` (positive); each run ramps ``p = rate t`` from
+    zero to ``p_max_factor p_t``.  The cell is loaded faster than its instability grows when
+    the ramp crosses ``p_t`` in less than the tilt's growth time (seconds for the paper's
+    drag ``eta0``, ``eta1`` [Pa s]): ``p_cross`` then exceeds its quasi-static value ``p_v``
+    (the first maximum of the tilted branch, 1.3-1.8 ``p_t``; main text Fig. 2a compares the
+    observed p_r with ``p_t``).  Other keywords go to :func:`squeeze`.  Returns :class:`Overshoot`.
+    """
+    from .piston import compression_threshold, verticalization_pressure
+
+    r = np.asarray(rates, dtype=np.float64).reshape(-1)
+    if r.size == 0 or not np.all(np.isfinite(r) & (r > 0)):
+        raise ConfigError(f"rates={rates!r}: loading rates must be positive and finite [pN/µm/s]")
+    if not (math.isfinite(p_max_factor) and p_max_factor > 1):
+        raise ConfigError(f"p_max_factor={p_max_factor!r} must be > 1")
+    p_t = float(compression_threshold(cell).p_t)
+    p_v = float(verticalization_pressure(cell)[0])
+    cross, onset = np.full(r.size, np.nan), np.full(r.size, np.nan)
+    for k, rate in enumerate(r):
+        res = squeeze(cell, eta0, eta1, float(rate), p_max_factor * p_t, **kwargs)
+        cross[k], onset[k] = res.p_cross, res.p_onset
+    return Overshoot(r, cross, onset, p_t, p_v)
