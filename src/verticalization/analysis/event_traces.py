@@ -62,15 +62,20 @@ def uniform_threshold(params, lengths) -> np.ndarray:
                      for l in np.asarray(lengths, float).reshape(-1)])
 
 
+def _traces(probe: ProbeResult, column: str):
+    """Per event ``k``: ``(k, trace times [s], trace of column, t_r [s])``."""
+    ev, tr = probe.events, probe.traces
+    for k in range(len(probe)):
+        sel = tr["event"] == k
+        yield k, tr["time"][sel], tr[column][sel], float(ev["time"][k])
+
+
 def relaxation_times(probe: ProbeResult, level: float, column: str = "pressure") -> np.ndarray:
     """Per event: time [s] from the peak t_r until ``column`` first falls to ``level``
     times its value at t_r (NaN: the trace ends first)."""
-    ev, tr = probe.events, probe.traces
+    ev = probe.events
     out = np.full(len(probe), np.nan)
-    for k in range(len(probe)):
-        sel = tr["event"] == k
-        t, y = tr["time"][sel], tr[column][sel]
-        t_r = ev["time"][k]
+    for k, t, y, t_r in _traces(probe, column):
         after = t >= t_r - 1e-9
         if not after.any():
             continue
@@ -92,12 +97,9 @@ def loading_rates(probe: ProbeResult, window: float = 30.0, column: str = "press
     has no loading history of its own: its pressure is inherited at division).
     """
     window = check_positive("window", window, "s")
-    ev, tr = probe.events, probe.traces
+    ev = probe.events
     out = np.full(len(probe), np.nan)
-    for k in range(len(probe)):
-        sel = tr["event"] == k
-        t, y = tr["time"][sel], tr[column][sel]
-        t_r = ev["time"][k]
+    for k, t, y, t_r in _traces(probe, column):
         lo = max(t_r - window, ev["birth_time"][k])
         use = (t >= lo - 1e-9) & (t <= t_r + 1e-9)
         if use.sum() >= max(int(min_samples), 2):
