@@ -545,8 +545,11 @@ def _across_groups(reports: list[dict[str, Any]], out: Path) -> list[str]:
     if np.isfinite(slow).any():
         ax.errorbar(l0 + 0.03, slow, yerr=slow_se, fmt="s", color="0.45", ms=4, capsize=2,
                     label="continuum, eq. 2 (± bootstrap SE)")
-    draw(ax, "c_continuum_wave_um_per_h", "--", "continuum, travelling wave", color="k",
-         lw=1.0)
+    wave, wave_se = get("c_continuum_wave_um_per_h"), get("continuum_c_wave_se_um_per_h")
+    if np.isfinite(wave).any():
+        ax.plot(l0[order] - 0.03, wave[order], "--", color="k", lw=1.0)
+        ax.errorbar(l0 - 0.03, wave, yerr=wave_se, fmt="D", color="k", mfc="none", ms=4,
+                    capsize=2, label="continuum, travelling wave (± bootstrap SE)")
     ax.set_xlabel(r"initial cell cylinder length $\ell_0$ [µm]")
     ax.set_ylabel(r"expansion speed $c^*$ [µm/h]")
     ax.set_title("expansion speed against l0 (Fig. 4b)", fontsize=9)
