@@ -180,6 +180,12 @@ CASES = [
     # one rule for output folders: the folder must exist, only the output is created
     ("analyze plots into missing folders", ["analyze", "{d}/run.h5", "--plots", "{d}/a/b/c"],
      "does not exist"),
+    ("analyze plots onto an existing file", ["analyze", "{d}/run.h5", "--plots",
+                                             "{d}/existing.png"], "--plots"),
+    ("info of a missing run", ["info", "{d}/nothere.h5"], "nothere.h5"),
+    ("continuum xi out of range, named by its option", ["continuum", "--xi", "1.5"], "--xi 1.5"),
+    ("continuum rho_t out of range, named by its option", ["continuum", "--rho-t", "-1"],
+     "--rho-t -1"),
     ("render into a missing folder", ["render", "{d}/run.h5", "--out", "{d}/a/f.png"],
      "does not exist"),
     ("theory plot into a missing folder", ["theory", "plot", "--out", "{d}/a/t.png"],

@@ -15,6 +15,7 @@ from pathlib import Path
 import click
 
 from ..units import parse_duration
+from ._common import OneLineCommand
 
 #: Rows of the human-readable table: (key, label, format).
 _ROWS = (
@@ -94,7 +95,7 @@ def _table(report: dict) -> str:
     return "\n".join(lines)
 
 
-@click.command("analyze")
+@click.command("analyze", cls=OneLineCommand)
 @click.argument("paths", nargs=-1, required=True, type=click.Path(path_type=Path))
 @click.option("--json", "as_json", is_flag=True, help="Print the full report as JSON.")
 @click.option("--plots", "plots_dir", type=click.Path(file_okay=False, path_type=Path),

@@ -37,7 +37,17 @@ _PARAMS = ("alpha", "beta", "xi", "gamma", "rho0", "rho_t")
 def _params(opts: dict):
     name = opts.get("preset") or "fig11b-isobaric"
     overrides = {k: opts[k] for k in _PARAMS if opts.get(k) is not None}
-    return continuum_preset(name, **overrides)
+    try:
+        return continuum_preset(name, **overrides)
+    except ConfigError as exc:
+        # The parameter objects say "xi=1.5 is out of range"; name the option instead.
+        text = str(exc)
+        for key in overrides:
+            if text.startswith(f"{key}="):
+                value = text[len(key) + 1:].split(" ", 1)
+                option = "--" + key.replace("_", "-")
+                raise ConfigError(f"{option} {' '.join(value)}") from None
+        raise
 
 
 def _finite(x):

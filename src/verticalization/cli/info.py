@@ -12,6 +12,7 @@ from ..analysis.summary import run_summary
 from ..io import Trajectory
 from ..io.formats.provenance import imported_from, source_label
 from ..params import VERTICAL_NZ, doubling_time_of
+from ._common import OneLineCommand
 
 #: Frames listed in the human-readable table unless --all is given.
 DEFAULT_ROWS = 12
@@ -99,7 +100,7 @@ def _text(summary: dict, shown: int | None) -> str:
     return "\n".join(lines)
 
 
-@click.command("info")
+@click.command("info", cls=OneLineCommand)
 @click.argument("path", type=click.Path(path_type=Path))
 @click.option("--json", "as_json", is_flag=True,
               help="Print the full run summary (every frame) as JSON.")
