@@ -15,7 +15,8 @@ component, as the engine's generalized force -dE/dn requires),
     E_ad = -∫ [S_cyl R^(1/2) (1 - nz^2) delta^(1/2) + S_sph pi R nz^2 Θ(delta)] ds.
 
 The paper has one modulus E0 and one adhesion energy Sigma0; here the
-cylindrical and spherical terms have their own (DESIGN.md), equal by default.
+cylindrical and spherical terms have their own (so that other published parameter
+sets can be run; docs/surface.md), equal by default.
 Units: µm, pN, Pa = pN/µm^2, adhesion energies pN/µm, energies pN µm.  The
 geometric contact-area density (it also sets the surface drag eta1 a(s)/R of
 the dissipation function, Supplementary "Viscosity") is
@@ -47,8 +48,8 @@ With the exact law, the adhesion force density ~ delta^(-1/2) diverges at the
 contact edge (a horizontal cell feels an unbounded force as it detaches) and
 the Heaviside term makes the force jump by S_sph pi R |nz| where the lifted
 end leaves the surface (full/partial-contact boundary); both collapse an
-explicit adaptive integrator's step (DESIGN.md, "Known numerical
-difficulties").  For eps > 0 and x = delta/eps < 1 we use
+explicit adaptive integrator's step (docs/engine.md, "Non-smooth points of the paper's
+model").  For eps > 0 and x = delta/eps < 1 we use
 
     delta^(1/2) -> eps^(1/2) g(x),  g(x) = (5 x^2 - 3 x^3) / 2,
     Θ(delta)    -> h(x),            h(x) = 3 x^2 - 2 x^3,
