@@ -47,9 +47,10 @@ def test_text_output_plot_and_radial(tmp_path):
 
 
 @pytest.mark.parametrize("args, text", [
-    (["--xi", "1.5"], "xi=1.5 is out of range"),
+    (["--xi", "1.5"], "error: --xi 1.5 is out of range"),
     (["--rho-t", "0.5"], "must exceed rho0"),
-    (["--dx", "-1"], "dx=-1.0 is out of range"),
+    (["--dx", "-1"], "error: --dx -1.0 is out of range"),
+    (["--t-end", "-2"], "error: --t-end -2.0 is out of range"),
 ])
 def test_bad_values_give_one_line_and_exit_2(args, text):
     res = _run(*args)

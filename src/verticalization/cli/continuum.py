@@ -9,6 +9,8 @@ slow-expansion formula (main text eq. 2) and the exact travelling wave.
 
 from __future__ import annotations
 
+import contextlib
+
 import json
 import math
 
@@ -37,16 +39,22 @@ _PARAMS = ("alpha", "beta", "xi", "gamma", "rho0", "rho_t")
 def _params(opts: dict):
     name = opts.get("preset") or "fig11b-isobaric"
     overrides = {k: opts[k] for k in _PARAMS if opts.get(k) is not None}
-    try:
+    with _option_form(overrides):
         return continuum_preset(name, **overrides)
+
+
+@contextlib.contextmanager
+def _option_form(given):
+    """Re-raise a parameter object's ``"xi=1.5 is out of range: ..."`` as
+    ``"--xi 1.5 is out of range: ..."``, naming the option the user typed."""
+    try:
+        yield
     except ConfigError as exc:
-        # The parameter objects say "xi=1.5 is out of range"; name the option instead.
         text = str(exc)
-        for key in overrides:
+        for key in given:
             if text.startswith(f"{key}="):
-                value = text[len(key) + 1:].split(" ", 1)
                 option = "--" + key.replace("_", "-")
-                raise ConfigError(f"{option} {' '.join(value)}") from None
+                raise ConfigError(f"{option} {text[len(key) + 1:]}") from None
         raise
 
 
@@ -172,9 +180,10 @@ def command(ctx: click.Context, **opts) -> None:
     if ctx.invoked_subcommand is not None:
         return
     params = _params(opts)
-    cfg = SolverConfig(geometry=opts["geometry"], dx=opts["dx"], dt=opts["dt"],
-                       t_end=opts["t_end"], vertical_transport=opts["vertical_transport"],
-                       edge=opts["edge"])
+    with _option_form([k for k in ("dx", "dt", "t_end") if opts.get(k) is not None]):
+        cfg = SolverConfig(geometry=opts["geometry"], dx=opts["dx"], dt=opts["dt"],
+                           t_end=opts["t_end"], vertical_transport=opts["vertical_transport"],
+                           edge=opts["edge"])
     for key, what in (("plot", "figure"), ("animation", "animation")):
         if opts[key]:                            # before the work: refused, nothing is run
             check_output(opts[key], opts["overwrite"], what)
