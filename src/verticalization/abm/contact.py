@@ -277,9 +277,17 @@ def pair_contact(ri, ni, li, rj, nj, lj, R, E0, law, phi_c, out):
     sd = math.sqrt(delta)
     energy = c * delta * delta * sd
     f = 2.5 * c * delta * sd          # -dE/dd, the repulsion magnitude [pN]
+    write_pair_forces(f, gri, gni, gnj, out)
+    return energy
+
+
+@kernel
+def write_pair_forces(f, gri, gni, gnj, out):
+    """The generalized forces of a pair law ``E(d)`` into ``out`` (4, 3), from
+    ``f = -dE/dd`` [pN] and the distance gradients ``dd/dr_i``, ``dd/dn_i``, ``dd/dn_j``
+    (``dd/dr_j = -dd/dr_i``): rows ``F_ri, F_ni, F_rj, F_nj``."""
     for k in range(3):
         out[0, k] = f * gri[k]
         out[1, k] = f * gni[k]
         out[2, k] = -f * gri[k]
         out[3, k] = f * gnj[k]
-    return energy

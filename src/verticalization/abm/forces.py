@@ -50,7 +50,7 @@ import numpy as np
 from numba import prange
 
 from .._jit import kernel
-from .contact import _distance_and_gradient, pair_contact
+from .contact import _distance_and_gradient, pair_contact, write_pair_forces
 from .drag import constrained_velocity
 from .layout import (D_FN, D_FORCE, D_FSUM, D_NCONTACT, LAW_CODES, N_DIAG, N_PRM, P_E0,
                      P_ECYL, P_EPS, P_ESPH, P_ETA0, P_ETA1R, P_LAW, P_PARMIN, P_PHIC, P_R, P_SCYL,
@@ -98,11 +98,7 @@ def pair_term(law, ri, ni, li, rj, nj, lj, prm, out):
         q = 1.0 - s * s
         energy -= A * q * q
         f -= 4.0 * A * s * q / w
-    for k in range(3):
-        out[0, k] = f * gri[k]
-        out[1, k] = f * gni[k]
-        out[2, k] = -f * gri[k]
-        out[3, k] = f * gnj[k]
+    write_pair_forces(f, gri, gni, gnj, out)
     return energy
 
 
