@@ -31,9 +31,9 @@ def invoke(args, code=0):
 
 def test_unavailable_figures_say_why_and_never_draw(tmp_path):
     out = invoke(["figure", "--list"]).output
-    for name in ("s2", "s5", "s6", "s14"):
+    for name in ("s2", "s5", "s6"):
         assert not FIGURES[name].available
-        assert re.search(rf"^\s*{name}  .*not available: .*issue 1[014]", out, re.M), out
+        assert re.search(rf"^\s*{name}  .*not available: .*issue 1[01]", out, re.M), out
         result = invoke(["figure", name, "--runs", str(tmp_path / "r"), "--out",
                          str(tmp_path / "o")], code=2)
         assert "not available yet" in result.output
@@ -70,6 +70,29 @@ def test_theory_figures_need_no_runs(tmp_path):
         sel = [r for r in rows if float(r["length_um"]) == float(l)]
         assert float(sel[0]["F_c_discrete_pN"]) < float(sel[-1]["F_c_discrete_pN"])
         assert float(sel[0]["F_c_continuum_pN"]) > float(sel[-1]["F_c_continuum_pN"])
+
+
+def test_curvature_figure_from_the_continuum_closed_forms(tmp_path):
+    """Supplementary Fig. 14 needs no runs; its onset extent on a sphere is the root of
+    p_sphere(0; R_B) = p_flat(0; R_B_flat), found here by bisection of the closed form."""
+    from scipy.optimize import brentq
+
+    from verticalization.continuum.incompressible import origin_pressure
+    from verticalization.figures.curvature import onset_extent_sphere
+
+    for radius, flat in ((1.0, 0.3), (1.0, 2.0), (10.0, 25.0), (5.0, 29.0)):
+        target = float(origin_pressure(flat, 1.0, 1.0))
+        root = brentq(lambda rb: float(origin_pressure(rb, 1.0, 1.0, radius)) - target,
+                      1e-9, np.pi * radius * (1 - 1e-12), xtol=1e-13)
+        assert onset_extent_sphere(flat, radius) == pytest.approx(root, rel=1e-9)
+        assert root < flat                      # a convex surface reaches p_t earlier
+    res = invoke(["figure", "s14", "--runs", str(tmp_path / "runs"), "--out",
+                  str(tmp_path / "fig"), "--quiet"])
+    assert "increases the surface pressure" in res.output
+    assert not (tmp_path / "runs").exists()
+    rows = list(csv.DictReader((tmp_path / "fig" / "s14.csv").open()))
+    ratio = np.array([float(r["ratio"]) for r in rows])
+    assert np.all(np.diff(ratio) > 0) and ratio[0] == pytest.approx(1.0, abs=1e-6)
 
 
 @pytest.fixture(scope="module")

@@ -21,6 +21,7 @@ __all__ = ["FIGURES", "SIZES", "Context", "make_figure", "figure_names"]
 
 
 def _registry() -> dict[str, Figure]:
+    from . import curvature as c
     from . import panels as p
 
     figs = [
@@ -46,8 +47,8 @@ def _registry() -> dict[str, Figure]:
             "needs per-event force traces recorded by the engine (issue 11)")),
         Figure("s6", "Reorientation pressure with the contact-force distribution",
                unavailable="needs the engine's per-contact records (issue 11)"),
-        Figure("s14", "Biofilms on curved surfaces", unavailable=(
-            "needs curved substrates in the engine (issue 14)")),
+        Figure("s14", "Pressure against extent on a sphere (continuum model)", c.fig_s14,
+               needs_runs=False),
         Figure("3", "Continuum profiles and the interior isobaricity", p.fig_3),
         Figure("s10", "Surface pressure by radius", p.fig_s10),
         Figure("s12", "Force per area and pressure against length", p.fig_s12),
