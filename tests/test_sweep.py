@@ -198,10 +198,10 @@ def test_sigkill_mid_sweep_then_rerun_is_bit_identical(tmp_path):
     assert read_point(killed / SLOW)["status"] == "running"
     # SIGKILL is delivered at once, but on a loaded machine a killed worker takes a moment
     # to die (and then to be reaped): wait for it, as a person rerunning the sweep would
-    from verticalization.sweeps.layout import _alive
+    from verticalization.sweeps.locks import worker_alive
 
     rec, deadline = read_point(killed / SLOW), time.monotonic() + 60
-    while _alive(rec) and time.monotonic() < deadline:
+    while worker_alive(rec, killed / SLOW) and time.monotonic() < deadline:
         time.sleep(0.1)
     status = sweep_status(killed)
     assert status["counts"]["done"] == 1 and status["counts"]["pending"] == 1
@@ -225,7 +225,7 @@ def test_failed_points_are_retried_only_when_asked(tmp_path):
     assert list(table["status"]) == ["failed", "done"]
     assert "eta1" in table["error"][0] and "fast" in table["error"][0]
     # a point that failed while running (here: its record says so) is skipped on a rerun...
-    done = tmp_path / "l0=2_eta1=200000"
+    done = tmp_path / "eta1=200000_l0=2"
     rec = read_point(done)
     (done / "point.json").write_text(json.dumps({**rec, "status": "failed",
                                                  "error": "RuntimeError: planted"}))
@@ -264,7 +264,7 @@ def test_a_point_running_in_another_live_process_is_not_started_twice(tmp_path):
             "pid": other.pid}))
         table = verticalization.sweep(spec, tmp_path, progress=False)
         assert list(table["status"]) == ["running"] and not (point / "run.h5").exists()
-        assert "is being run by process" in (tmp_path / "sweep.log").read_text()
+        assert "is being run by the worker" in (tmp_path / "sweep.log").read_text()
         path = tmp_path / "s.toml"
         path.write_text('[run]\nt_end = "1h"\n[grid]\nl0 = [2.0]\n')
         result = invoke(["sweep", str(path), "--out", str(tmp_path), "--quiet"])

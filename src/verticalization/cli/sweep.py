@@ -4,7 +4,8 @@ A sweep file is a run configuration plus a ``[grid]`` of values and optional
 ``[[points]]`` (see :mod:`verticalization.sweeps.spec` and ``docs/sweep.md``).  Every
 state point runs in its own folder of DIR; rerunning the same command resumes the sweep
 (finished points skipped, partial ones continued bit-identically, failed ones retried
-with ``--retry-failed``).  The exit status is 0 when no point failed (points another
+with ``--retry-failed``).  A point that another sweep holds (its ``lock.json``) or that a
+live worker runs is left to it; ``--steal-locks`` takes over those of other hosts.  The exit status is 0 when no point failed (points another
 process is running are counted and left to it), 1 when some failed (each listed with its
 error), 2 for bad input.
 """
@@ -51,6 +52,10 @@ def _print_failures(status: dict) -> None:
 @click.option("--workers", type=int, default=None,
               help="local workers (single-threaded processes) [default: one per core]")
 @click.option("--retry-failed", is_flag=True, help="run the failed state points again")
+@click.option("--steal-locks", is_flag=True,
+              help="take over the points that a sweep or worker on another host holds "
+                   "(for when it is known to be gone; a live process on this host is never "
+                   "overridden)")
 @click.option("--partition", default=None, help="SLURM partition (#SBATCH -p)")
 @click.option("--account", default=None, help="SLURM account (#SBATCH -A)")
 @click.option("--walltime", default=None, help="SLURM time limit per job, HH:MM:SS")
@@ -63,8 +68,8 @@ def _print_failures(status: dict) -> None:
 @click.option("--log-interval", default="30s", show_default=True, metavar="DURATION",
               help="wall-clock time between status lines in DIR/sweep.log")
 @click.option("--quiet", is_flag=True, help="no progress output")
-def run_command(sweep_file, out, scheduler, workers, retry_failed, partition, account,
-                walltime, memory, cores, jobs, job_extra, log_interval, quiet):
+def run_command(sweep_file, out, scheduler, workers, retry_failed, steal_locks, partition,
+                account, walltime, memory, cores, jobs, job_extra, log_interval, quiet):
     """Run every missing state point of SWEEP.toml under --out DIR."""
     from ..errors import ConfigError
     from ..sweeps import load_sweep, run_sweep
@@ -80,10 +85,14 @@ def run_command(sweep_file, out, scheduler, workers, retry_failed, partition, ac
              "memory": memory, "cores": cores, "jobs": jobs, "job_extra": list(job_extra)}
     status = run_sweep(spec, out, scheduler=scheduler, workers=workers, slurm=slurm,
                        retry_failed=retry_failed, progress=False if quiet else None,
-                       log_interval=interval)
+                       log_interval=interval, steal_locks=steal_locks)
     c = status["counts"]
     running = (f", {c['running']} running in another process (not started twice)"
                if c["running"] else "")
+    for p in status["points"]:
+        if p["status"] == "running" and p.get("locked_by"):
+            click.echo(f"running elsewhere: {p['name']}: locked by the sweep "
+                       f"{p['locked_by']}", err=True)
     click.echo(f"sweep {out}: {c['done']} done, {c['failed']} failed, {c['pending']} pending"
                f"{running} of {len(status['points'])} state points", err=True)
     if c["failed"]:
@@ -109,5 +118,7 @@ def status_command(directory, as_json):
     for p in status["points"]:
         wall = "" if p["wall_time"] is None else f"{p['wall_time']:8.1f} s"
         note = " (interrupted)" if p.get("interrupted") else ""
+        if p.get("locked_by"):
+            note += f" (locked by {p['locked_by']})"
         err = f"  {p['error']}" if p["error"] else ""
         click.echo(f"{p['name']:<{width}}  {p['status']:<8}{wall}{note}{err}")

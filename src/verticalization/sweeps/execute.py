@@ -19,7 +19,6 @@ from __future__ import annotations
 import logging
 import math
 import os
-import socket
 import sys
 import time
 from pathlib import Path
@@ -27,6 +26,7 @@ from typing import Any, Callable
 
 from ..errors import ConfigError
 from .layout import TRAJECTORY, now, read_point, write_point
+from .locks import HEARTBEAT_INTERVAL, Heartbeat, owner
 
 __all__ = ["run_point", "slurm_cluster", "make_client", "execute"]
 
@@ -50,15 +50,29 @@ def run_point(point_dir: str, cfg) -> dict[str, Any]:
     started again.  Never raises: the outcome goes to ``point.json`` and is returned.
     """
     from .. import __version__
-    from ..errors import TrajectoryError
-    from ..runs import resume, run_config
 
     d = Path(point_dir)
     path = d / TRAJECTORY
+    me = owner()
     write_point(d, status="running", error=None, started=now(), finished=None,
-                host=socket.gethostname(), pid=os.getpid(), version=__version__,
-                slurm_job_id=os.environ.get("SLURM_JOB_ID"))
+                host=me["host"], pid=me["pid"], pid_start=me["pid_start"],
+                version=__version__, slurm_job_id=os.environ.get("SLURM_JOB_ID"))
     t0 = time.perf_counter()
+    action = "started"
+    with Heartbeat(d):
+        status, error, action = _run_point(d, path, cfg)
+    wall = time.perf_counter() - t0
+    rec = write_point(d, status=status, error=error, wall_time=wall, finished=now(),
+                      action=action)
+    return {"name": d.name, "status": status, "error": error, "wall_time": wall,
+            "action": rec.get("action")}
+
+
+def _run_point(d: Path, path: Path, cfg) -> tuple[str, str | None, str]:
+    """``(status, error, action)`` of running or resuming the point in ``d``."""
+    from ..errors import TrajectoryError
+    from ..runs import resume, run_config
+
     action = "started"
     try:
         done = False
@@ -81,11 +95,7 @@ def run_point(point_dir: str, cfg) -> dict[str, Any]:
         status, error = "done", None
     except Exception as exc:  # noqa: BLE001 - a failed point must not stop the sweep
         status, error = "failed", f"{type(exc).__name__}: {exc}".splitlines()[0]
-    wall = time.perf_counter() - t0
-    rec = write_point(d, status=status, error=error, wall_time=wall, finished=now(),
-                      action=action)
-    return {"name": d.name, "status": status, "error": error, "wall_time": wall,
-            "action": rec.get("action")}
+    return status, error, action
 
 
 def slurm_cluster(options: dict[str, Any]):
@@ -217,11 +227,15 @@ def execute(directory: Path, jobs: list[tuple[str, Any]], counts: dict[str, int]
             scheduler: str = "local", workers: int | None = None,
             slurm: dict[str, Any] | None = None, progress: bool | None = None,
             on_result: Callable[[dict[str, Any]], None] | None = None,
-            log_interval: float = 30.0) -> list[dict[str, Any]]:
+            log_interval: float = 30.0, locks: dict[str, Any] | None = None
+            ) -> list[dict[str, Any]]:
     """Run ``jobs`` (``(point name, RunConfig)``) on Dask; returns the task results.
 
     ``counts`` (done, running, pending, failed over the whole sweep) is updated as tasks
-    finish.  A task lost with its worker counts as failed with the scheduler's error."""
+    finish.  A task lost with its worker counts as failed with the scheduler's error.
+    ``locks`` (point name -> :class:`.locks.Lock`) are refreshed while their tasks wait or
+    run and released as each one ends."""
+    locks = dict(locks or {})
     log = directory / "sweep.log"
     client, cluster, n_workers = make_client(scheduler, workers, slurm or {}, len(jobs))
     report = _Progress(total, counts, log, progress, n_workers, log_interval)
@@ -233,8 +247,14 @@ def execute(directory: Path, jobs: list[tuple[str, Any]], counts: dict[str, int]
                                  key=f"point-{name}-{time.time_ns()}"): name
                    for name, cfg in jobs}
         pending = dict(futures)
+        refreshed = time.monotonic()
         while pending:
             time.sleep(0.2)
+            if time.monotonic() - refreshed >= HEARTBEAT_INTERVAL:
+                refreshed = time.monotonic()
+                for name in pending.values():
+                    if name in locks:
+                        locks[name].refresh()
             finished = [f for f in pending if f.done()]
             running = 0
             for f in pending:
@@ -249,6 +269,8 @@ def execute(directory: Path, jobs: list[tuple[str, Any]], counts: dict[str, int]
                     err = f"{type(exc).__name__}: {exc}".splitlines()[0]
                     write_point(directory / name, status="failed", error=err, finished=now())
                     res = {"name": name, "status": "failed", "error": err, "wall_time": None}
+                if name in locks:
+                    locks.pop(name).release()
                 results.append(res)
                 counts[res["status"]] += 1
                 if res["status"] == "done" and res.get("wall_time") is not None:

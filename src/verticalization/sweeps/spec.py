@@ -17,9 +17,11 @@ A sweep file is a run configuration (the TOML of ``verticalization run --config`
     partition = "short"
     walltime = "02:00:00"
 
-A state point's directory is named from its grid and point keys in the order they are
-written, ``l0=1_seed=2`` (numbers in shortest form, other characters than letters,
-digits and ``.+-`` replaced by ``-``).  A key that no configuration knows is an error
+A state point's directory is named from its grid and point keys in sorted order,
+``l0=1_seed=2`` whatever order the file writes them in (numbers in shortest form, other
+characters than letters, digits and ``.+-`` replaced by ``-``).  Folders that an earlier
+version named in the file's key order are still found (see
+:func:`verticalization.sweeps.layout.locate`).  A key that no configuration knows is an error
 of the file; a value a parameter does not allow makes only that point fail.
 """
 
@@ -98,8 +100,9 @@ def _fmt(value: Any) -> str:
 
 
 def point_name(values: Mapping[str, Any]) -> str:
-    """Directory name of a state point: ``key=value`` joined by ``_``."""
-    return "_".join(f"{k}={_fmt(v)}" for k, v in values.items()) or "base"
+    """Directory name of a state point: ``key=value`` joined by ``_``, keys sorted (so that
+    the order in which a sweep file writes its keys does not change the name)."""
+    return "_".join(f"{k}={_fmt(values[k])}" for k in sorted(values)) or "base"
 
 
 def _values(key: str, value: Any, where: str) -> list[Any]:
