@@ -43,8 +43,9 @@ def _prepare(spec: SweepSpec, directory: Path, retry_failed: bool, token: str,
              session_started: str, steal_locks: bool = False):
     """Lock the points to run, write the manifest and each point's record.
 
-    Returns ``(jobs, counts, notes, locks)``: the ``(folder, RunConfig)`` to run, the
-    counts over the sweep, ``(folder, line for the log)`` and the held locks by folder.
+    Returns ``(jobs, counts, notes, locks, folders)``: the ``(folder, RunConfig)`` to run,
+    the counts over the sweep, ``(folder, line for the log)``, the held locks by folder
+    and the folders of all the points (in order, each once).
     ``spec.points`` are mapped to their folders first (:func:`.layout.locate`)."""
     from .. import __version__
     from ..config import config_dict
@@ -74,7 +75,7 @@ def _prepare(spec: SweepSpec, directory: Path, retry_failed: bool, token: str,
         for lock in locks.values():
             lock.release()
         raise
-    return jobs, counts, notes, locks
+    return jobs, counts, notes, locks, [f for f, _, _ in points]
 
 
 def _check_points(spec, directory, points, configs, retry_failed, token, session_started,
@@ -189,8 +190,8 @@ def run_sweep(spec, out: str | os.PathLike, *, scheduler: str = "local",
     # the output rule of every command: only the last directory of the path is created
     check_new_dir(directory, "sweep directory")
     token = uuid.uuid4().hex
-    jobs, counts, notes, locks = _prepare(s, directory, retry_failed, token, now(),
-                                          steal_locks)
+    jobs, counts, notes, locks, folders = _prepare(s, directory, retry_failed, token, now(),
+                                                   steal_locks)
     try:
         if notes:
             with (directory / "sweep.log").open("a", encoding="utf-8") as fh:
@@ -205,7 +206,7 @@ def run_sweep(spec, out: str | os.PathLike, *, scheduler: str = "local",
     finally:
         for lock in locks.values():
             lock.release()
-    return sweep_status(directory, list(dict.fromkeys(locate(directory, s.points))))
+    return sweep_status(directory, folders)
 
 
 def sweep_table(status: Mapping[str, Any]):
