@@ -3,7 +3,8 @@
 Runs (through the sweep layer, into ``--runs``) only the simulations of ``--size`` that are
 missing, then writes ``NAME.pdf``, ``NAME.png``, ``NAME.csv`` and ``NAME.md`` (the paper's
 quantitative statements about the figure next to ours) into ``--out``.  ``figure --list``
-names every figure, and why one is not available yet.  See ``docs/figures.md``.
+names every figure, and why one is not available yet.  Existing files of the figure in
+``--out`` are an error unless ``--overwrite``.  See ``docs/figures.md``.
 """
 
 from __future__ import annotations
@@ -26,9 +27,12 @@ from ._common import OneLineCommand
 @click.option("--workers", type=int, default=None, help="local workers [default: one per core]")
 @click.option("--checkpoint-wall", default=None, metavar="DURATION",
               help="wall-clock time between checkpoints of the runs, e.g. 10min")
+@click.option("--overwrite", is_flag=True,
+              help="replace the figure's files (NAME.pdf/.png/.csv/.md) in --out")
 @click.option("--list", "list_only", is_flag=True, help="list the figures and exit")
 @click.option("--quiet", is_flag=True, help="no progress output")
-def command(name, runs, out, size, scheduler, workers, checkpoint_wall, list_only, quiet):
+def command(name, runs, out, size, scheduler, workers, checkpoint_wall, overwrite, list_only,
+            quiet):
     """Make figure NAME of the paper (e.g. 2c) from the runs in --runs."""
     from ..errors import ConfigError
     from ..figures import FIGURES, make_figure
@@ -45,7 +49,8 @@ def command(name, runs, out, size, scheduler, workers, checkpoint_wall, list_onl
 
         duration(checkpoint_wall, "--checkpoint-wall")
     result = make_figure(name, runs, out, size, scheduler=scheduler, workers=workers,
-                         progress=False if quiet else None, checkpoint_wall=checkpoint_wall)
+                         progress=False if quiet else None, checkpoint_wall=checkpoint_wall,
+                         overwrite=overwrite)
     click.echo(result["table"])
     for f in result["files"]:
         click.echo(f"wrote {f}", err=True)

@@ -17,7 +17,10 @@ from typing import Any
 from ..errors import ConfigError, did_you_mean
 from .base import SIZES, Context, Figure, Statement, markdown_table
 
-__all__ = ["FIGURES", "SIZES", "Context", "make_figure", "figure_names"]
+__all__ = ["FIGURES", "SIZES", "Context", "make_figure", "figure_names", "OUTPUTS"]
+
+#: The files a figure writes into its directory: NAME.pdf, NAME.png, NAME.csv, NAME.md.
+OUTPUTS = ("pdf", "png", "csv", "md")
 
 
 def _registry() -> dict[str, Figure]:
@@ -76,15 +79,23 @@ def get_figure(name: str) -> Figure:
 def make_figure(name: str, runs: str | os.PathLike, out: str | os.PathLike,
                 size: str = "quick", *, ctx: Context | None = None, scheduler: str = "local",
                 workers: int | None = None, progress: bool | None = None,
-                checkpoint_wall: str | None = None) -> dict[str, Any]:
+                checkpoint_wall: str | None = None, overwrite: bool = False
+                ) -> dict[str, Any]:
     """Make one figure: ``{"name", "files", "statements", "table"}`` (``table``: the
-    Markdown comparison, also written to ``OUT/NAME.md``)."""
+    Markdown comparison, also written to ``OUT/NAME.md``).  Existing outputs of the figure
+    in ``out`` are an error unless ``overwrite`` (checked before anything is run)."""
     from ..io.formats._source import check_new_dir
 
     fig = get_figure(name)
     # the output rule of every command, checked before anything is made: only the last
     # directory of each path is created
     out_dir = check_new_dir(out, "figure directory")
+    if not overwrite:
+        clash = [p for p in (out_dir / f"{fig.name}.{ext}" for ext in OUTPUTS) if p.exists()]
+        if clash:
+            more = f" (and {len(clash) - 1} more of its files)" if len(clash) > 1 else ""
+            raise ConfigError(f"figure {fig.name}: {clash[0]} exists already{more}: pass "
+                              f"--overwrite to replace it, or choose another --out")
     if fig.needs_runs and ctx is None:
         check_new_dir(runs, "runs directory")
     out_dir.mkdir(exist_ok=True)

@@ -51,7 +51,8 @@ def sweep_spec(size: str, checkpoint_wall: str | None = None) -> dict[str, Any]:
 
 
 def mean_sem(values) -> tuple[float, float]:
-    """Mean and standard error of the mean (NaN SEM for fewer than two values)."""
+    """Mean and standard error of the mean (NaN SEM for fewer than two values: one value
+    has no spread to estimate an error from, and is reported as "no error", never 0)."""
     v = np.asarray([x for x in values if x is not None and math.isfinite(x)], float)
     if v.size == 0:
         return math.nan, math.nan
@@ -107,6 +108,7 @@ class Context:
         self.scheduler, self.workers, self.progress = scheduler, workers, progress
         self.seed = seed
         self._groups = None
+        self._per_run: dict[int, list[dict[str, Any]]] = {}
         self._fit: Any = False
         self.status: dict[str, Any] | None = None
 
@@ -148,6 +150,33 @@ class Context:
                 self._fit = None
         return self._fit
 
+    def per_run(self, index: int) -> list[dict[str, Any]]:
+        """Per-run analyses of group ``index``, one dict per run: ``events``
+        (:class:`~verticalization.analysis.reorientation.ReorientationEvents` of that run
+        alone, None without events) and ``avalanches`` (its
+        :class:`~verticalization.analysis.avalanches.Avalanches` at the group's t_f, None
+        where the group has none).  The runs of a group are its independent samples: the
+        figures' errors of per-run quantities are SEMs over them (computed once)."""
+        if index not in self._per_run:
+            from ..analysis.avalanches import Avalanches
+            from ..analysis.reorientation import ReorientationEvents
+
+            _, runs, _, objs = self.groups[index]
+            group_av = objs.get("avalanches")
+            out = []
+            for k, run in enumerate(runs):
+                try:
+                    ev = ReorientationEvents().compute([run])
+                except ConfigError:
+                    ev = None
+                av = None
+                if ev is not None and group_av is not None:
+                    av = Avalanches(facilitation_time=group_av.facilitation_time_used,
+                                    seed=self.seed + k).compute(ev)
+                out.append({"events": ev, "avalanches": av})
+            self._per_run[index] = out
+        return self._per_run[index]
+
     def group(self, l0: float):
         """The group whose l0 is nearest ``l0``."""
         return min(self.groups, key=lambda g: abs(g[0] - l0))
@@ -182,15 +211,20 @@ def write_csv(path: Path, header: list[str], rows) -> str:
     return str(path)
 
 
-def fmt(value: float, err: float | None = None, spec: str = ".3g") -> str:
-    """``value ± err``; ``err`` None: the value alone; NaN: marked as without error."""
+def fmt(value: float, err: float | None = None, spec: str = ".3g", unit: str = "") -> str:
+    """``value ± err unit``; ``err`` None: the value alone; NaN: marked as without error.
+
+    A value that is None or not finite reads "not measurable", without the unit (the
+    caller writes the unit here, not after the call, so that no "not measurable min"
+    appears)."""
     if value is None or not math.isfinite(value):
         return "not measurable"
+    u = f" {unit}" if unit else ""
     if err is None:
-        return format(value, spec)
+        return f"{format(value, spec)}{u}"
     if not math.isfinite(err):
-        return f"{format(value, spec)} (no error: too few runs or events)"
-    return f"{format(value, spec)} ± {format(err, spec)}"
+        return f"{format(value, spec)}{u} (no error: too few runs or events)"
+    return f"{format(value, spec)} ± {format(err, spec)}{u}"
 
 
 def markdown_table(statements: list[Statement]) -> str:

@@ -155,8 +155,8 @@ def fig_1c(ctx: Context, out: Path):
         "Cells near the centre begin to reorient after about three hours",
         "main text, 'Biofilm radius and vertical ordering spread linearly over time' "
         "(Fig. 1c, experiment; Fig. 1d, model)", "about 180 min",
-        f"onset {fmt(onset, err, '.0f')} min (error: the larger of the SEM over "
-        f"{len(runs)} runs, {fmt(sem if sem is not None else math.nan, None, '.2g')} min, "
+        f"onset {fmt(onset, err, '.0f', 'min')} (error: the larger of the SEM over "
+        f"{len(runs)} runs, {fmt(sem if sem is not None else math.nan, None, '.2g', 'min')}, "
         f"and half the frame interval of {frame_min:g} min; l0 = {l0:g} µm)",
         _verdict(onset if onset is not None else math.nan, err,
                  lambda v, e: "yes" if 120 <= v + 2 * e and v - 2 * e <= 240 else "no"),
@@ -194,7 +194,7 @@ def _fig_2ab(ctx: Context, out: Path, kind: str):
                  if short.size else math.nan)
         st = [Statement("<p_r> increases with cell length l", "main text, 'Mechanical "
                         "instabilities cause cell verticalization' (Fig. 2a)", "increases",
-                        f"slope d p_r/d l = {fmt(s, se)} pN/µm² ({ev.n_events} events)",
+                        f"slope d p_r/d l = {fmt(s, se, unit='pN/µm²')} ({ev.n_events} events)",
                         _verdict(s, se, lambda v, e: _sign(v, e, _t95(dof))),
                         _slope_criterion("p_r on l over events", dof)),
               Statement("p_t agrees with <p_r> for short cells", "main text (Fig. 2a)",
@@ -229,87 +229,147 @@ def fig_2b(ctx, out):
 
 
 # --- Fig. 2c, 2d ------------------------------------------------------------------------
+def _run_stats(values) -> tuple[float, float, int]:
+    """Mean over runs, its SEM over runs (NaN for fewer than 2) and the number of runs
+    with a value: each run is one independent sample (its events are correlated)."""
+    v = [float(x) for x in values if x is not None and math.isfinite(float(x))]
+    m, e = mean_sem(v)
+    return m, e, len(v)
+
+
+def _all_runs(rows) -> str:
+    """Verdict of "d > 0 at every l0" from (d, SEM over runs, n runs) rows: "yes" if every
+    d > t SEM, "no" if one d < -t SEM, else "unresolved" (t: Student's 97.5 % point for
+    n - 1 degrees of freedom; fewer than 2 runs give no SEM and decide nothing)."""
+    return _all([(d, e * _t95(n - 1) if n > 1 else math.nan) for d, e, n in rows])
+
+
+def _runs_criterion(what: str) -> str:
+    return (f"{what} > t SEM at every l0: yes; < -t SEM at one: no; else unresolved (per-run "
+            f"values, SEM over runs, t: Student's 97.5 % point for n - 1 degrees of freedom "
+            f"with n runs)")
+
+
 def fig_2c(ctx: Context, out: Path):
+    """Mean reorientation length and mean length against l0.  Every run is one sample:
+    the points are means over runs of each run's mean, the errors SEMs over runs (the
+    events of one biofilm are correlated, so pooling them would understate the error)."""
     plt = _plt()
     l0 = np.array([g[0] for g in ctx.groups])
-    lr, lh = _by_l0(ctx, "mean_reorientation_length_um"), _by_l0(ctx, "mean_horizontal_length_um")
-    se = np.array([float(np.nanstd(o["events"].lengths, ddof=1) /
-                         math.sqrt(o["events"].n_events)) if "events" in o and
-                   o["events"].n_events > 1 else math.nan for _, _, _, o in ctx.groups])
+    rows = []  # per l0: <l_r>, SEM, n, <l>, SEM, n, <l> - <l_r>, SEM, n, pooled <l_r>
+    for i, (_, runs, rep, _) in enumerate(ctx.groups):
+        per = ctx.per_run(i)
+        lr = [p["events"].mean_reorientation_length if p["events"] is not None and
+              p["events"].n_events else math.nan for p in per]
+        lh = [p["events"].mean_horizontal_length if p["events"] is not None else math.nan
+              for p in per]
+        pooled = rep.get("mean_reorientation_length_um")
+        rows.append((*_run_stats(lr), *_run_stats(lh),
+                     *_run_stats([b - a for a, b in zip(lr, lh)]),
+                     math.nan if pooled is None else float(pooled)))
+    r = np.array(rows, dtype=float).reshape(-1, 10)
+    lr, lr_se, lh, lh_se = r[:, 0], r[:, 1], r[:, 3], r[:, 4]
     f, axes = plt.subplots(1, 2, figsize=(9.0, 3.6), constrained_layout=True)
-    axes[0].errorbar(l0, lr, yerr=se, fmt="o-", color="#c8373d", capsize=3,
+    axes[0].errorbar(l0, lr, yerr=lr_se, fmt="o-", color="#c8373d", capsize=3,
                      label=r"$\langle\ell_r\rangle$")
-    axes[0].plot(l0, lh, "o-", color="0.5", label=r"$\langle\ell\rangle$")
+    axes[0].errorbar(l0, lh, yerr=lh_se, fmt="o-", color="0.5", capsize=3,
+                     label=r"$\langle\ell\rangle$")
     axes[0].set_xlabel(r"initial cell cylinder length $\ell_0$ [µm]")
     axes[0].set_ylabel("cell cylinder length [µm]")
     axes[0].legend(fontsize=8, frameon=False)
-    _title(axes[0], "c  mean lengths (error: SE over events)")
+    n_runs = sorted({int(n) for n in r[:, 2]})
+    _title(axes[0], f"c  mean over runs of each run's mean (error: SEM over "
+                    f"{'/'.join(map(str, n_runs))} runs)")
     g1 = ctx.group(1.0)
     if "events" in g1[3]:
         g1[3]["events"].plot(axes[1], "lengths")
-    _title(axes[1], f"inset  lengths at l0 = {g1[0]:g} µm")
+    _title(axes[1], f"inset  lengths at l0 = {g1[0]:g} µm, all runs")
     files = save(f, out, "2c")
     share = _by_l0(ctx, "share_events_after_division")
     n_ev = _by_l0(ctx, "n_events")
-    files.append(write_csv(out / "2c.csv", ["l0_um", "mean_l_r_um", "mean_l_r_se_um",
-                                            "mean_l_um", "n_events", "share_after_division"],
-                           zip(l0, lr, se, lh, n_ev, share)))
-    verdict = _all([(b - a, e) for a, b, e in zip(lr, lh, se) if math.isfinite(a)])
+    files.append(write_csv(out / "2c.csv", [
+        "l0_um", "mean_l_r_um", "mean_l_r_sem_um", "mean_l_um", "mean_l_sem_um",
+        "mean_l_minus_l_r_um", "mean_l_minus_l_r_sem_um", "n_runs", "pooled_mean_l_r_um",
+        "n_events", "share_after_division"],
+        [(a, x[0], x[1], x[3], x[4], x[6], x[7], int(x[8]), x[9], n, sh)
+         for a, x, n, sh in zip(l0, r, n_ev, share)]))
     st = [Statement("<l_r> is substantially smaller than <l> for all l0",
                     "main text, 'Cell division can trigger verticalization' (Fig. 2c)",
                     "<l_r> < <l> at every l0",
-                    "; ".join(f"l0 {a:g}: {fmt(b, e, '.2f')} vs {c:.2f} µm"
-                              for a, b, e, c in zip(l0, lr, se, lh)),
-                    verdict, "<l> - <l_r> > 2 SE at every l0 with events")]
-    sh = [(a, s, n) for a, s, n in zip(l0, share, n_ev) if math.isfinite(s) and n > 0]
+                    "; ".join(f"l0 {a:g}: {fmt(x[0], x[1], '.2f')} vs {fmt(x[3], x[4], '.2f')} "
+                              f"µm (difference {fmt(x[6], x[7], '.2f')}, {int(x[8])} runs)"
+                              for a, x in zip(l0, r)),
+                    _all_runs([(x[6], x[7], int(x[8])) for x in r if math.isfinite(x[6])]),
+                    _runs_criterion("<l> - <l_r>"))]
+    shares = []
+    for i, (a, _, _, _) in enumerate(ctx.groups):
+        per = [p["events"].share_after_division for p in ctx.per_run(i)
+               if p["events"] is not None and p["events"].n_events]
+        shares.append((a, *_run_stats(per)))
+    sh = [x for x in shares if math.isfinite(x[1])]
     if sh:
-        a, s, n = min(sh, key=lambda x: abs(x[0] - 1.0))
-        e = math.sqrt(s * (1 - s) / n) if n > 1 else math.nan
+        a, m, e, n = min(sh, key=lambda x: abs(x[0] - 1.0))
+        k = _t95(n - 1) if n > 1 else math.nan
         st.append(Statement("Most reorientation events occur immediately after cell division "
                             "(cell lengths like the experiments')", "main text (Fig. 2c)",
-                            "most (> 1/2)", f"{fmt(s, e, '.2f')} within 5 min of birth at "
-                            f"l0 = {a:g} µm ({int(n)} events)",
-                            _verdict(s, e, lambda v, e_: "yes" if v - 2 * e_ > 0.5 else
-                                     ("no" if v + 2 * e_ < 0.5 else "unresolved")),
-                            "share ± 2 binomial SE above 1/2"))
+                            "most (> 1/2)", f"{fmt(m, e, '.2f')} within 5 min of birth at "
+                            f"l0 = {a:g} µm (mean over {n} runs of each run's share)",
+                            _verdict(m, e * k, lambda v, e_: "yes" if v - e_ > 0.5 else
+                                     ("no" if v + e_ < 0.5 else "unresolved")),
+                            "share - t SEM above 1/2: yes; share + t SEM below: no; else "
+                            "unresolved (SEM over runs, t for n - 1 degrees of freedom)"))
     return files, st
 
 
 def fig_2d(ctx: Context, out: Path):
+    """Mean avalanche size against l0 with the null model: means over runs of each run's
+    mean size (at the group's t_f), errors SEMs over runs (avalanches of one biofilm are
+    not independent samples)."""
     plt = _plt()
     l0 = np.array([g[0] for g in ctx.groups])
-    n, n0 = _by_l0(ctx, "mean_avalanche_size"), _by_l0(ctx, "mean_avalanche_size_null")
-    se = np.array([float(np.std(o["avalanches"].sizes, ddof=1) /
-                         math.sqrt(o["avalanches"].sizes.size)) if "avalanches" in o and
-                   o["avalanches"].sizes.size > 1 else math.nan for _, _, _, o in ctx.groups])
+    rows = []  # per l0: <N>, SEM, n, <N>_null, SEM, n, <N> - <N>_null, SEM, n
+    for i in range(len(ctx.groups)):
+        per = [p["avalanches"] for p in ctx.per_run(i)]
+        nn = [a.mean_size if a is not None and a.sizes.size else math.nan for a in per]
+        n0 = [a.null_mean_size if a is not None and a.sizes.size else math.nan for a in per]
+        rows.append((*_run_stats(nn), *_run_stats(n0),
+                     *_run_stats([x - y for x, y in zip(nn, n0)])))
+    r = np.array(rows, dtype=float).reshape(-1, 9)
+    n, se, n0, se0 = r[:, 0], r[:, 1], r[:, 3], r[:, 4]
     f, axes = plt.subplots(1, 2, figsize=(9.0, 3.6), constrained_layout=True)
     axes[0].errorbar(l0, n, yerr=se, fmt="o", color="#c8373d", capsize=3, label="model")
-    axes[0].plot(l0, n0, "o", color="0.5", mfc="none", label="null model")
+    axes[0].errorbar(l0, n0, yerr=se0, fmt="o", color="0.5", mfc="none", capsize=3,
+                     label="null model")
     axes[0].set_xlabel(r"initial cell cylinder length $\ell_0$ [µm]")
     axes[0].set_ylabel(r"mean avalanche size $\langle N\rangle$")
     axes[0].legend(fontsize=8, frameon=False)
-    _title(axes[0], "d  mean avalanche size (error: SE over avalanches)")
+    _title(axes[0], "d  mean over runs of each run's mean (error: SEM over runs)")
     top = ctx.groups[-1]
     if "avalanches" in top[3]:
         top[3]["avalanches"].plot_events(top[3]["events"], axes[1])
     _title(axes[1], f"inset  events by avalanche, l0 = {top[0]:g} µm, run 1")
     files = save(f, out, "2d")
-    files.append(write_csv(out / "2d.csv", ["l0_um", "mean_N", "mean_N_se", "mean_N_null"],
-                           zip(l0, n, se, n0)))
+    files.append(write_csv(out / "2d.csv", ["l0_um", "mean_N", "mean_N_sem", "mean_N_null",
+                                            "mean_N_null_sem", "mean_N_minus_null",
+                                            "mean_N_minus_null_sem", "n_runs"],
+                           [(a, *x[[0, 1, 3, 4, 6, 7]], int(x[2])) for a, x in zip(l0, r)]))
     s, sse, dof = _slope(l0, n)
+    usable = int(np.isfinite(n).sum())
     st = [Statement("The mean avalanche size increases with cell length", "main text, "
                     "'Cooperative verticalization' (Fig. 2d)", "increases",
-                    f"d<N>/d l0 = {fmt(s, sse)} per µm over {l0.size} l0 values",
+                    f"d<N>/d l0 = {fmt(s, sse, unit='per µm')} from {usable} of {l0.size} l0 "
+                    f"values with avalanches",
                     _verdict(s, sse, lambda v, e: _sign(v, e, _t95(dof))),
                     _slope_criterion("<N> on l0", dof))]
-    d = [(a, b, c, e) for a, b, c, e in zip(l0, n, n0, se) if math.isfinite(b)]
+    d = [(a, x) for a, x in zip(l0, r) if math.isfinite(x[0])]
     st.append(Statement("Avalanches are larger than in the null model", "Fig. 2d, Supplementary "
                         "Fig. 8 text ('significantly increased compared to the null model')",
-                        "<N> > <N>_null", "; ".join(f"l0 {a:g}: {fmt(b, e, '.2f')} vs {c:.2f}"
-                                                   for a, b, c, e in d) or "no avalanches",
-                        _all([(b - c, e) for _, b, c, e in d]),
-                        "<N> - <N>_null > 2 SE at every l0: yes; < -2 SE at one: no; else "
-                        "unresolved (SE of the model's mean only)"))
+                        "<N> > <N>_null", "; ".join(
+                            f"l0 {a:g}: {fmt(x[0], x[1], '.2f')} vs {fmt(x[3], x[4], '.2f')} "
+                            f"(difference {fmt(x[6], x[7], '.2f')}, {int(x[8])} runs)"
+                            for a, x in d) or "no avalanches",
+                        _all_runs([(x[6], x[7], int(x[8])) for _, x in d]),
+                        _runs_criterion("<N> - <N>_null (paired by run)")))
     return files, st
 
 
@@ -341,7 +401,7 @@ def fig_4b(ctx: Context, out: Path):
     k_runs = np.array([_t95(len(g[1]) - 1) for g in ctx.groups])
     st = [Statement("The expansion speed increases with cell length", "main text, 'Cell "
                     "length controls biofilm expansion' (Fig. 4b)", "increases (saturating)",
-                    f"dc*/d l0 = {fmt(s, se)} µm/h per µm",
+                    f"dc*/d l0 = {fmt(s, se, unit='µm/h per µm')}",
                     _verdict(s, se, lambda v, e: _sign(v, e, _t95(dof))),
                     _slope_criterion("c* on l0", dof)),
           Statement("Agent-based and continuum expansion speeds agree to within a few percent",
@@ -358,6 +418,53 @@ def fig_4b(ctx: Context, out: Path):
 
 
 # --- Supplementary Figs. 8, 9 ------------------------------------------------------------
+def _tf_text(rep) -> str:
+    """``t_f = 0.12 min`` or, where the group's facilitation time is not measured, why."""
+    tf = rep.get("facilitation_time_min")
+    if tf is not None and math.isfinite(tf):
+        return f"t_f = {fmt(tf, None, unit='min')}"
+    why = rep.get("facilitation_time_reason")
+    return f"t_f unresolved{': ' + why if why else ''}"
+
+
+def _masked_log(y) -> np.ndarray:
+    """``y`` with its empty (<= 0) and missing bins as NaN: on a log axis a zero is not a
+    value to draw (a line to it would be a spike to the bottom of the axes)."""
+    y = np.asarray(y, dtype=float).copy()
+    y[~(np.isfinite(y) & (y > 0))] = np.nan
+    return y
+
+
+def _log_profile(ax, corr) -> None:
+    """The near-pair Δt profiles of data and null model on a log axis, with empty bins
+    drawn as open triangles on the bottom edge (not as spikes) and lines only between
+    adjacent populated bins; t_f from the unbinned fit."""
+    t = corr.profile_times / 60.0
+    width = float(np.median(np.diff(corr.t_edges))) / 60.0 if corr.t_edges.size > 1 \
+        else math.nan
+    for y, color, label in ((corr.near_profile, "#c8373d", "events"),
+                            (corr.near_profile_null, "k", "null model")):
+        ym = _masked_log(y)
+        ax.plot(t, ym, "o-", color=color, ms=3, lw=1.0, label=label)
+        empty = ~np.isfinite(ym)
+        if empty.any():
+            ax.plot(t[empty], np.full(empty.sum(), 0.0), "v", mfc="none", mec=color, ms=4,
+                    clip_on=False, transform=ax.get_xaxis_transform(),
+                    label=f"{label}: empty bin ({int(empty.sum())})")
+    tf = corr.facilitation_time
+    if math.isfinite(tf):
+        ax.axvline(tf / 60.0, color="0.4", ls="--",
+                   label=rf"$t_f$ = {tf / 60.0:.2f} min (unbinned fit)")
+    else:
+        ax.plot([], [], " ", label=r"$t_f$ unresolved")
+    ax.set_yscale("log")
+    ax.set_xlabel(r"$\Delta t_{r,ij}$ [min]" + (f" ({width:g}-min bins)"
+                                                if math.isfinite(width) else ""))
+    ax.set_ylabel(rf"$P(\Delta t,\ \Delta r < {corr.near_distance_used:.1f}$ µm$)$ "
+                  r"[min$^{-1}$]")
+    ax.legend(fontsize=7, frameon=False)
+
+
 def fig_s8(ctx: Context, out: Path):
     plt = _plt()
     picks = [ctx.group(1.0), ctx.group(2.0)]
@@ -369,7 +476,7 @@ def fig_s8(ctx: Context, out: Path):
         corr = objs["correlation"]
         corr.plot(row[0], "data", colorbar=False)
         corr.plot(row[1], "null")
-        corr.plot_profile(row[2])
+        _log_profile(row[2], corr)
         for ax in row[:2]:
             ax.set_xlim(0, 10)
             ax.set_ylim(0, 30)
@@ -382,8 +489,8 @@ def fig_s8(ctx: Context, out: Path):
         st.append(Statement("The pair probability at the peak is higher than in the null "
                             "model", "Supplementary Fig. 8 text ('significantly increased "
                             "compared to the null model')", "increased",
-                            f"l0 {l0:g}: peak {peak:.3g} vs null {peak0:.3g}; t_f = "
-                            f"{fmt(rep.get('facilitation_time_min') or math.nan, None)} min",
+                            f"l0 {l0:g}: peak {peak:.3g} vs null {peak0:.3g}; "
+                            f"{_tf_text(rep)}",
                             "unresolved", "peak of the near-pair profile above the null's; "
                             "no error estimate, so the data cannot decide 'significantly'",
                             _point_only(peak > peak0, "peak above the null's",
@@ -437,7 +544,7 @@ def fig_s13(ctx: Context, out: Path):
     st = [Statement("Linear 'Hooke's law' p_int = lambda (phi_int - phi_0) fitted across l0",
                     "Supplementary Fig. 13a (values plotted, not stated in the text)",
                     "no number in the text",
-                    f"lambda_phi = {fmt(fit.lambda_phi, fit.lambda_phi_se)} pN/µm, phi_0 = "
+                    f"lambda_phi = {fmt(fit.lambda_phi, fit.lambda_phi_se, unit='pN/µm')}, phi_0 = "
                     f"{fmt(fit.phi_0, fit.phi_0_se)} ({fit.fit_points})", "unresolved",
                     "nothing to compare with")]
     return files, st

@@ -5,7 +5,9 @@ Layout of ``--out DIR``: ``runs/`` (the sweep directory every figure shares),
 ``report.md`` and ``report.html`` (self-contained: the PNGs inline).  The report holds the
 provenance (package version, commit if known, parameters, seeds, wall times, machine),
 every comparison table and a summary of where we agree with the paper and where not.
-Rerunning the same command resumes: finished runs are kept, partial ones continue.
+Rerunning the same command resumes: finished runs are kept, partial ones continue, and
+the figures, the report and the provenance are written again (``reproduce`` owns ``DIR``:
+unlike ``figure``, it replaces its own outputs without ``--overwrite``).
 """
 
 from __future__ import annotations
@@ -184,7 +186,9 @@ def reproduce(size: str, out: str | os.PathLike, *, figures: list[str] | None = 
     ctx = Context(root / "runs", size, scheduler=scheduler, workers=workers,
                   progress=progress, checkpoint_wall=checkpoint_wall)
     ctx.ensure()
-    results = [make_figure(n, root / "runs", root / "figures", size, ctx=ctx) for n in names]
+    # reproduce owns DIR/figures: a rerun (the resume) regenerates its figures in place
+    results = [make_figure(n, root / "runs", root / "figures", size, ctx=ctx, overwrite=True)
+               for n in names]
     prov = provenance(ctx, time.perf_counter() - t0)
 
     def rel(p):
