@@ -189,3 +189,28 @@ def test_figure_refuses_to_replace_its_files_without_overwrite(tmp_path):
     assert "s4.csv exists already" in res.output
     invoke(args + ["--overwrite"], 0)
     assert png.exists()
+
+
+def test_fig_4b_error_is_not_a_chance_agreement_of_two_runs(tmp_path):
+    """The quick Fig. 4b at l0 = 1 µm: two runs at 3.2447 and 3.2458 µm/h (fit errors 0.074
+    and 0.047) gave an SEM of 0.0005 µm/h, '± 0 %'.  The error is the larger of the SEM
+    and the error of the mean the fits give; one run has none (unresolved)."""
+    m, sem, fit, err, n = panels.mean_over_runs([3.24473, 3.24583], [0.07448, 0.04680])
+    assert n == 2 and sem == pytest.approx(0.00055, abs=1e-5)
+    assert fit == pytest.approx(math.hypot(0.07448, 0.04680) / 2) and err == fit
+    m, sem, fit, err, n = panels.mean_over_runs([3.0, 4.0, 5.0], [0.01, 0.01, 0.01])
+    assert err == sem == pytest.approx(1 / math.sqrt(3))
+    m, sem, fit, err, n = panels.mean_over_runs([3.2, math.nan], [0.07, math.nan])
+    assert n == 1 and math.isnan(sem) and math.isnan(err) and m == 3.2
+    groups = [(l0, [object()] * len(v), {"expansion_speeds_um_per_h": v,
+                                          "expansion_speed_fit_errors_um_per_h": e}, {})
+              for l0, v, e in ((1.0, [3.24473, 3.24583], [0.07448, 0.04680]),
+                               (1.5, [3.9], [0.05]), (2.0, [4.0, 4.2], [0.05, 0.05]))]
+    ctx = PlantedContext(groups, [])
+    ctx.fit = None
+    files, st = panels.fig_4b(ctx, tmp_path)
+    rows = read_csv(tmp_path / "4b.csv")
+    assert float(rows[0]["c_abm_error"]) == pytest.approx(math.hypot(0.07448, 0.04680) / 2)
+    assert float(rows[0]["c_abm_sem_over_runs"]) < 0.001
+    assert rows[1]["c_abm_error"] == "" and rows[1]["n_runs"] == "1"
+    assert float(rows[2]["c_abm_error"]) == pytest.approx(0.1)

@@ -374,10 +374,37 @@ def fig_2d(ctx: Context, out: Path):
 
 
 # --- Fig. 4b ----------------------------------------------------------------------------
+def mean_over_runs(values, fit_errors) -> tuple[float, float, float, float, int]:
+    """``(mean, SEM over runs, error from the fits, error used, n)`` of per-run estimates
+    with their own (fit) standard errors.
+
+    The SEM over n runs has n - 1 degrees of freedom: with two runs it is half their
+    difference, and two runs can agree by chance far better than either is measured (the
+    quick Fig. 4b had 3.2447 and 3.2458 µm/h at l0 = 1 µm, fit errors 0.074 and 0.047:
+    an SEM of 0.0005).  The error used is therefore the larger of the SEM and the error
+    of the mean that the fits alone give, ``sqrt(sum se_i²) / n``; with fewer than two
+    runs there is no SEM and the error is NaN (unresolved), never the lone fit's error
+    passed off as a spread between runs."""
+    v = np.asarray(values, dtype=float)
+    e = np.asarray(fit_errors, dtype=float) if fit_errors is not None else np.full(v.size,
+                                                                                    np.nan)
+    ok = np.isfinite(v)
+    n = int(ok.sum())
+    mean, sem = mean_sem(v[ok])
+    fit = float(np.sqrt(np.sum(e[ok] ** 2)) / n) if n and np.isfinite(e[ok]).all() \
+        else math.nan
+    err = max(sem, fit) if n >= 2 and math.isfinite(sem) and math.isfinite(fit) else \
+        (sem if n >= 2 else math.nan)
+    return mean, sem, fit, err, n
+
+
 def fig_4b(ctx: Context, out: Path):
     plt = _plt()
     l0 = np.array([g[0] for g in ctx.groups])
-    c, cse = _by_l0(ctx, "expansion_speed_um_per_h"), _by_l0(ctx, "expansion_speed_sem")
+    stats = np.array([mean_over_runs(rep.get("expansion_speeds_um_per_h", []),
+                                     rep.get("expansion_speed_fit_errors_um_per_h"))
+                      for _, _, rep, _ in ctx.groups], dtype=float).reshape(-1, 5)
+    c, c_sem, c_fit, cse, n_runs = stats.T
     fg = _fit_groups(ctx)
     wave = np.array([fg.get(a, {}).get("c_wave_um_per_s", math.nan) * H for a in l0])
     slow = np.array([fg.get(a, {}).get("c_slow_um_per_s", math.nan) * H for a in l0])
@@ -388,17 +415,19 @@ def fig_4b(ctx: Context, out: Path):
     ax.set_xlabel(r"initial cell cylinder length $\ell_0$ [µm]")
     ax.set_ylabel(r"expansion speed $c^*$ [µm/h]")
     ax.legend(fontsize=8, frameon=False)
-    _title(ax, "b  expansion speed (error: SEM over runs)")
+    _title(ax, "b  expansion speed (error: max of SEM over runs and fit errors)")
     files = save(f, out, "4b")
-    files.append(write_csv(out / "4b.csv", ["l0_um", "c_abm_um_per_h", "c_abm_sem",
-                                            "c_continuum_wave_um_per_h",
+    files.append(write_csv(out / "4b.csv", ["l0_um", "c_abm_um_per_h", "c_abm_error",
+                                            "c_abm_sem_over_runs", "c_abm_fit_error",
+                                            "n_runs", "c_continuum_wave_um_per_h",
                                             "c_continuum_slow_um_per_h"],
-                           zip(l0, c, cse, wave, slow)))
+                           [(a, b, e, sm, fe, int(n), w, sl) for a, b, e, sm, fe, n, w, sl
+                            in zip(l0, c, cse, c_sem, c_fit, n_runs, wave, slow)]))
     s, se, dof = _slope(l0, c)
     rel = (wave - c) / c
     rel_e = np.abs(wave / c ** 2) * cse
     # a mean of n runs: its 95 % half-width is t(n - 1) SEM (12.7 SEM for two runs)
-    k_runs = np.array([_t95(len(g[1]) - 1) for g in ctx.groups])
+    k_runs = np.array([_t95(int(n) - 1) if n >= 2 else math.nan for n in n_runs])
     st = [Statement("The expansion speed increases with cell length", "main text, 'Cell "
                     "length controls biofilm expansion' (Fig. 4b)", "increases (saturating)",
                     f"dc*/d l0 = {fmt(s, se, unit='µm/h per µm')}",
@@ -406,14 +435,17 @@ def fig_4b(ctx: Context, out: Path):
                     _slope_criterion("c* on l0", dof)),
           Statement("Agent-based and continuum expansion speeds agree to within a few percent",
                     "main text (Fig. 4b)", "within a few percent",
-                    "; ".join(f"l0 {a:g}: {100 * r:+.0f} ± {100 * e:.0f} %" if math.isfinite(r)
-                              else f"l0 {a:g}: no continuum wave speed" for a, r, e in
-                              zip(l0, rel, rel_e)),
+                    "; ".join((f"l0 {a:g}: {100 * r:+.0f} ± {100 * e:.2g} % ({int(n)} runs)"
+                               if math.isfinite(e) else
+                               f"l0 {a:g}: {100 * r:+.0f} % (no error: {int(n)} run(s))")
+                              if math.isfinite(r) else f"l0 {a:g}: no continuum wave speed"
+                              for a, r, e, n in zip(l0, rel, rel_e, n_runs)),
                     _within(rel, k_runs * rel_e, 0.05),
-                    "|c_wave - c_ABM|/c_ABM <= 5 % + t SE (SEM of c_ABM over n runs only, t: "
-                    "Student's 97.5 % point for n - 1 degrees of freedom; the fit's errors "
-                    "are not propagated) at every l0: yes; beyond at one: no; a missing "
-                    "continuum speed or error: unresolved")]
+                    "|c_wave - c_ABM|/c_ABM <= 5 % + t SE at every l0: yes; beyond at one: "
+                    "no; a missing continuum speed or error: unresolved (SE of c_ABM: the "
+                    "larger of its SEM over n runs and the error its runs' fits give, none "
+                    "for one run; t: Student's 97.5 % point for n - 1 degrees of freedom; "
+                    "the continuum fit's errors are not propagated)")]
     return files, st
 
 
