@@ -214,3 +214,19 @@ def test_fig_4b_error_is_not_a_chance_agreement_of_two_runs(tmp_path):
     assert float(rows[0]["c_abm_sem_over_runs"]) < 0.001
     assert rows[1]["c_abm_error"] == "" and rows[1]["n_runs"] == "1"
     assert float(rows[2]["c_abm_error"]) == pytest.approx(0.1)
+
+
+def test_a_figure_is_not_drawn_from_part_of_an_ensemble_another_sweep_is_running(tmp_path,
+                                                                                   monkeypatch):
+    """With the locks, a second sweep leaves the points a first one holds; the figure must
+    then say so rather than draw the finished runs alone."""
+    from verticalization.figures import SIZES
+    from verticalization.figures.base import Context
+
+    monkeypatch.setitem(SIZES, "one", {"l0": [2.0], "seeds": [1], "t_end": "1h"})
+    ctx = Context(tmp_path, "one")
+    ctx.status = {"points": [{"name": "l0=2_seed=1_t_end=1h", "status": "running",
+                              "locked_by": "node7:99 (started x)", "path": None}]}
+    with pytest.raises(Exception, match=r"1 of the 1 runs of --size one .* are not finished: "
+                                        r"another sweep .*locked by node7:99"):
+        ctx.groups

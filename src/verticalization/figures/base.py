@@ -127,6 +127,18 @@ class Context:
             from ..analysis.report import analyze_group
 
             status = self.ensure()
+            busy = [p for p in status["points"] if p["status"] in ("running", "pending")]
+            if busy:
+                # another sweep of the directory has them in hand (their locks or live
+                # workers): a figure of the finished ones alone would be of a smaller
+                # ensemble than the size says
+                who = next((p["locked_by"] for p in busy if p.get("locked_by")), None)
+                raise ConfigError(
+                    f"{len(busy)} of the {len(status['points'])} runs of --size {self.size} "
+                    f"in {self.runs_dir} are not finished: another sweep of that directory is "
+                    f"running them ({busy[0]['name']}"
+                    f"{', locked by ' + who if who else ''}); make the figure when it is "
+                    f"done (see `verticalization sweep status {self.runs_dir}`)")
             paths = [p["path"] for p in status["points"] if p["status"] == "done"]
             if not paths:
                 raise ConfigError(f"no finished runs in {self.runs_dir} for --size {self.size}")
