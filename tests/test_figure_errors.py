@@ -230,3 +230,8 @@ def test_a_figure_is_not_drawn_from_part_of_an_ensemble_another_sweep_is_running
     with pytest.raises(Exception, match=r"1 of the 1 runs of --size one .* are not finished: "
                                         r"another sweep .*locked by node7:99"):
         ctx.groups
+
+
+def test_a_small_error_is_not_printed_as_zero():
+    assert fmt(3.377, 0.00285, ".2f", "µm") == "3.38 ± 0.003 µm"
+    assert fmt(3.377, 0.0, ".2f") == "3.38 ± 0.00"  # a true zero stays zero

@@ -236,7 +236,10 @@ def fmt(value: float, err: float | None = None, spec: str = ".3g", unit: str = "
         return f"{format(value, spec)}{u}"
     if not math.isfinite(err):
         return f"{format(value, spec)}{u} (no error: too few runs or events)"
-    return f"{format(value, spec)} ± {format(err, spec)}{u}"
+    err_text = format(err, spec)
+    if err > 0 and float(err_text) == 0.0:  # "± 0.00" would read as no spread at all
+        err_text = format(err, ".1g")
+    return f"{format(value, spec)} ± {err_text}{u}"
 
 
 def markdown_table(statements: list[Statement]) -> str:

@@ -342,6 +342,13 @@ def fig_2d(ctx: Context, out: Path):
                      label="null model")
     axes[0].set_xlabel(r"initial cell cylinder length $\ell_0$ [µm]")
     axes[0].set_ylabel(r"mean avalanche size $\langle N\rangle$")
+    missing = [a for a, x in zip(l0, r) if not math.isfinite(x[0])]
+    if missing:  # said on the panel, not left as a silent gap
+        axes[0].plot([], [], " ", label="no avalanches (t_f unresolved) at l0 = " +
+                     ", ".join(f"{a:g}" for a in missing) + " µm")
+    if l0.size > 1:
+        pad = 0.05 * float(np.ptp(l0))
+        axes[0].set_xlim(float(l0.min()) - pad, float(l0.max()) + pad)
     axes[0].legend(fontsize=8, frameon=False)
     _title(axes[0], "d  mean over runs of each run's mean (error: SEM over runs)")
     top = ctx.groups[-1]
