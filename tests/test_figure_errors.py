@@ -76,16 +76,16 @@ def test_fig_2c_errors_are_the_spread_between_runs(tmp_path):
     # two runs with means near 2 and 3 µm: mean 2.5, SEM over runs 0.5 -- pooling the 400
     # events would give about 0.025 (the events of one run are not independent samples)
     assert float(r1["mean_l_r_um"]) == pytest.approx(2.5, abs=0.01)
-    assert float(r1["mean_l_r_sem_um"]) == pytest.approx(0.5, abs=0.01)
+    assert float(r1["mean_l_r_error_um"]) == pytest.approx(0.5, abs=0.01)
     pooled = ReorientationEvents.combine([p["events"] for p in ctx.per_run(0)]).lengths
-    assert float(r1["mean_l_r_sem_um"]) > 10 * pooled.std(ddof=1) / math.sqrt(pooled.size)
-    assert float(r1["mean_l_sem_um"]) == pytest.approx(0.5, abs=0.01)
+    assert float(r1["mean_l_r_error_um"]) > 10 * pooled.std(ddof=1) / math.sqrt(pooled.size)
+    assert float(r1["mean_l_error_um"]) == pytest.approx(0.5, abs=0.01)
     # paired by run: <l> - <l_r> = 1 in each run, so its SEM is tiny and the verdict is yes
     # for l0 = 1 (but l0 = 2 has one run: no SEM, so the whole statement is unresolved)
     assert float(r1["mean_l_minus_l_r_um"]) == pytest.approx(1.0, abs=0.01)
-    assert float(r1["mean_l_minus_l_r_sem_um"]) < 0.01 and r1["n_runs"] == "2"
-    assert r2["n_runs"] == "1" and r2["mean_l_r_sem_um"] == "" and r2["mean_l_sem_um"] == ""
-    assert st[0].agree == "unresolved" and "SEM over runs" in st[0].criterion
+    assert float(r1["mean_l_minus_l_r_error_um"]) < 0.01 and r1["n_runs"] == "2"
+    assert r2["n_runs"] == "1" and r2["mean_l_r_error_um"] == "" and r2["mean_l_error_um"] == ""
+    assert st[0].agree == "unresolved" and "the SEM over runs" in st[0].criterion
     assert "l0 2: 4.00 (no error: too few runs or events)" in st[0].ours
     # the share after division: per run 0.8 and 0.6 -> 0.7 ± 0.1 over 2 runs
     assert "0.70 ± 0.10 within 5 min of birth at l0 = 1 µm (mean over 2 runs" in st[1].ours
@@ -98,7 +98,8 @@ def test_fig_2c_errors_are_the_spread_between_runs(tmp_path):
 
 def test_fig_2d_errors_are_the_spread_between_runs(tmp_path):
     def av(mean, null):
-        return SimpleNamespace(mean_size=mean, null_mean_size=null, sizes=np.ones(5))
+        return SimpleNamespace(mean_size=mean, null_mean_size=null, sizes=np.ones(5),
+                               null_sizes=np.ones(50))
 
     per = [[{"events": None, "avalanches": av(1.0, 1.0)},
              {"events": None, "avalanches": av(3.0, 1.0)}],
@@ -110,13 +111,13 @@ def test_fig_2d_errors_are_the_spread_between_runs(tmp_path):
     files, st = panels.fig_2d(PlantedContext(groups, per), tmp_path)
     rows = read_csv(tmp_path / "2d.csv")
     assert [r["n_runs"] for r in rows] == ["2", "3", "1"]
-    assert float(rows[0]["mean_N"]) == 2.0 and float(rows[0]["mean_N_sem"]) == 1.0
+    assert float(rows[0]["mean_N"]) == 2.0 and float(rows[0]["mean_N_error"]) == 1.0
     m, e = mean_sem([2.0, 2.2, 2.4])
-    assert float(rows[1]["mean_N_sem"]) == pytest.approx(e)
+    assert float(rows[1]["mean_N_error"]) == pytest.approx(e)
     d, de = mean_sem([0.8, 1.2, 1.3])
     assert float(rows[1]["mean_N_minus_null"]) == pytest.approx(d)
-    assert float(rows[1]["mean_N_minus_null_sem"]) == pytest.approx(de)
-    assert rows[2]["mean_N_sem"] == "" and rows[2]["mean_N_minus_null_sem"] == ""  # one run
+    assert float(rows[1]["mean_N_minus_null_error"]) == pytest.approx(de)
+    assert rows[2]["mean_N_error"] == "" and rows[2]["mean_N_minus_null_error"] == ""  # one run
     assert st[1].agree == "unresolved" and "3 runs" in st[1].ours
     assert "from 3 of 3 l0 values" in st[0].ours
 
@@ -235,3 +236,12 @@ def test_a_figure_is_not_drawn_from_part_of_an_ensemble_another_sweep_is_running
 def test_a_small_error_is_not_printed_as_zero():
     assert fmt(3.377, 0.00285, ".2f", "µm") == "3.38 ± 0.003 µm"
     assert fmt(3.377, 0.0, ".2f") == "3.38 ± 0.00"  # a true zero stays zero
+
+
+def test_two_runs_agreeing_by_chance_keep_the_error_their_own_statistics_give():
+    # equal means, each run's mean known to 0.5: the SEM over runs (0) is not the error
+    m, err, n = panels._run_stats([2.0, 2.0], [0.5, 0.5])
+    assert (m, n) == (2.0, 2) and err == pytest.approx(math.hypot(0.5, 0.5) / 2)
+    m, err, n = panels._run_stats([1.0, 3.0], [0.01, 0.01])  # the spread dominates
+    assert err == pytest.approx(1.0)
+    assert math.isnan(panels._run_stats([1.0], [0.1])[1])  # one run: no error

@@ -229,43 +229,56 @@ def fig_2b(ctx, out):
 
 
 # --- Fig. 2c, 2d ------------------------------------------------------------------------
-def _run_stats(values) -> tuple[float, float, int]:
-    """Mean over runs, its SEM over runs (NaN for fewer than 2) and the number of runs
-    with a value: each run is one independent sample (its events are correlated)."""
-    v = [float(x) for x in values if x is not None and math.isfinite(float(x))]
-    m, e = mean_sem(v)
-    return m, e, len(v)
+def _run_stats(values, errors=None) -> tuple[float, float, int]:
+    """Mean over runs of per-run values, its error and the number of runs with a value.
+
+    Each run is one independent sample (its events are correlated): the error is the SEM
+    over runs, but not less than the error of the mean that the runs' own statistics give
+    (``errors``, e.g. each run's SE over its events; see :func:`mean_over_runs`: two runs
+    can agree by chance); NaN for fewer than two runs."""
+    m, _, _, err, n = mean_over_runs(values, errors)
+    return m, err, n
+
+
+def _se(x) -> float:
+    """Standard error of the mean of the finite values of ``x`` (NaN for fewer than 2)."""
+    x = np.asarray(x, dtype=float)
+    x = x[np.isfinite(x)]
+    return float(x.std(ddof=1) / math.sqrt(x.size)) if x.size > 1 else math.nan
 
 
 def _all_runs(rows) -> str:
-    """Verdict of "d > 0 at every l0" from (d, SEM over runs, n runs) rows: "yes" if every
-    d > t SEM, "no" if one d < -t SEM, else "unresolved" (t: Student's 97.5 % point for
-    n - 1 degrees of freedom; fewer than 2 runs give no SEM and decide nothing)."""
+    """Verdict of "d > 0 at every l0" from (d, its error over runs, n runs) rows: "yes" if
+    every d > t SE, "no" if one d < -t SE, else "unresolved" (t: Student's 97.5 % point for
+    n - 1 degrees of freedom; fewer than 2 runs give no error and decide nothing)."""
     return _all([(d, e * _t95(n - 1) if n > 1 else math.nan) for d, e, n in rows])
 
 
 def _runs_criterion(what: str) -> str:
-    return (f"{what} > t SEM at every l0: yes; < -t SEM at one: no; else unresolved (per-run "
-            f"values, SEM over runs, t: Student's 97.5 % point for n - 1 degrees of freedom "
-            f"with n runs)")
+    return (f"{what} > t SE at every l0: yes; < -t SE at one: no; else unresolved (per-run "
+            f"values; SE: the SEM over runs, or the error the runs' own statistics give if "
+            f"larger; t: Student's 97.5 % point for n - 1 degrees of freedom with n runs)")
 
 
 def fig_2c(ctx: Context, out: Path):
     """Mean reorientation length and mean length against l0.  Every run is one sample:
     the points are means over runs of each run's mean, the errors SEMs over runs (the
-    events of one biofilm are correlated, so pooling them would understate the error)."""
+    events of one biofilm are correlated, so pooling them would understate the error),
+    but not less than the runs' own SEs give (:func:`_run_stats`)."""
     plt = _plt()
     l0 = np.array([g[0] for g in ctx.groups])
     rows = []  # per l0: <l_r>, SEM, n, <l>, SEM, n, <l> - <l_r>, SEM, n, pooled <l_r>
     for i, (_, runs, rep, _) in enumerate(ctx.groups):
-        per = ctx.per_run(i)
-        lr = [p["events"].mean_reorientation_length if p["events"] is not None and
-              p["events"].n_events else math.nan for p in per]
-        lh = [p["events"].mean_horizontal_length if p["events"] is not None else math.nan
-              for p in per]
+        evs = [p["events"] for p in ctx.per_run(i)]
+        lr = [e.mean_reorientation_length if e is not None and e.n_events else math.nan
+              for e in evs]
+        lh = [e.mean_horizontal_length if e is not None else math.nan for e in evs]
+        lr_e = [_se(e.lengths) if e is not None else math.nan for e in evs]
+        lh_e = [_se(e.horizontal_lengths) if e is not None else math.nan for e in evs]
         pooled = rep.get("mean_reorientation_length_um")
-        rows.append((*_run_stats(lr), *_run_stats(lh),
-                     *_run_stats([b - a for a, b in zip(lr, lh)]),
+        rows.append((*_run_stats(lr, lr_e), *_run_stats(lh, lh_e),
+                     *_run_stats([b - a for a, b in zip(lr, lh)],
+                                 [math.hypot(a, b) for a, b in zip(lr_e, lh_e)]),
                      math.nan if pooled is None else float(pooled)))
     r = np.array(rows, dtype=float).reshape(-1, 10)
     lr, lr_se, lh, lh_se = r[:, 0], r[:, 1], r[:, 3], r[:, 4]
@@ -278,7 +291,7 @@ def fig_2c(ctx: Context, out: Path):
     axes[0].set_ylabel("cell cylinder length [µm]")
     axes[0].legend(fontsize=8, frameon=False)
     n_runs = sorted({int(n) for n in r[:, 2]})
-    _title(axes[0], f"c  mean over runs of each run's mean (error: SEM over "
+    _title(axes[0], f"c  mean over runs of each run's mean (error over "
                     f"{'/'.join(map(str, n_runs))} runs)")
     g1 = ctx.group(1.0)
     if "events" in g1[3]:
@@ -288,8 +301,8 @@ def fig_2c(ctx: Context, out: Path):
     share = _by_l0(ctx, "share_events_after_division")
     n_ev = _by_l0(ctx, "n_events")
     files.append(write_csv(out / "2c.csv", [
-        "l0_um", "mean_l_r_um", "mean_l_r_sem_um", "mean_l_um", "mean_l_sem_um",
-        "mean_l_minus_l_r_um", "mean_l_minus_l_r_sem_um", "n_runs", "pooled_mean_l_r_um",
+        "l0_um", "mean_l_r_um", "mean_l_r_error_um", "mean_l_um", "mean_l_error_um",
+        "mean_l_minus_l_r_um", "mean_l_minus_l_r_error_um", "n_runs", "pooled_mean_l_r_um",
         "n_events", "share_after_division"],
         [(a, x[0], x[1], x[3], x[4], x[6], x[7], int(x[8]), x[9], n, sh)
          for a, x, n, sh in zip(l0, r, n_ev, share)]))
@@ -303,9 +316,12 @@ def fig_2c(ctx: Context, out: Path):
                     _runs_criterion("<l> - <l_r>"))]
     shares = []
     for i, (a, _, _, _) in enumerate(ctx.groups):
-        per = [p["events"].share_after_division for p in ctx.per_run(i)
+        evs = [p["events"] for p in ctx.per_run(i)
                if p["events"] is not None and p["events"].n_events]
-        shares.append((a, *_run_stats(per)))
+        per = [e.share_after_division for e in evs]
+        n_age = [int(np.isfinite(e.time_since_birth).sum()) for e in evs]
+        shares.append((a, *_run_stats(per, [math.sqrt(x * (1 - x) / k) if k > 1 else math.nan
+                                            for x, k in zip(per, n_age)])))
     sh = [x for x in shares if math.isfinite(x[1])]
     if sh:
         a, m, e, n = min(sh, key=lambda x: abs(x[0] - 1.0))
@@ -316,24 +332,29 @@ def fig_2c(ctx: Context, out: Path):
                             f"l0 = {a:g} µm (mean over {n} runs of each run's share)",
                             _verdict(m, e * k, lambda v, e_: "yes" if v - e_ > 0.5 else
                                      ("no" if v + e_ < 0.5 else "unresolved")),
-                            "share - t SEM above 1/2: yes; share + t SEM below: no; else "
-                            "unresolved (SEM over runs, t for n - 1 degrees of freedom)"))
+                            "share - t SE above 1/2: yes; share + t SE below: no; else "
+                            "unresolved (SE: the SEM over runs, or the binomial error of the "
+                            "runs' shares if larger; t for n - 1 degrees of freedom)"))
     return files, st
 
 
 def fig_2d(ctx: Context, out: Path):
     """Mean avalanche size against l0 with the null model: means over runs of each run's
     mean size (at the group's t_f), errors SEMs over runs (avalanches of one biofilm are
-    not independent samples)."""
+    not independent samples), but not less than the runs' own SEs give."""
     plt = _plt()
     l0 = np.array([g[0] for g in ctx.groups])
     rows = []  # per l0: <N>, SEM, n, <N>_null, SEM, n, <N> - <N>_null, SEM, n
     for i in range(len(ctx.groups)):
         per = [p["avalanches"] for p in ctx.per_run(i)]
-        nn = [a.mean_size if a is not None and a.sizes.size else math.nan for a in per]
-        n0 = [a.null_mean_size if a is not None and a.sizes.size else math.nan for a in per]
-        rows.append((*_run_stats(nn), *_run_stats(n0),
-                     *_run_stats([x - y for x, y in zip(nn, n0)])))
+        ok = [a is not None and a.sizes.size > 0 for a in per]
+        nn = [a.mean_size if k else math.nan for a, k in zip(per, ok)]
+        n0 = [a.null_mean_size if k else math.nan for a, k in zip(per, ok)]
+        e1 = [_se(a.sizes) if k else math.nan for a, k in zip(per, ok)]
+        e0 = [_se(a.null_sizes) if k else math.nan for a, k in zip(per, ok)]
+        rows.append((*_run_stats(nn, e1), *_run_stats(n0, e0),
+                     *_run_stats([x - y for x, y in zip(nn, n0)],
+                                 [math.hypot(a, b) for a, b in zip(e1, e0)])))
     r = np.array(rows, dtype=float).reshape(-1, 9)
     n, se, n0, se0 = r[:, 0], r[:, 1], r[:, 3], r[:, 4]
     f, axes = plt.subplots(1, 2, figsize=(9.0, 3.6), constrained_layout=True)
@@ -350,15 +371,15 @@ def fig_2d(ctx: Context, out: Path):
         pad = 0.05 * float(np.ptp(l0))
         axes[0].set_xlim(float(l0.min()) - pad, float(l0.max()) + pad)
     axes[0].legend(fontsize=8, frameon=False)
-    _title(axes[0], "d  mean over runs of each run's mean (error: SEM over runs)")
+    _title(axes[0], "d  mean over runs of each run's mean (error over runs)")
     top = ctx.groups[-1]
     if "avalanches" in top[3]:
         top[3]["avalanches"].plot_events(top[3]["events"], axes[1])
     _title(axes[1], f"inset  events by avalanche, l0 = {top[0]:g} µm, run 1")
     files = save(f, out, "2d")
-    files.append(write_csv(out / "2d.csv", ["l0_um", "mean_N", "mean_N_sem", "mean_N_null",
-                                            "mean_N_null_sem", "mean_N_minus_null",
-                                            "mean_N_minus_null_sem", "n_runs"],
+    files.append(write_csv(out / "2d.csv", ["l0_um", "mean_N", "mean_N_error", "mean_N_null",
+                                            "mean_N_null_error", "mean_N_minus_null",
+                                            "mean_N_minus_null_error", "n_runs"],
                            [(a, *x[[0, 1, 3, 4, 6, 7]], int(x[2])) for a, x in zip(l0, r)]))
     s, sse, dof = _slope(l0, n)
     usable = int(np.isfinite(n).sum())
