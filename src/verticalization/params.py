@@ -149,6 +149,10 @@ class ModelParams:
     adhesion_sph: float | None = _doc(
         "adhesion energy of the spherical term [pN/µm]; None: equal to adhesion_cyl", None
     )
+    adhesion_cc: float = _doc(
+        "cell-cell adhesion energy per Hertz contact area Gamma, beyond the paper "
+        "(0: none; docs/adhesion.md) [pN/µm]", 0.0
+    )
     # --- drag ---------------------------------------------------------------------
     eta0: float = _doc("ambient viscosity eta0 [Pa s]", 2000.0)
     eta1: float = _doc("surface drag coefficient eta1 [Pa s]", 2.0e5)
@@ -197,6 +201,7 @@ class ModelParams:
         _check_number("noise", self.noise, lo=0.0, hi=1.0)
         _check_number("smooth_angle", self.smooth_angle, lo=0.0, hi=1.0, lo_open=True)
         _check_number("adhesion_cutoff", self.adhesion_cutoff, lo=0.0, hi=0.1)
+        _check_number("adhesion_cc", self.adhesion_cc, lo=0.0)
         if self.atol > 0.1 * self.radius:
             raise ConfigError(
                 f"atol={self.atol!r} µm is too loose: allowed 0 < atol <= 0.1 R = "

@@ -101,6 +101,25 @@ its direction is taken along ``n_i x n_j`` (or any normal of ``n_i`` if they are
 parallel).  Kernels are unvalidated; ``phi_c`` must lie in ``(0, pi/2)``
 (``ModelParams.smooth_angle``; ``phi_c <= 0`` gives the paper's law).
 
+Cell-cell adhesion (:func:`pair_contact_adhesive`; docs/adhesion.md)
+---------------------------------------------------------------------
+Beyond the paper: an adhesion energy ``Gamma`` per contact area (``adhesion_cc``
+[pN/µm]) on the Hertz contact area of the same point contact, in the way the
+paper's cell-surface adhesion is ``-Sigma0`` times the Hertz area of its contact
+(the Derjaguin approximation).  The pair law is the Hertz contact of two spheres of
+radius ``R`` at total approach ``delta`` (effective radius ``R/2``), whose contact
+radius is ``a^2 = R delta / 2``, so
+
+    A(delta) = pi R delta / 2,      E = E0 R^(1/2) delta^(5/2) - Gamma A(delta),
+
+with ``delta`` the overlap of the chosen law (0 or 1).  ``A`` is linear in
+``delta``: the attraction ``Gamma pi R / 2`` is constant in contact and would jump
+to 0 at ``delta = 0``.  As the surface law's ``Theta`` and ``delta^(1/2)`` factors,
+``delta`` is replaced below the regularisation depth ``eps`` (``adhesion_eps``) by
+``eps k(delta/eps)``, ``k(x) = 2x^2 - x^3`` (``k(0) = k'(0) = 0``, ``k(1) = k'(1) = 1``),
+so the energy is C^1 in ``delta`` and the force continuous.  The adhesion acts
+only where the cells overlap: the interaction range stays ``2R``.
+
 Units: lengths µm, ``E0`` pN/µm^2 (= Pa), energy pN µm, ``F_r`` pN, ``F_n`` pN µm.
 """
 
@@ -111,7 +130,8 @@ import math
 from verticalization._jit import kernel
 from verticalization.abm.geometry import segment_closest
 
-__all__ = ["LAW_EXACT", "LAW_SMOOTH", "pair_contact", "contact_distance"]
+__all__ = ["LAW_EXACT", "LAW_SMOOTH", "pair_contact", "pair_contact_adhesive", "adhesion_area",
+           "contact_distance"]
 
 LAW_EXACT = 0
 LAW_SMOOTH = 1
@@ -291,3 +311,51 @@ def write_pair_forces(f, gri, gni, gnj, out):
         out[1, k] = f * gni[k]
         out[2, k] = -f * gri[k]
         out[3, k] = f * gnj[k]
+
+
+@kernel
+def adhesion_area(delta, R, eps):
+    """Hertz contact area [µm^2] of the pair law's point contact and its derivative.
+
+    ``A = pi R delta / 2`` (two spheres of radius ``R`` at total approach ``delta``:
+    contact radius ``a^2 = R delta / 2``) for ``delta >= eps``; ``pi R eps k(delta/eps) / 2``,
+    ``k(x) = 2x^2 - x^3``, for ``0 < delta < eps`` (C^1 at both ends); 0 for
+    ``delta <= 0``.  Returns ``(A, dA/ddelta)``; ``eps <= 0`` gives the unregularised
+    law (``dA/ddelta`` jumps from 0 to ``pi R / 2`` at contact).
+    """
+    c = 0.5 * math.pi * R
+    if delta <= 0.0:
+        return 0.0, 0.0
+    if delta >= eps:
+        return c * delta, c
+    x = delta / eps
+    return c * eps * x * x * (2.0 - x), c * x * (4.0 - 3.0 * x)
+
+
+@kernel
+def pair_contact_adhesive(ri, ni, li, rj, nj, lj, R, E0, law, phi_c, gamma, eps, out):
+    """:func:`pair_contact` plus the cell-cell adhesion ``-gamma A(delta)``.
+
+    ``gamma`` [pN/µm] is the adhesion energy per contact area (``adhesion_cc``),
+    ``eps`` [µm] the regularisation depth of :func:`adhesion_area`; the other
+    arguments and ``out`` are those of :func:`pair_contact`.  Returns the energy
+    ``E0 R^(1/2) delta^(5/2) - gamma A(delta)`` [pN µm] (negative for a shallow,
+    adhering contact); ``out`` holds minus its gradient.  ``gamma = 0`` gives the
+    energy and forces of :func:`pair_contact`.
+    """
+    two_r = 2.0 * R
+    d, gri, gni, gnj = _distance_and_gradient(ri, ni, 0.5 * li, rj, nj, 0.5 * lj, law,
+                                              phi_c, two_r)
+    if d >= two_r:
+        for a in range(4):
+            for k in range(3):
+                out[a, k] = 0.0
+        return 0.0
+    delta = two_r - d
+    c = E0 * math.sqrt(R)
+    sd = math.sqrt(delta)
+    area, darea = adhesion_area(delta, R, eps)
+    energy = c * delta * delta * sd - gamma * area
+    f = 2.5 * c * delta * sd - gamma * darea   # -dE/dd [pN]: > 0 repulsive, < 0 adhesive
+    write_pair_forces(f, gri, gni, gnj, out)
+    return energy

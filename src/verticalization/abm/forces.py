@@ -10,8 +10,10 @@ one signature, chosen by a parameter slot:
 * a **pair law** ``pair_term(law, ri, ni, li, rj, nj, lj, prm, out) -> E_ij`` writes the
   generalized forces ``F_ri, F_ni, F_rj, F_nj`` into ``out`` (4, 3) (slot ``pair_law``:
   0 the paper's point-contact Hertz law, 1 the smooth near-parallel Hertz law of
-  :mod:`.contact`, 2 an attractive test law, below).  The energy may have either sign:
-  every listed pair with a non-zero energy contributes (an attractive pair is kept);
+  :mod:`.contact`, 2 an attractive test law, below; with slot ``adhesion_cc`` non-zero,
+  laws 0 and 1 add the cell-cell adhesion of :func:`.contact.pair_contact_adhesive`).  The
+  energy may have either sign: every listed pair with a non-zero energy contributes (an
+  attractive pair is kept);
 * a **surface law** ``surface_term(law, z, nz, l, prm) -> (E, dE/dz, dE/dnz, A0, A1, A2)``
   (slot ``surface_law``: 0 the paper's elasticity and adhesion, :func:`.surface.surface_all`),
   which also returns the contact-area moments of the surface drag.
@@ -50,11 +52,12 @@ import numpy as np
 from numba import prange
 
 from .._jit import kernel
-from .contact import _distance_and_gradient, pair_contact, write_pair_forces
+from .contact import (_distance_and_gradient, pair_contact, pair_contact_adhesive,
+                      write_pair_forces)
 from .drag import constrained_velocity
-from .layout import (D_FN, D_FORCE, D_FSUM, D_NCONTACT, LAW_CODES, N_DIAG, N_PRM, P_E0,
-                     P_ECYL, P_EPS, P_ESPH, P_ETA0, P_ETA1R, P_LAW, P_PARMIN, P_PHIC, P_R, P_SCYL,
-                     P_SSPH, P_SURFACE, P_WELL_DEPTH, P_WELL_WIDTH, pack_params)
+from .layout import (D_FN, D_FORCE, D_FSUM, D_NCONTACT, LAW_CODES, N_DIAG, N_PRM, P_ADH_CC,
+                     P_E0, P_ECYL, P_EPS, P_ESPH, P_ETA0, P_ETA1R, P_LAW, P_PARMIN, P_PHIC, P_R,
+                     P_SCYL, P_SSPH, P_SURFACE, P_WELL_DEPTH, P_WELL_WIDTH, pack_params)
 from .surface import surface_all
 
 __all__ = ["pack_params", "velocities", "assemble", "pair_term", "surface_term", "pair_range",
@@ -67,7 +70,8 @@ LAW_WELL = 2
 def pair_range(prm):
     """Largest centre-line distance d_p [µm] at which the selected pair law interacts.
 
-    Hertz laws: 2R (the smooth law's blended d is >= d_p); the test law: 2R + w."""
+    Hertz laws: 2R (the smooth law's blended d is >= d_p; the cell-cell adhesion acts only
+    in contact, so it adds no range); the test law: 2R + w."""
     r = 2.0 * prm[P_R]
     if int(prm[P_LAW]) == LAW_WELL:
         r += prm[P_WELL_WIDTH]
@@ -79,6 +83,10 @@ def pair_term(law, ri, ni, li, rj, nj, lj, prm, out):
     """Energy [pN µm] of one pair under pair law ``law``; forces into ``out`` (4, 3)."""
     R = prm[P_R]
     if law != LAW_WELL:
+        gamma = prm[P_ADH_CC]
+        if gamma != 0.0:  # cell-cell adhesion (contact.pair_contact_adhesive)
+            return pair_contact_adhesive(ri, ni, li, rj, nj, lj, R, prm[P_E0], law,
+                                         prm[P_PHIC], gamma, prm[P_EPS], out)
         return pair_contact(ri, ni, li, rj, nj, lj, R, prm[P_E0], law, prm[P_PHIC], out)
     w = prm[P_WELL_WIDTH]
     two_r = 2.0 * R

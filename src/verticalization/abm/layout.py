@@ -199,6 +199,8 @@ PARAMETERS = (
        "less overhead)"),
     _p("well_depth", "pN µm", lambda p: 0.0, "depth of the attractive test law (tests only)"),
     _p("well_width", "µm", lambda p: 0.25 * p.radius, "width of the attractive test law"),
+    _p("adhesion_cc", "pN/µm", lambda p: p.adhesion_cc, "cell-cell adhesion energy per "
+       "contact area (0: none, the paper's model)"),
 )
 
 
@@ -304,7 +306,7 @@ N_RSTATE = ENGINE.width("real_state")
 (P_R, P_E0, P_ECYL, P_ESPH, P_SCYL, P_SSPH, P_EPS, P_ETA0, P_ETA1R, P_LAW, P_PHIC, P_SKIN,
  P_ATOL, P_RTOL, P_DTMIN, P_DTMAX, P_QUASI3D, P_L0, P_LDIV, P_ALPHA, P_ALPHA_SD, P_NOISE_F,
  P_NOISE_T, P_SURFACE, P_INTEGRATOR, P_CHECK, P_GUARD, P_PARMIN, P_WELL_DEPTH,
- P_WELL_WIDTH) = (_o("parameters", c.name) for c, _ in PARAMETERS)
+ P_WELL_WIDTH, P_ADH_CC) = (_o("parameters", c.name) for c, _ in PARAMETERS)
 N_PRM = ENGINE.width("parameters")
 D_FSUM, D_FORCE, D_FN, D_NCONTACT = (_o("diagnostics", c.name) for c in DIAGNOSTICS)
 N_DIAG = ENGINE.width("diagnostics")

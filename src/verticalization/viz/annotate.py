@@ -14,7 +14,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ..params import VERTICAL_NZ
-from .scene import COLORS, nice_number
+from .scene import ADHESIVE_FORCE_LABEL, COLORS, nice_number
 
 __all__ = ["Annotations", "draw_annotations", "legend_entries"]
 
@@ -31,7 +31,8 @@ class Annotations:
     perspective view, ``perspective`` True); ``force_px_per_pn``: width of a force band
     per pN in pixels (None without forces); ``force_ref`` [pN]: the key's force;
     ``force_label``: what the forces are (``contact force``, or for imported data
-    ``model contact force, from overlaps``).
+    ``model contact force, from overlaps``); ``adhesive``: some drawn forces are
+    attractive (cell-cell adhesion): the legend gets an entry in their colour.
     """
 
     width: int
@@ -44,6 +45,7 @@ class Annotations:
     force_px_per_pn: float | None = None
     force_ref: float = 0.0
     force_label: str = "contact force"
+    adhesive: bool = False
 
     @property
     def font(self) -> float:
@@ -51,11 +53,17 @@ class Annotations:
         return max(8.0, 0.016 * self.height)
 
 
-def legend_entries(forces: bool, force_label: str = "contact force"):
-    """(label, colour) of the legend's entries."""
+def legend_entries(forces: bool, force_label: str = "contact force", adhesive: bool = False):
+    """(label, colour) of the legend's entries; ``adhesive``: some drawn pair forces are
+    attractive (cell-cell adhesion), which get their own entry and colour."""
     entries = [(HORIZONTAL_LABEL, COLORS["horizontal"]), (VERTICAL_LABEL, COLORS["vertical"])]
     if forces:
-        entries.append((force_label, COLORS["force"]))
+        label = force_label
+        if adhesive and force_label == "contact force":
+            label = "repulsive contact force"
+        entries.append((label, COLORS["force"]))
+        if adhesive:
+            entries.append((ADHESIVE_FORCE_LABEL, COLORS["adhesion"]))
     return entries
 
 
@@ -83,7 +91,7 @@ def draw_annotations(fig, notes: Annotations) -> None:
     if notes.legend:
         forces = notes.force_px_per_pn is not None
         handles = [Patch(facecolor=c, edgecolor="none", label=t)
-                   for t, c in legend_entries(forces, notes.force_label)]
+                   for t, c in legend_entries(forces, notes.force_label, notes.adhesive)]
         leg = ax.legend(handles=handles, loc="lower left", fontsize=0.85 * font, frameon=True,
                         framealpha=0.6, facecolor="black", edgecolor="none",
                         labelcolor=COLORS["text"], borderaxespad=0.6)

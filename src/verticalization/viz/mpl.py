@@ -206,7 +206,7 @@ def render_matplotlib(scene: Scene, camera: Camera, size: tuple[int, int] = (100
         wb = w if top else w / np.maximum(db, 1e-9)[:, None]
         bands = np.stack([sa + wa * perp, sb + wb * perp, sb - wb * perp, sa - wa * perp],
                          axis=1)
-        ax.add_collection(PolyCollection(list(bands), facecolors=COLORS["force"],
+        ax.add_collection(PolyCollection(list(bands), facecolors=scene.force_colors(),
                                          edgecolors=(0.35, 0.27, 0.0, 0.6), linewidths=0.3,
                                          alpha=0.95, zorder=3))
     else:
@@ -221,7 +221,7 @@ def render_matplotlib(scene: Scene, camera: Camera, size: tuple[int, int] = (100
         force_px_per_pn=(scale * px_per_um) if forces_drawn else None,
         force_ref=(force_ref if force_ref is not None else
                    force_reference(scene.force)) if forces_drawn else 0.0,
-        force_label=scene.force_label))
+        force_label=scene.force_label, adhesive=scene.has_adhesive_forces))
     canvas.draw()
     image = np.asarray(canvas.buffer_rgba())[..., :3].copy()
     return image

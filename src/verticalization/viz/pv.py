@@ -146,15 +146,6 @@ def render_pyvista(scene: Scene, camera: Camera, size: tuple[int, int] = (1280, 
         if drawn:
             fmax = float(np.max(scene.force))
             scale = force_width if force_width is not None else 0.5 * R / max(fmax, 1e-300)
-            a = scene.position[scene.pairs[:, 0]]
-            b = scene.position[scene.pairs[:, 1]]
-            points = np.empty((2 * len(a), 3))
-            points[0::2], points[1::2] = a, b
-            lines = np.hstack([np.full((len(a), 1), 2),
-                               np.arange(2 * len(a)).reshape(-1, 2)]).ravel()
-            segments = pv.PolyData(points, lines=lines)
-            segments.point_data["radius"] = np.repeat(0.5 * scale * scene.force, 2)
-            tubes = segments.tube(scalars="radius", absolute=True, n_sides=12, capping=True)
             # The forces act between the centres, inside the cells: draw them in an
             # overlay layer with the same camera so that they stay visible (no border:
             # pyvista's renderers draw a white one by default).
@@ -164,10 +155,26 @@ def render_pyvista(scene: Scene, camera: Camera, size: tuple[int, int] = (1280, 
             overlay.InteractiveOff()
             plotter.ren_win.SetNumberOfLayers(2)
             plotter.ren_win.AddRenderer(overlay)
-            actor = plotter.add_mesh(tubes, color=COLORS["force"], ambient=0.45, diffuse=0.6,
-                                     specular=0.2, show_scalar_bar=False)
-            plotter.renderer.RemoveActor(actor)
-            overlay.AddActor(actor)
+            pull = (scene.attractive if scene.attractive is not None
+                    else np.zeros(len(scene.force), dtype=bool))
+            # repulsive (yellow) and adhesive (green) pair forces, one tube mesh each
+            for group, colour in ((~pull, COLORS["force"]), (pull, COLORS["adhesion"])):
+                if not np.any(group):
+                    continue
+                a = scene.position[scene.pairs[group, 0]]
+                b = scene.position[scene.pairs[group, 1]]
+                points = np.empty((2 * len(a), 3))
+                points[0::2], points[1::2] = a, b
+                lines = np.hstack([np.full((len(a), 1), 2),
+                                   np.arange(2 * len(a)).reshape(-1, 2)]).ravel()
+                segments = pv.PolyData(points, lines=lines)
+                segments.point_data["radius"] = np.repeat(0.5 * scale * scene.force[group], 2)
+                tubes = segments.tube(scalars="radius", absolute=True, n_sides=12,
+                                      capping=True)
+                actor = plotter.add_mesh(tubes, color=colour, ambient=0.45, diffuse=0.6,
+                                         specular=0.2, show_scalar_bar=False)
+                plotter.renderer.RemoveActor(actor)
+                overlay.AddActor(actor)
             overlays.append(overlay)
         if camera.view == "top":
             plotter.enable_parallel_projection()
@@ -207,7 +214,7 @@ def render_pyvista(scene: Scene, camera: Camera, size: tuple[int, int] = (1280, 
         width, height, caption=scene.caption() if caption else "", legend=legend,
         scale_bar=scale_bar, px_per_um=px_per_um, perspective=camera.view != "top",
         force_px_per_pn=scale * px_per_um if drawn else None, force_ref=ref if drawn else 0.0,
-        force_label=scene.force_label))
+        force_label=scene.force_label, adhesive=scene.has_adhesive_forces))
 
 
 def _annotate(image: np.ndarray, notes: Annotations) -> np.ndarray:

@@ -5,12 +5,15 @@ classification ``|n_z| > 0.5``), optionally the cell-cell contact forces of the 
 and the framing.  The pair forces are not stored in the trajectory (it holds per-cell
 sums); :func:`pair_forces` recomputes them from the stored state with the engine's own
 kernels (:func:`verticalization.abm.neighbours.build_pairs`,
-:func:`verticalization.abm.contact.pair_contact`), so a drawn force is the force the
-engine integrated.
+:func:`verticalization.abm.forces.pair_term`), so a drawn force is the force the
+engine integrated, the cell-cell adhesion (``adhesion_cc``) included.
 
 The colours follow the paper's Fig. 1b and Supplementary Video 3: horizontal cells
 blue, vertical cells red, the surface brown, contact forces yellow lines between the
-cell centres with thickness proportional to the force.
+cell centres with thickness proportional to the force.  With cell-cell adhesion
+(beyond the paper), a pair whose net force is attractive (adhesion stronger than the
+Hertz repulsion, shallow overlaps) is drawn green (``COLORS["adhesion"]``), with its
+own legend entry.
 """
 
 from __future__ import annotations
@@ -25,6 +28,7 @@ from ..params import VERTICAL_NZ, ModelParams
 from ..units import format_duration
 
 __all__ = [
+    "ADHESIVE_FORCE_LABEL",
     "COLORS",
     "VIEWS",
     "Camera",
@@ -41,28 +45,34 @@ COLORS = {
     "vertical": (0.86, 0.18, 0.14),
     "surface": (0.50, 0.33, 0.19),
     "force": (1.00, 0.84, 0.10),
+    "adhesion": (0.25, 0.92, 0.45),
     "background": (0.11, 0.11, 0.12),
     "text": (1.0, 1.0, 1.0),
 }
 VIEWS = ("top", "perspective")
 #: The legend's name for the forces drawn on imported data.
 IMPORTED_FORCE_LABEL = "model contact force, from overlaps"
+#: The legend's name for attractive (adhesive) pair forces.
+ADHESIVE_FORCE_LABEL = "adhesive contact force"
 
 
-def pair_forces(cells: dict[str, np.ndarray], params: ModelParams, vectors: bool = False
-                ) -> tuple[np.ndarray, np.ndarray]:
+def pair_forces(cells: dict[str, np.ndarray], params: ModelParams, vectors: bool = False,
+                signs: bool = False) -> tuple[np.ndarray, ...]:
     """Contact pairs of a frame and the force between them.
 
     Returns ``pairs`` (M, 2) int (row indices into the frame's arrays, i < j) and the
     magnitude ``|F_ri|`` [pN] of the contact force on cell i of each touching pair
-    under the run's contact law (Supplementary "Cell-to-cell repulsion"), or with
-    ``vectors`` the force vectors ``F_ri`` (M, 3) (cell j feels ``-F_ri``).  A pair
-    touches when its contact energy is positive, as in the engine's force assembly, so
-    the per-cell sums of these forces are the stored ``contact_force``,
-    ``force_inplane_sum`` and ``n_contacts``.
+    under the run's contact law (Supplementary "Cell-to-cell repulsion", plus the
+    cell-cell adhesion ``adhesion_cc`` when set), or with ``vectors`` the force vectors
+    ``F_ri`` (M, 3) (cell j feels ``-F_ri``).  With ``signs`` a third array
+    ``attractive`` (M,) bool says which pairs pull together (``-dE/dd < 0``: the
+    adhesion beats the Hertz repulsion).  A pair touches when its pair energy is non-zero,
+    as in the engine's force assembly, so the per-cell sums of these forces are the stored
+    ``contact_force``, ``force_inplane_sum`` and ``n_contacts``.
     """
-    from ..abm.contact import pair_contact
-    from ..abm.forces import LAW_CODES
+    from ..abm.contact import _distance_and_gradient
+    from ..abm.forces import LAW_CODES, pair_term
+    from ..abm.layout import pack_params
     from ..abm.neighbours import build_pairs
 
     pos = np.ascontiguousarray(cells["position"], dtype=np.float64)
@@ -71,7 +81,8 @@ def pair_forces(cells: dict[str, np.ndarray], params: ModelParams, vectors: bool
     n = len(length)
     empty = np.zeros((0, 3)) if vectors else np.zeros(0)
     if n < 2:
-        return np.zeros((0, 2), dtype=np.int64), empty
+        none = (np.zeros((0, 2), dtype=np.int64), empty)
+        return none + (np.zeros(0, dtype=bool),) if signs else none
     R = params.radius
     buf = np.zeros((max(64, 8 * n), 2), dtype=np.int32)
     while True:
@@ -79,19 +90,27 @@ def pair_forces(cells: dict[str, np.ndarray], params: ModelParams, vectors: bool
         if count >= 0:
             break
         buf = np.zeros((2 * -count, 2), dtype=np.int32)
-    law, phi_c, E0 = LAW_CODES[params.contact_law], params.smooth_angle, params.E0
+    law, phi_c = LAW_CODES[params.contact_law], params.smooth_angle
+    prm = pack_params(params)
     out = np.zeros((4, 3))
-    keep, force = [], []
+    keep, force, pull = [], [], []
     for a in range(count):
         i, j = int(buf[a, 0]), int(buf[a, 1])
-        energy = pair_contact(pos[i], dirn[i], length[i], pos[j], dirn[j], length[j], R, E0,
-                              law, phi_c, out)
-        if energy > 0.0:
+        energy = pair_term(law, pos[i], dirn[i], length[i], pos[j], dirn[j], length[j], prm,
+                           out)
+        if energy != 0.0:
             keep.append((i, j))
             force.append(out[0].copy())
+            if signs:
+                # F_ri = (-dE/dd) dd/dr_i: attractive when -dE/dd < 0
+                _, gri, _, _ = _distance_and_gradient(pos[i], dirn[i], 0.5 * length[i],
+                                                      pos[j], dirn[j], 0.5 * length[j], law,
+                                                      phi_c, math.inf)
+                pull.append(float(np.dot(out[0], gri)) < 0.0)
     pairs = np.array(keep, dtype=np.int64).reshape(-1, 2)
     f = np.array(force, dtype=np.float64).reshape(-1, 3)
-    return pairs, (f if vectors else np.linalg.norm(f, axis=1))
+    result = (pairs, (f if vectors else np.linalg.norm(f, axis=1)))
+    return result + (np.array(pull, dtype=bool),) if signs else result
 
 
 def nice_number(x: float, how: str = "nearest") -> float:
@@ -116,7 +135,8 @@ class Scene:
     (M, 2) and ``force`` (M,) [pN] when forces are drawn.  ``label`` is a second caption
     line (``imported from cells.csv (segmentation CSV)``); ``force_label`` names the
     forces in the legend (for imported data: the model's contact law applied to the
-    overlaps of the imported cells, not a measured force).
+    overlaps of the imported cells, not a measured force).  ``attractive`` (M,) bool
+    marks the adhesive pairs (drawn in ``COLORS["adhesion"]``; None: all repulsive).
     """
 
     position: np.ndarray
@@ -128,6 +148,7 @@ class Scene:
     force: np.ndarray | None = None
     label: str = ""
     force_label: str = "contact force"
+    attractive: np.ndarray | None = None
     vertical: np.ndarray = field(init=False)
 
     def __post_init__(self) -> None:
@@ -137,6 +158,21 @@ class Scene:
         self.director = d / np.where(norm > 0, norm, 1.0)
         self.length = np.asarray(self.length, dtype=np.float64).reshape(-1)
         self.vertical = np.abs(self.director[:, 2]) > VERTICAL_NZ
+        if self.attractive is not None:
+            self.attractive = np.asarray(self.attractive, dtype=bool).reshape(-1)
+
+    def force_colors(self) -> np.ndarray:
+        """RGB (M, 3) of the drawn pair forces: repulsive ``force``, adhesive ``adhesion``."""
+        m = 0 if self.force is None else len(self.force)
+        rgb = np.tile(np.array(COLORS["force"]), (m, 1))
+        if self.attractive is not None and len(self.attractive) == m:
+            rgb[self.attractive] = COLORS["adhesion"]
+        return rgb
+
+    @property
+    def has_adhesive_forces(self) -> bool:
+        return (self.force is not None and self.attractive is not None
+                and bool(np.any(self.attractive)))
 
     @staticmethod
     def check_frame(traj, frame: int) -> int:
@@ -157,16 +193,17 @@ class Scene:
         k = cls.check_frame(traj, frame)
         cells = traj.frame(k, ["position", "director", "length"])
         params = traj.params
-        pairs = force = None
+        pairs = force = attractive = None
         if forces:
-            pairs, force = pair_forces(cells, params)
+            pairs, force, attractive = pair_forces(cells, params, signs=True)
         t = traj.time(k)
         from ..io.formats.provenance import imported_from, source_label
 
         source = imported_from(traj.meta, traj.params_dict)
         return cls(cells["position"], cells["director"], cells["length"], params.radius, t,
                    pairs, force, label=source_label(source),
-                   force_label=IMPORTED_FORCE_LABEL if source else "contact force")
+                   force_label=IMPORTED_FORCE_LABEL if source else "contact force",
+                   attractive=attractive)
 
     @property
     def n_cells(self) -> int:
