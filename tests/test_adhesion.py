@@ -109,22 +109,24 @@ def geometry(law, name):
 
 # --- the area law ------------------------------------------------------------------------
 
-def test_area_closed_form_and_c1_joins():
+def test_area_closed_form_and_smooth_joins():
     c = 0.5 * math.pi * R
     assert adhesion_area(-0.1, R, EPS) == (0.0, 0.0)
     assert adhesion_area(0.0, R, EPS) == (0.0, 0.0)
     a, da = adhesion_area(0.1, R, EPS)
-    assert a == pytest.approx(c * 0.1, rel=1e-15) and da == c
-    # value and slope continuous at delta = eps and at delta = 0 (k(1) = k'(1) = 1, k'(0) = 0)
+    assert a == pytest.approx(c * (0.1 - EPS / 2), rel=1e-15) and da == c
+    # value and slope continuous at delta = eps and at delta = 0 (h(1) = 1, h(0) = 0)
     lo, hi = adhesion_area(EPS * (1 - 1e-12), R, EPS), adhesion_area(EPS, R, EPS)
     assert lo[0] == pytest.approx(hi[0], rel=1e-10) and lo[1] == pytest.approx(hi[1], rel=1e-10)
-    small = adhesion_area(1e-9 * EPS, R, EPS)
-    assert small[0] < 1e-15 and small[1] < 1e-8 * c
-    # derivative = FD of the value, inside the layer; area <= the unregularised one
-    for x in (0.1, 0.37, 0.8):
-        h = 1e-7 * EPS
+    small = adhesion_area(1e-6 * EPS, R, EPS)
+    assert small[0] < 1e-17 * c * EPS and small[1] < 1e-11 * c
+    xs = np.linspace(1e-4, 1 - 1e-4, 999)
+    slopes = np.array([adhesion_area(x * EPS, R, EPS)[1] for x in xs])
+    # the attraction grows monotonically to the exact one and never exceeds it
+    assert np.all(np.diff(slopes) > 0) and slopes.max() < c
+    for x in (0.1, 0.37, 0.8):  # derivative = FD of the value inside the layer
         fd = (adhesion_area((x + 1e-7) * EPS, R, EPS)[0]
-              - adhesion_area((x - 1e-7) * EPS, R, EPS)[0]) / (2 * h)
+              - adhesion_area((x - 1e-7) * EPS, R, EPS)[0]) / (2e-7 * EPS)
         assert adhesion_area(x * EPS, R, EPS)[1] == pytest.approx(fd, rel=1e-6)
         assert 0.0 < adhesion_area(x * EPS, R, EPS)[0] <= c * x * EPS
     # eps = 0: the unregularised law
@@ -185,9 +187,9 @@ def test_force_is_continuous_through_detachment(law):
     jump = GAMMA * math.pi * R / 2
     assert np.abs(np.diff(f_raw)).max() == pytest.approx(jump, rel=1e-3)
     assert np.abs(np.diff(f_reg)).max() < 0.01 * jump
-    # the largest slope of the regularised force is 4 Gamma (pi R / 2) / eps (k'' at 0)
+    # the largest slope of the regularised adhesion is 1.5 Gamma (pi R / 2) / eps (h' at 1/2)
     slope = np.abs(np.diff(f_reg) / np.diff(deltas)).max()
-    assert slope <= 4.0 * jump / EPS * 1.001
+    assert slope <= 1.5 * jump / EPS * 1.001
 
 
 # --- balance laws and invariances --------------------------------------------------------
@@ -291,7 +293,8 @@ def test_equilibrium_overlap_matches_the_closed_form(law, make, gamma):
     assert root == pytest.approx(ds, rel=1e-9)
     # stable: attraction below delta*, repulsion above; the bound pair's energy
     e, _ = energy_forces(make(ds), law, gamma=gamma)
-    closed = -0.6 * gamma * math.pi * R / 2 * ds  # E(delta*) = -(3/5) Gamma A(delta*)
+    # E(delta*) = (2/5) Gamma (pi R/2) delta* - Gamma A(delta*), A = (pi R/2)(delta* - eps/2)
+    closed = gamma * math.pi * R / 2 * (0.4 * ds - (ds - EPS / 2))
     assert e == pytest.approx(closed, rel=1e-9)
     assert _normal_force(make, law, 0.9 * ds, gamma) < 0 < _normal_force(make, law, 1.1 * ds,
                                                                            gamma)
@@ -317,3 +320,71 @@ def test_two_cells_settle_at_the_equilibrium_overlap():
     assert 2 * R - distance[-1] == pytest.approx(ds, rel=2e-3)
     assert abs(distance[-1] - distance[-2]) < 1e-3 * ds   # settled
     assert sim.n_cells == 2 and np.allclose(sim.dirn[:2, 2], 0.0, atol=1e-6)
+
+
+# --- rendering: adhesive pairs drawn in their own colour ---------------------------------
+
+def _row_of_cells(deltas):
+    """Horizontal cells along y, parallel to x, neighbours at overlaps ``deltas`` [µm]."""
+    y = np.concatenate([[0.0], np.cumsum([2 * R - d for d in deltas])])
+    n = len(y)
+    return {"position": np.column_stack([np.zeros(n), y, np.full(n, R - P.delta0)]),
+            "director": np.tile([1.0, 0.0, 0.0], (n, 1)), "length": np.full(n, 2.0)}
+
+
+def test_pair_forces_classify_adhesive_pairs():
+    from verticalization.viz import pair_forces
+
+    gamma = 30.0
+    ds = delta_star(gamma)
+    cells = _row_of_cells([0.5 * ds, 2.0 * ds, 0.8 * ds])
+    params = P.replace(adhesion_cc=gamma)
+    pairs, f, pull = pair_forces(cells, params, vectors=True, signs=True)
+    assert pairs.tolist() == [[0, 1], [1, 2], [2, 3]]
+    assert pull.tolist() == [True, False, True]
+    # attractive: the force on the lower cell points towards its upper neighbour (+y)
+    assert f[0, 1] > 0 > f[1, 1] and f[2, 1] > 0
+    for (i, j), fi in zip(pairs, f):
+        out = np.zeros((4, 3))
+        prm = pack_params(params)
+        args = (cells["position"][i], cells["director"][i], 2.0,
+                cells["position"][j], cells["director"][j], 2.0)
+        pair_term(int(prm[P_LAW]), *args, prm, out)
+        assert np.array_equal(out[0], fi)
+    # without adhesion the same frame gives the adhesion-free forces, all repulsive
+    pairs0, f0, pull0 = pair_forces(cells, P, vectors=True, signs=True)
+    assert not pull0.any()
+    for (i, j), fi in zip(pairs0, f0):
+        out = np.zeros((4, 3))
+        pair_contact(cells["position"][i], cells["director"][i], 2.0, cells["position"][j],
+                     cells["director"][j], 2.0, R, E0, LAW_SMOOTH, PHI_C, out)
+        assert np.array_equal(out[0], fi)
+
+
+def test_render_draws_adhesive_forces_green_with_a_legend_entry():
+    from verticalization.viz import Scene, render_scene
+    from verticalization.viz.annotate import legend_entries
+    from verticalization.viz.scene import COLORS, pair_forces
+
+    gamma = 30.0
+    ds = delta_star(gamma)
+    cells = _row_of_cells([0.5 * ds, 2.0 * ds, 0.5 * ds, 2.0 * ds])
+    pairs, f, pull = pair_forces(cells, P.replace(adhesion_cc=gamma), signs=True)
+    scene = Scene(cells["position"], cells["director"], cells["length"], R, 3600.0, pairs, f,
+                  attractive=pull)
+    assert scene.has_adhesive_forces
+    image = render_scene(scene, view="top", size=(400, 400)).astype(float)
+    r, g, b = image[..., 0], image[..., 1], image[..., 2]
+    green = (g > 180) & (r < 0.6 * g) & (b < 0.7 * g)
+    yellow = (r > 190) & (g > 150) & (b < 110)
+    assert green.mean() > 1e-3 and yellow.mean() > 1e-3
+    labels = [t for t, _ in legend_entries(True, "contact force", True)]
+    assert labels[-2:] == ["repulsive contact force", "adhesive contact force"]
+    assert dict((t, c) for t, c in legend_entries(True, "contact force", True))[
+        "adhesive contact force"] == COLORS["adhesion"]
+    # no adhesion: no green, the legend as before
+    plain = Scene(cells["position"], cells["director"], cells["length"], R, 3600.0, pairs, f)
+    img0 = render_scene(plain, view="top", size=(400, 400)).astype(float)
+    g0 = (img0[..., 1] > 180) & (img0[..., 0] < 0.6 * img0[..., 1])
+    assert not g0.any() and not plain.has_adhesive_forces
+    assert [t for t, _ in legend_entries(True)][-1] == "contact force"

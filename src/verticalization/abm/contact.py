@@ -114,11 +114,12 @@ radius is ``a^2 = R delta / 2``, so
 
 with ``delta`` the overlap of the chosen law (0 or 1).  ``A`` is linear in
 ``delta``: the attraction ``Gamma pi R / 2`` is constant in contact and would jump
-to 0 at ``delta = 0``.  As the surface law's ``Theta`` and ``delta^(1/2)`` factors,
-``delta`` is replaced below the regularisation depth ``eps`` (``adhesion_eps``) by
-``eps k(delta/eps)``, ``k(x) = 2x^2 - x^3`` (``k(0) = k'(0) = 0``, ``k(1) = k'(1) = 1``),
-so the energy is C^1 in ``delta`` and the force continuous.  The adhesion acts
-only where the cells overlap: the interaction range stays ``2R``.
+to 0 at ``delta = 0``.  As the surface law's ``Theta`` factor, this step in
+``dA/ddelta`` is replaced below the regularisation depth ``eps`` (``adhesion_eps``) by
+the smoothstep ``h(delta/eps)``, ``h(x) = 3x^2 - 2x^3`` (:func:`adhesion_area`), so the
+energy is C^2 in ``delta``, the force continuous and never stronger than
+``Gamma pi R / 2``.  The adhesion acts only where the cells overlap: the interaction
+range stays ``2R``.
 
 Units: lengths µm, ``E0`` pN/µm^2 (= Pa), energy pN µm, ``F_r`` pN, ``F_n`` pN µm.
 """
@@ -317,19 +318,23 @@ def write_pair_forces(f, gri, gni, gnj, out):
 def adhesion_area(delta, R, eps):
     """Hertz contact area [µm^2] of the pair law's point contact and its derivative.
 
-    ``A = pi R delta / 2`` (two spheres of radius ``R`` at total approach ``delta``:
-    contact radius ``a^2 = R delta / 2``) for ``delta >= eps``; ``pi R eps k(delta/eps) / 2``,
-    ``k(x) = 2x^2 - x^3``, for ``0 < delta < eps`` (C^1 at both ends); 0 for
-    ``delta <= 0``.  Returns ``(A, dA/ddelta)``; ``eps <= 0`` gives the unregularised
-    law (``dA/ddelta`` jumps from 0 to ``pi R / 2`` at contact).
+    Unregularised (``eps <= 0``): ``A = pi R delta / 2`` for ``delta > 0`` (two spheres of
+    radius ``R`` at total approach ``delta``: contact radius ``a^2 = R delta / 2``), 0
+    otherwise; ``dA/ddelta`` steps from 0 to ``pi R / 2`` at contact.  With ``eps > 0``
+    the step is replaced by the surface law's smoothstep ``h(x) = 3x^2 - 2x^3``,
+    ``x = delta/eps``: ``dA/ddelta = (pi R / 2) h(x)`` for ``x < 1``, and ``A`` is its
+    integral, ``(pi R / 2) eps (x^3 - x^4 / 2)``, then ``(pi R / 2) (delta - eps/2)``
+    for ``delta >= eps`` (the exact slope, a constant ``pi R eps / 4`` less area).
+    ``A`` is C^2.  Returns ``(A, dA/ddelta)``.
     """
     c = 0.5 * math.pi * R
     if delta <= 0.0:
         return 0.0, 0.0
     if delta >= eps:
-        return c * delta, c
+        return c * (delta - 0.5 * eps), c
     x = delta / eps
-    return c * eps * x * x * (2.0 - x), c * x * (4.0 - 3.0 * x)
+    x2 = x * x
+    return c * eps * x2 * x * (1.0 - 0.5 * x), c * x2 * (3.0 - 2.0 * x)
 
 
 @kernel

@@ -8,7 +8,7 @@ the light), which is what makes a perspective view read as cells standing on a
 surface.  The tessellation follows the cells' size on screen (:func:`tessellation`):
 facets about 2.5 pixels wide, so that a founder cell filling the image is as smooth as
 a thousand small ones.  Contact forces are yellow bands between the cell centres, their
-width proportional to the force.  Caption, legend, scale bar and force key are the 2D
+width proportional to the force (green for adhesive pairs, with cell-cell adhesion).  Caption, legend, scale bar and force key are the 2D
 annotations of :mod:`.annotate`.
 """
 
@@ -206,8 +206,12 @@ def render_matplotlib(scene: Scene, camera: Camera, size: tuple[int, int] = (100
         wb = w if top else w / np.maximum(db, 1e-9)[:, None]
         bands = np.stack([sa + wa * perp, sb + wb * perp, sb - wb * perp, sa - wa * perp],
                          axis=1)
-        ax.add_collection(PolyCollection(list(bands), facecolors=scene.force_colors(),
-                                         edgecolors=(0.35, 0.27, 0.0, 0.6), linewidths=0.3,
+        face = scene.force_colors()
+        edge = np.tile((0.35, 0.27, 0.0, 0.6), (len(face), 1))
+        if scene.attractive is not None and len(scene.attractive) == len(face):
+            edge[scene.attractive] = (0.05, 0.35, 0.12, 0.6)
+        ax.add_collection(PolyCollection(list(bands), facecolors=face,
+                                         edgecolors=edge, linewidths=0.3,
                                          alpha=0.95, zorder=3))
     else:
         scale = force_width
