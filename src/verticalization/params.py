@@ -165,7 +165,8 @@ class ModelParams:
     )
     adhesion_cutoff: float = _doc(
         "adhesion regularisation depth eps / R below which the delta^(1/2) law is "
-        "replaced by a C1 polynomial (0: the paper's exact law)",
+        "replaced by a C1 polynomial (0: the paper's exact law); also the depth over "
+        "which the cell-cell adhesion's pull sets in (adhesion_cc)",
         1.0e-3,
     )
     noise: float = _doc("noise amplitude relative to E0 R^2 (force) and E0 R^3 (torque)", 1.0e-8)
