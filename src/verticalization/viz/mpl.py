@@ -210,6 +210,8 @@ def render_matplotlib(scene: Scene, camera: Camera, size: tuple[int, int] = (100
         edge = np.tile((0.35, 0.27, 0.0, 0.6), (len(face), 1))
         if scene.attractive is not None and len(scene.attractive) == len(face):
             edge[scene.attractive] = (0.05, 0.35, 0.12, 0.6)
+            top_last = np.argsort(scene.attractive, kind="stable")  # adhesive bands on top
+            bands, face, edge = bands[top_last], face[top_last], edge[top_last]
         ax.add_collection(PolyCollection(list(bands), facecolors=face,
                                          edgecolors=edge, linewidths=0.3,
                                          alpha=0.95, zorder=3))
