@@ -66,7 +66,7 @@ __all__ = [
 
 CONTACT_LAWS = ("smooth", "exact")
 SURFACE_LAWS = ("paper",)
-INTEGRATORS = ("rkf45",)
+INTEGRATORS = ("rkf45", "rkc")
 
 #: A cell is vertical when ``|n_z| > VERTICAL_NZ`` (main text Fig. 1: 0.5, i.e. tilted
 #: more than 30 degrees from the surface), horizontal otherwise.
@@ -166,7 +166,9 @@ class ModelParams:
     )
     noise: float = _doc("noise amplitude relative to E0 R^2 (force) and E0 R^3 (torque)", 1.0e-8)
     # --- integrator -----------------------------------------------------------------
-    integrator: str = _doc("stepper: 'rkf45' (adaptive Runge-Kutta-Fehlberg 4(5))", "rkf45")
+    integrator: str = _doc("stepper: 'rkf45' (adaptive Runge-Kutta-Fehlberg 4(5)) or 'rkc' "
+                           "(second-order Runge-Kutta-Chebyshev, stable for stiff "
+                           "overdamped modes)", "rkf45")
     atol: float = _doc("absolute error tolerance per step [µm]", 1.0e-6)
     rtol: float = _doc("relative error tolerance per step [-]", 0.0)
     dt_initial: float = _doc("first trial step [s]", 1.0)

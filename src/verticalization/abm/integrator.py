@@ -45,6 +45,7 @@ from .layout import (C_EXT, C_EXT_N, C_TDIV, P_DTMAX, P_DTMIN, P_INTEGRATOR,
                      S_N, S_NPAIRS, S_NREO, S_REBUILD, S_REBUILDS, S_REJECTED, S_STALE,
                      S_STEPS)
 from .neighbours import build_pairs, max_end_displacement
+from .rkc import rkc_step
 from .rkf45 import ACCEPT, STALE, WHAT_DIRECTOR, WHAT_POSITION, rkf45_step
 from .rng import normal
 from .topology import DONE, FLUSH_EVENTS, NEED_CAPACITY, topology
@@ -120,8 +121,9 @@ def draw_noise(st):
 @kernel
 def step(st, h):
     """The selected stepper (slot ``integrator``): ``(status, err, h_next)``."""
-    # Code 0, the only one so far: RKF45 (INTEGRATOR_CODES; a new stepper adds a branch
-    # on int(st.prm[P_INTEGRATOR]) here).
+    # INTEGRATOR_CODES: 0 RKF45 (.rkf45), 1 RKC (.rkc); a new stepper adds a branch here.
+    if int(st.prm[P_INTEGRATOR]) == 1:
+        return rkc_step(st, h)
     return rkf45_step(st, h)
 
 

@@ -101,11 +101,14 @@ INT_STATE = (
     Column("missed_pairs", 1, "-", "pairs within range missing from the list at a checked "
            "evaluation (debug mode; 0 by construction)"),
     Column("list_fresh", 1, "-", "1: the pair list was built at the current state"),
+    Column("rho_age", 1, "-", "RKC: accepted steps left before the spectral radius is "
+           "estimated again (0: at the next step)"),
 )
 REAL_STATE = (
     Column("time", 1, "s", "simulated time"),
     Column("dt", 1, "s", "next trial step"),
     Column("error", 1, "-", "error ratio of the last trial step"),
+    Column("spectral_radius", 1, "1/s", "RKC: estimate of the Jacobian's spectral radius"),
 )
 
 # --- contact diagnostics of an evaluation (``diag``) -----------------------------------------
@@ -152,7 +155,7 @@ EVENT_KINDS = tuple(EVENTS)
 #: :mod:`.forces` (not selectable from ModelParams).
 LAW_CODES = {"exact": 0, "smooth": 1, "test_well": 2}
 SURFACE_LAW_CODES = {"paper": 0}
-INTEGRATOR_CODES = {"rkf45": 0}
+INTEGRATOR_CODES = {"rkf45": 0, "rkc": 1}
 
 
 # --- parameters: slot name, unit, value from a ModelParams ----------------------------------
@@ -297,9 +300,9 @@ I_ID, I_PARENT, I_REORIENTED = (_o("cell_int", k) for k in ("id", "parent", "reo
 N_CI = ENGINE.width("cell_int")
 (S_N, S_NEXT_ID, S_REBUILD, S_K1, S_NPAIRS, S_STEPS, S_REJECTED, S_EVALS, S_REBUILDS,
  S_NDIV, S_NREM, S_NREO, S_ERR_CELL, S_ERR_WHAT, S_STALE, S_CHECKS, S_MISSED,
- S_FRESH) = (_o("int_state", c.name) for c in INT_STATE)
+ S_FRESH, S_RHO_AGE) = (_o("int_state", c.name) for c in INT_STATE)
 N_ISTATE = ENGINE.width("int_state")
-R_T, R_DT, R_ERR = (_o("real_state", c.name) for c in REAL_STATE)
+R_T, R_DT, R_ERR, R_RHO = (_o("real_state", c.name) for c in REAL_STATE)
 N_RSTATE = ENGINE.width("real_state")
 (P_R, P_E0, P_ECYL, P_ESPH, P_SCYL, P_SSPH, P_EPS, P_ETA0, P_ETA1R, P_LAW, P_PHIC, P_SKIN,
  P_ATOL, P_RTOL, P_DTMIN, P_DTMAX, P_QUASI3D, P_L0, P_LDIV, P_ALPHA, P_ALPHA_SD, P_NOISE_F,

@@ -1,0 +1,382 @@
+"""The second-order Runge-Kutta-Chebyshev stepper (``integrator = "rkc"``).
+
+Why: the engine's dynamics is overdamped (velocities = a symmetric positive-definite
+mobility times minus the energy gradient), so its Jacobian has real, non-positive
+eigenvalues, and late in a run a few local modes (a cell's surface spring, the tilt of a
+squeezed vertical cell under the ambient drag) reach -30/s in quasi-3D and -350/s in full
+3D.  RKF45's real stability interval is about [-3, 0] in units of 1/h, so those modes set
+its step (0.1-0.2 s in quasi-3D, 0.01 s in 3D) far below what the accuracy asks for.  A
+Chebyshev method with s stages is stable on [-0.65 s², 0]: the stages grow like the
+square root of the stiffness, with no linear solve and no Jacobian.
+
+The method (s >= 2 stages, damping eps = 2/13; T_j the Chebyshev polynomials)::
+
+    w0 = 1 + eps/s²,  w1 = T_s'(w0) / T_s''(w0),
+    b_j = T_j''(w0) / T_j'(w0)²  (j >= 2),  b_0 = b_1 = b_2,  a_j = 1 - b_j T_j(w0)
+    Y_0 = y_n,   Y_1 = Y_0 + mu~_1 h F(Y_0),   mu~_1 = b_1 w1
+    Y_j = (1 - mu_j - nu_j) Y_0 + mu_j Y_{j-1} + nu_j Y_{j-2}
+          + mu~_j h F(Y_{j-1}) + gamma~_j h F(Y_0),                      j = 2..s
+    mu_j = 2 w0 b_j / b_{j-1},  nu_j = -b_j / b_{j-2},  mu~_j = 2 w1 b_j / b_{j-1},
+    gamma~_j = -a_{j-1} mu~_j,       y_{n+1} = Y_s.
+
+Stage Y_j belongs to the time t + c_j h with c_0 = 0, c_1 = mu~_1,
+``c_j = mu_j c_{j-1} + nu_j c_{j-2} + mu~_j + gamma~_j`` (what the recurrence gives for
+y' = 1; c_s = 1): cylinder lengths are evaluated there exactly,
+``l(t + c h) = (l + 4R/3) e^{alpha c h} - 4R/3``, as in RKF45, so they carry no
+integration error.  Directors enter the recurrence as the raw combination and are
+normalised only where the forces are evaluated (and on acceptance).
+
+Error estimate (second order; one extra evaluation at the end point, with the step's
+noise)::
+
+    est = [12 (y_n - y_{n+1}) + 6 h (F(y_n) + F(y_{n+1}))] / 15
+
+per cell as in RKF45: ``max(|est_r|, |est_n| l/2) / (atol + rtol |displacement|)``, the
+step's error ratio the largest over cells; ``h_next = h min(10, max(0.1, 0.8 err^(-1/3)))``.
+
+Stage count: s = 1 + floor(sqrt(1 + 1.54 h rho)) (so that 0.65 s² >= h rho, at least 2,
+at most ``S_MAX``; a step that would need more is refused with a shorter proposal),
+where rho is an upper estimate of the spectral radius of the Jacobian: a nonlinear power
+iteration ``v <- F(y + d v/|v|) - F(y)`` (at most 20 evaluations, to 1 % relative
+change, times 1.2), started from F(y_n) with its director parts projected off the
+directors.  It is refreshed every ``RHO_EVERY`` accepted steps and after every rejection;
+rho and its age live in the integrator's state slots, so a checkpoint resumes bit for bit.
+
+Every per-cell loop runs serially or in parallel (``parallel_min``) with the same bits;
+norms are taken serially over per-cell arrays.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import prange
+
+from .._jit import kernel
+from .evaluation import evaluate
+from .layout import (C_ALPHA, P_ATOL, P_PARMIN, P_R, P_RTOL, R_RHO, S_ERR_CELL, S_ERR_WHAT,
+                     S_N, S_RHO_AGE)
+from .rkf45 import ACCEPT, REJECT, STALE, WHAT_DIRECTOR, WHAT_POSITION
+
+__all__ = ["rkc_step", "rkc_coefficients", "stage_count", "spectral_radius", "EPS_DAMP",
+           "S_MAX", "RHO_EVERY"]
+
+EPS_DAMP = 2.0 / 13.0   # damping: stability interval [-0.653 s², 0] with a margin
+S_MAX = 250             # most stages of one step
+RHO_EVERY = 25          # accepted steps between spectral-radius estimates
+RHO_SAFETY = 1.2
+RHO_ITER = 20
+RHO_TOL = 0.01
+
+
+@kernel
+def stage_count(h, rho):
+    """Stages for a step h with spectral radius rho: 1 + floor(sqrt(1 + 1.54 h rho)), >= 2."""
+    s = 1 + int(math.floor(math.sqrt(1.0 + 1.54 * h * rho)))
+    return max(s, 2)
+
+
+@kernel
+def rkc_coefficients(s, out):
+    """Fill ``out[j] = (mu, nu, mu~, gamma~, c)`` for j = 1..s (row 0: c = 0)."""
+    w0 = 1.0 + EPS_DAMP / (s * s)
+    # Chebyshev values and derivatives at w0, by recurrence, to s
+    t0, t1 = 1.0, w0
+    d0, d1 = 0.0, 1.0
+    e0, e1 = 0.0, 0.0
+    tj = np.empty(s + 1)
+    dj = np.empty(s + 1)
+    ej = np.empty(s + 1)
+    tj[0], tj[1] = t0, t1
+    dj[0], dj[1] = d0, d1
+    ej[0], ej[1] = e0, e1
+    for j in range(2, s + 1):
+        tj[j] = 2.0 * w0 * tj[j - 1] - tj[j - 2]
+        dj[j] = 2.0 * tj[j - 1] + 2.0 * w0 * dj[j - 1] - dj[j - 2]
+        ej[j] = 4.0 * dj[j - 1] + 2.0 * w0 * ej[j - 1] - ej[j - 2]
+    w1 = dj[s] / ej[s]
+    b = np.empty(s + 1)
+    for j in range(2, s + 1):
+        b[j] = ej[j] / (dj[j] * dj[j])
+    b[0] = b[2]
+    b[1] = b[2]
+    out[0, 4] = 0.0
+    out[1, 0] = 0.0
+    out[1, 1] = 0.0
+    out[1, 2] = b[1] * w1
+    out[1, 3] = 0.0
+    out[1, 4] = b[1] * w1
+    for j in range(2, s + 1):
+        mu = 2.0 * w0 * b[j] / b[j - 1]
+        nu = -b[j] / b[j - 2]
+        mut = 2.0 * w1 * b[j] / b[j - 1]
+        gam = -(1.0 - b[j - 1] * tj[j - 1]) * mut
+        out[j, 0] = mu
+        out[j, 1] = nu
+        out[j, 2] = mut
+        out[j, 3] = gam
+        out[j, 4] = mu * out[j - 1, 4] + nu * out[j - 2, 4] + mut + gam
+
+
+@kernel
+def _eval_cell(i, y, length, cf, c, h, third, pos_s, dir_s, len_s):
+    nn = 0.0
+    for k in range(3):
+        pos_s[i, k] = y[i, k]
+        nn += y[i, 3 + k] * y[i, 3 + k]
+    nn = 1.0 / np.sqrt(nn)
+    for k in range(3):
+        dir_s[i, k] = y[i, 3 + k] * nn
+    len_s[i] = (length[i] + third) * np.exp(cf[i, C_ALPHA] * c * h) - third
+
+
+@kernel(parallel=True)
+def _eval_state_par(y, length, cf, n, c, h, R, pos_s, dir_s, len_s):
+    third = 4.0 * R / 3.0
+    for i in prange(n):
+        _eval_cell(i, y, length, cf, c, h, third, pos_s, dir_s, len_s)
+
+
+@kernel
+def _eval_state_ser(y, length, cf, n, c, h, R, pos_s, dir_s, len_s):
+    third = 4.0 * R / 3.0
+    for i in range(n):
+        _eval_cell(i, y, length, cf, c, h, third, pos_s, dir_s, len_s)
+
+
+@kernel
+def _eval_state(y, length, cf, n, c, h, R, pos_s, dir_s, len_s, par):
+    """The state at which a stage is evaluated: y's centres, its directors normalised, the
+    lengths exact at t + c h."""
+    if par:
+        _eval_state_par(y, length, cf, n, c, h, R, pos_s, dir_s, len_s)
+    else:
+        _eval_state_ser(y, length, cf, n, c, h, R, pos_s, dir_s, len_s)
+
+
+@kernel
+def _stage_cell(i, y0, y1, y2, f1, f0, a0, mu, nu, mut, gam, h, out):
+    for k in range(6):
+        out[i, k] = (a0 * y0[i, k] + mu * y1[i, k] + nu * y2[i, k]
+                     + h * (mut * f1[i, k] + gam * f0[i, k]))
+
+
+@kernel(parallel=True)
+def _stage_par(y0, y1, y2, f1, f0, n, a0, mu, nu, mut, gam, h, out):
+    for i in prange(n):
+        _stage_cell(i, y0, y1, y2, f1, f0, a0, mu, nu, mut, gam, h, out)
+
+
+@kernel
+def _stage_ser(y0, y1, y2, f1, f0, n, a0, mu, nu, mut, gam, h, out):
+    for i in range(n):
+        _stage_cell(i, y0, y1, y2, f1, f0, a0, mu, nu, mut, gam, h, out)
+
+
+@kernel
+def _stage(y0, y1, y2, f1, f0, n, a0, mu, nu, mut, gam, h, out, par):
+    """``out = a0 y0 + mu y1 + nu y2 + h (mut f1 + gam f0)`` (6 columns per cell)."""
+    if par:
+        _stage_par(y0, y1, y2, f1, f0, n, a0, mu, nu, mut, gam, h, out)
+    else:
+        _stage_ser(y0, y1, y2, f1, f0, n, a0, mu, nu, mut, gam, h, out)
+
+
+@kernel
+def _error_cell(i, y0, ys, f0, fs, length, cf, h, R, atol, rtol, err, what):
+    half = 0.5 * (length[i] + 4.0 * R / 3.0) * np.exp(cf[i, C_ALPHA] * h) - 2.0 * R / 3.0
+    er = 0.0
+    en = 0.0
+    dr = 0.0
+    bad = -1.0
+    for k in range(6):
+        d = ys[i, k] - y0[i, k]
+        e = (-12.0 * d + 6.0 * h * (f0[i, k] + fs[i, k])) / 15.0
+        if k < 3:
+            er += e * e
+            dr += d * d
+        else:
+            en += e * e
+            dr += (d * half) ** 2
+        if not np.isfinite(ys[i, k]) and bad < 0.0:
+            bad = WHAT_POSITION if k < 3 else WHAT_DIRECTOR
+    err[i] = max(np.sqrt(er), np.sqrt(en) * half) / (atol + rtol * np.sqrt(dr))
+    what[i] = bad
+
+
+@kernel(parallel=True)
+def _error_par(y0, ys, f0, fs, length, cf, n, h, R, atol, rtol, err, what):
+    for i in prange(n):
+        _error_cell(i, y0, ys, f0, fs, length, cf, h, R, atol, rtol, err, what)
+
+
+@kernel
+def _error_ser(y0, ys, f0, fs, length, cf, n, h, R, atol, rtol, err, what):
+    for i in range(n):
+        _error_cell(i, y0, ys, f0, fs, length, cf, h, R, atol, rtol, err, what)
+
+
+@kernel
+def _error(y0, ys, f0, fs, length, cf, n, h, R, atol, rtol, err, what, par):
+    """Each cell's error ratio of the embedded estimate into ``err``; ``what[i]``: -1 or
+    what was first non-finite."""
+    if par:
+        _error_par(y0, ys, f0, fs, length, cf, n, h, R, atol, rtol, err, what)
+    else:
+        _error_ser(y0, ys, f0, fs, length, cf, n, h, R, atol, rtol, err, what)
+
+
+@kernel
+def _project(v, dirn, n):
+    """Remove from each cell's director rows of ``v`` their component along the director."""
+    for i in range(n):
+        d = v[i, 3] * dirn[i, 0] + v[i, 4] * dirn[i, 1] + v[i, 5] * dirn[i, 2]
+        for k in range(3):
+            v[i, 3 + k] -= d * dirn[i, k]
+
+
+@kernel
+def _norm(v, n):
+    s = 0.0
+    for i in range(n):
+        for k in range(6):
+            s += v[i, k] * v[i, k]
+    return np.sqrt(s)
+
+
+@kernel
+def spectral_radius(st):
+    """Upper estimate of the spectral radius of dF/dy at the current state (1/s), from a
+    nonlinear power iteration on k1 = F(y_n); -1 if a perturbed state left the region the
+    pair list covers."""
+    n = st.ist[S_N]
+    R = st.prm[P_R]
+    par = n >= st.prm[P_PARMIN]
+    work = st.work
+    f0 = work[0]
+    v = work[4]
+    fv = work[5]
+    yp = work[3]
+    pos_s = work[6, :, 0:3]
+    dir_s = work[6, :, 3:6]
+    len_s = work[7, :, 0]
+    ynorm = 0.0
+    for i in range(n):
+        for k in range(3):
+            ynorm += st.pos[i, k] ** 2 + st.dirn[i, k] ** 2
+    delta = math.sqrt(2.2e-16) * max(1.0, math.sqrt(ynorm))
+    for i in range(n):
+        for k in range(6):
+            v[i, k] = f0[i, k]
+    _project(v, st.dirn, n)
+    vn = _norm(v, n)
+    if not vn > 0.0 or not np.isfinite(vn):
+        for i in range(n):
+            for k in range(6):
+                v[i, k] = 1.0 if (i + k) % 2 == 0 else -1.0
+        _project(v, st.dirn, n)
+        vn = _norm(v, n)
+    rho = 0.0
+    for it in range(RHO_ITER):
+        scale = delta / vn
+        for i in range(n):
+            for k in range(3):
+                yp[i, k] = st.pos[i, k] + scale * v[i, k]
+                yp[i, 3 + k] = st.dirn[i, k] + scale * v[i, 3 + k]
+        _eval_state(yp, st.length, st.cf, n, 0.0, 0.0, R, pos_s, dir_s, len_s, par)
+        if not evaluate(st, pos_s, dir_s, len_s, fv, work[9]):
+            return -1.0
+        for i in range(n):
+            for k in range(6):
+                v[i, k] = fv[i, k] - f0[i, k]
+        _project(v, st.dirn, n)
+        vn = _norm(v, n)
+        old = rho
+        rho = vn / delta
+        if not vn > 0.0 or not np.isfinite(vn):
+            return 0.0 if vn == 0.0 else -1.0
+        if it > 0 and abs(rho - old) <= RHO_TOL * rho:
+            break
+    return RHO_SAFETY * rho
+
+
+@kernel
+def rkc_step(st, h):
+    """One RKC trial step of size ``h`` (the stepper interface of :mod:`.rkf45`)."""
+    n = st.ist[S_N]
+    R = st.prm[P_R]
+    par = n >= st.prm[P_PARMIN]
+    rst, ist = st.rst, st.ist
+    if ist[S_RHO_AGE] <= 0 or not rst[R_RHO] >= 0.0:
+        rho = spectral_radius(st)
+        if rho < 0.0:
+            return STALE, np.inf, h
+        rst[R_RHO] = rho
+        ist[S_RHO_AGE] = RHO_EVERY
+    rho = rst[R_RHO]
+    s = stage_count(h, rho)
+    if s > S_MAX:
+        # the step would need more stages than allowed: propose the longest that does not
+        ist[S_ERR_CELL] = -1
+        return REJECT, np.inf, 0.95 * 0.65 * (S_MAX - 1) ** 2 / rho
+    work = st.work
+    f0 = work[0]
+    fj = work[4]
+    fs = work[5]
+    pos_s = work[6, :, 0:3]
+    dir_s = work[6, :, 3:6]
+    len_s = work[7, :, 0]
+    y0 = work[8]
+    coef = np.empty((s + 1, 5))
+    rkc_coefficients(s, coef)
+    for i in range(n):
+        for k in range(3):
+            y0[i, k] = st.pos[i, k]
+            y0[i, 3 + k] = st.dirn[i, k]
+    # Y_1 = Y_0 + mu~_1 h F0 into buffer 1; buffers 1..3 rotate (j-2, j-1, j)
+    _stage(y0, y0, y0, f0, f0, n, 1.0, 0.0, 0.0, coef[1, 2], 0.0, h, work[1], par)
+    i_m2, i_m1, i_new = 8, 1, 2   # Y_0 lives in work[8]
+    for j in range(2, s + 1):
+        _eval_state(work[i_m1], st.length, st.cf, n, coef[j - 1, 4], h, R, pos_s, dir_s,
+                    len_s, par)
+        if not evaluate(st, pos_s, dir_s, len_s, fj, work[9]):
+            return STALE, np.inf, h
+        mu, nu, mut, gam = coef[j, 0], coef[j, 1], coef[j, 2], coef[j, 3]
+        _stage(y0, work[i_m1], work[i_m2], fj, f0, n, 1.0 - mu - nu, mu, nu, mut, gam, h,
+               work[i_new], par)
+        i_m2, i_m1 = i_m1, i_new
+        i_new = 6 - i_m1 - i_m2     # the one of buffers 1, 2, 3 not in use
+    ys = work[i_m1]
+    _eval_state(ys, st.length, st.cf, n, 1.0, h, R, pos_s, dir_s, len_s, par)
+    if not evaluate(st, pos_s, dir_s, len_s, fs, work[9]):
+        return STALE, np.inf, h
+    cell_err = st.cell_buf[:, 7]
+    what = st.cell_buf[:, 6]
+    _error(y0, ys, f0, fs, st.length, st.cf, n, h, R, st.prm[P_ATOL], st.prm[P_RTOL],
+           cell_err, what, par)
+    err = 0.0
+    bad = -1
+    bad_what = 0
+    for i in range(n):
+        if cell_err[i] > err:
+            err = cell_err[i]
+        if bad < 0 and what[i] >= 0.0:
+            bad = i
+            bad_what = int(what[i])
+    if bad >= 0 or not np.isfinite(err):
+        err = 1.0e10
+    if err <= 1.0:
+        third = 4.0 * R / 3.0
+        for i in range(n):
+            for k in range(3):
+                st.pos[i, k] = pos_s[i, k]
+                st.dirn[i, k] = dir_s[i, k]
+            st.length[i] = (st.length[i] + third) * np.exp(st.cf[i, C_ALPHA] * h) - third
+        ist[S_RHO_AGE] -= 1
+        fac = 10.0 if err == 0.0 else min(10.0, max(0.1, 0.8 * err ** (-1.0 / 3.0)))
+        return ACCEPT, err, h * fac
+    ist[S_RHO_AGE] = 0      # re-estimate rho before the retry
+    ist[S_ERR_CELL] = bad
+    ist[S_ERR_WHAT] = bad_what
+    return REJECT, err, h * max(0.1, 0.8 * err ** (-1.0 / 3.0))

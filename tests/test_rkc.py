@@ -1,0 +1,168 @@
+"""The Runge-Kutta-Chebyshev stepper (``integrator = "rkc"``): its coefficients (consistency,
+second order, the stability interval its stage count assumes), its convergence order in the
+engine, a stiff single cell, agreement with SciPy's Radau on small colonies (quasi-3D and
+3D), and bit-identical resume."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from verticalization import preset
+from verticalization.abm import layout as lay
+from verticalization.abm.forces import velocities
+from verticalization.abm.rkc import rkc_coefficients, stage_count
+from verticalization.abm.simulation import Simulation
+
+
+def _stability_polynomial(s, z):
+    """P_s(z): the RKC recurrence applied to y' = lambda y, y0 = 1, z = h lambda."""
+    coef = np.empty((s + 1, 5))
+    rkc_coefficients(s, coef)
+    y0 = np.ones_like(z)
+    ym2, ym1 = y0, y0 + coef[1, 2] * z
+    for j in range(2, s + 1):
+        mu, nu, mut, gam = coef[j, :4]
+        ym2, ym1 = ym1, (1 - mu - nu) * y0 + mu * ym1 + nu * ym2 + mut * z * ym1 + gam * z * y0
+    return ym1, coef[:, 4]
+
+
+@pytest.mark.parametrize("s", [2, 3, 5, 10, 40, 250])
+def test_coefficients_are_second_order_and_stable_where_the_stage_count_assumes(s):
+    z = np.array([1e-2, 2e-2, 4e-2]) * -1.0
+    p, c = _stability_polynomial(s, z)
+    assert c[0] == 0.0 and c[s] == pytest.approx(1.0, abs=1e-12)   # consistent: c_s = 1
+    assert np.all(np.diff(c[1:]) > 0)                                # stage times increase
+    err = np.abs(p - np.exp(z))
+    order = np.log2(err[1:] / err[:-1])                              # local error ~ z^3
+    assert np.all((order > 2.8) & (order < 3.2)), (err, order)
+    # stability on the whole interval that the stage count formula maps to s
+    zmax = (s * s - 1) / 1.54
+    zz = -np.linspace(0.0, zmax, 20001)
+    pz, _ = _stability_polynomial(s, zz)
+    assert np.max(np.abs(pz)) <= 1.0 + 1e-9
+    assert stage_count(0.999 * zmax, 1.0) == s
+    # and it is not stable far beyond it (the count is not wastefully large)
+    assert np.abs(_stability_polynomial(s, np.array([-1.2 * 0.66 * s * s]))[0][0]) > 1.0
+
+
+def _relax(dt, integrator):
+    p = preset("paper", noise=0.0, dt_max=dt, dt_initial=dt, atol=0.08, dt_min=1e-12,
+               integrator=integrator)
+    z = p.radius - p.delta0 - 0.02
+    sim = Simulation.from_cells(p, [[0, 0, z]], [[1, 0, 0.03]], [1.5], growth_rate=[1e-4])
+    sim.advance_to(20.0)
+    return np.concatenate([sim.pos[0], sim.dirn[0]])
+
+
+def test_rkc_converges_at_second_order_in_the_engine():
+    ref = _relax(0.02, "rkf45")
+    errs = [np.abs(_relax(dt, "rkc") - ref).max() for dt in (1.0, 0.5, 0.25)]
+    orders = np.log2(np.array(errs[:-1]) / np.array(errs[1:]))
+    assert np.all((orders > 1.7) & (orders < 2.4)), (errs, orders)
+
+
+def test_stiff_cell_released_from_deep_in_the_surface():
+    """A full-3D cell pushed 0.3 R into the surface springs back against the ambient drag
+    alone: RKF45 is held to its stability limit for the whole relaxation, RKC is not."""
+    out = {}
+    for integ in ("rkf45", "rkc"):
+        p = preset("paper-3d", noise=0.0, integrator=integ)
+        z = p.radius - 0.3 * p.radius
+        sim = Simulation.from_cells(p, [[0, 0, z]], [[1, 0, 0.0]], [1.5], growth_rate=[1e-5])
+        sim.advance_to(600.0)
+        out[integ] = (sim.stats["steps"], sim.stats["force_evaluations"],
+                      np.concatenate([sim.pos[0], sim.dirn[0]]))
+    (s45, e45, y45), (sc, ec, yc) = out["rkf45"], out["rkc"]
+    # measured: RKF45 7261 steps, 43591 evaluations; RKC 158 and 1358
+    assert s45 > 5000 and sc < s45 / 20 and ec < e45 / 10, (s45, e45, sc, ec)
+    assert np.abs(y45 - yc).max() < 1e-4
+
+
+def _colony(three_d: bool, n: int = 10, seed: int = 3):
+    rng = np.random.default_rng(seed)
+    p = preset("paper-3d" if three_d else "paper", noise=0.0, integrator="rkc", atol=1e-6)
+    side = int(np.ceil(np.sqrt(n)))
+    k = np.arange(n)
+    pos = np.column_stack([(k % side) * 2.3 + rng.uniform(-0.2, 0.2, n),
+                           (k // side) * 1.5 + rng.uniform(-0.1, 0.1, n),
+                           np.full(n, p.radius - p.delta0) + rng.uniform(-0.03, 0.03, n)])
+    if three_d:
+        pos[-1] = [pos[0, 0] + 0.6, pos[0, 1] + 0.4, pos[0, 2] + 1.5]   # one cell on top
+    ang = rng.normal(0.0, 0.4, n)
+    dirs = np.column_stack([np.cos(ang), np.sin(ang), rng.normal(0.0, 0.05, n)])
+    lengths = rng.uniform(2.0, 2.6, n)
+    return p, pos, dirs, lengths
+
+
+@pytest.mark.parametrize("three_d", [False, True], ids=["quasi3d", "3d"])
+def test_rkc_converges_to_scipy_radau(three_d):
+    """30 s of a compressed 10-cell colony (quasi-3D, and 3D with one cell on top), no noise,
+    growing: the end points of RKC's trajectory approach a Radau solution (rtol 1e-10) as
+    the tolerance is tightened, and at the default tolerance lie as close to it as RKF45's.
+    (The colony has unstable tilt modes, so a local error of atol grows to a few hundred
+    atol over 30 s for either stepper: measured, quasi-3D, atol 1e-6: RKF45 1.1e-3 µm, RKC
+    3.3e-4 µm; atol 1e-8: 6.5e-7 and 1.7e-5 µm.)"""
+    import dataclasses
+
+    from scipy.integrate import solve_ivp
+
+    p, pos, dirs, lengths = _colony(three_d)
+    n = len(lengths)
+    rate = np.full(n, 2e-4)
+    sim = Simulation.from_cells(p, pos, dirs, lengths, growth_rate=rate)
+    prm = sim.prm.copy()
+    alpha = sim.cf[:n, lay.C_ALPHA].copy()
+    third = 4.0 * p.radius / 3.0
+    l0 = sim.length[:n].copy()
+    ii, jj = np.triu_indices(n, 1)
+    pairs = np.ascontiguousarray(np.column_stack([ii, jj]).astype(np.int32))
+    noise = np.zeros((n, 6))
+    v = np.empty((n, 6))
+    diag = np.empty((n, lay.N_DIAG))
+
+    def rhs(t, y):
+        q = y.reshape(2, n, 3)
+        d = q[1] / np.linalg.norm(q[1], axis=1)[:, None]
+        ell = (l0 + third) * np.exp(alpha * t) - third
+        velocities(np.ascontiguousarray(q[0]), np.ascontiguousarray(d), ell, n, pairs,
+                   len(pairs), prm, noise, v, diag, noise)
+        return np.concatenate([v[:, :3].ravel(), v[:, 3:].ravel()])
+
+    y0 = np.concatenate([sim.pos[:n].ravel(), sim.dirn[:n].ravel()])
+    t_end = 30.0
+    ref = solve_ivp(rhs, (0.0, t_end), y0, method="Radau", rtol=1e-10, atol=1e-12)
+    assert ref.success
+    yr = ref.y[:, -1].reshape(2, n, 3)
+    dr = yr[1] / np.linalg.norm(yr[1], axis=1)[:, None]
+    ell = (l0 + third) * np.exp(alpha * t_end) - third
+    assert np.abs(yr[0] - pos).max() > 0.5          # the colony moved: not a trivial test
+
+    def deviation(integrator, atol):
+        s = Simulation.from_cells(dataclasses.replace(p, integrator=integrator, atol=atol),
+                                  pos, dirs, lengths, growth_rate=rate)
+        s.advance_to(t_end)
+        assert s.n_cells == n and s.event_table("divisions")["time"].size == 0
+        # end-point deviation [µm], the tolerance's measure
+        return max(np.abs(s.pos[:n] + sgn * 0.5 * ell[:, None] * s.dirn[:n]
+                          - (yr[0] + sgn * 0.5 * ell[:, None] * dr)).max() for sgn in (-1, 1))
+
+    coarse, fine = deviation("rkc", 1e-6), deviation("rkc", 1e-8)
+    assert fine < coarse / 10 and fine < 5e-5, (coarse, fine)
+    assert coarse < 10 * max(deviation("rkf45", 1e-6), 1e-5), coarse
+
+
+def test_rkc_resume_is_bit_identical(tmp_path):
+    p = preset("paper", integrator="rkc")
+    a = Simulation(p, seed=7)
+    a.advance_to(2.5 * 3600)
+    arrays, meta = a.checkpoint()
+    b = Simulation.from_checkpoint(p, 7, arrays)
+    assert b.rst[lay.R_RHO] == a.rst[lay.R_RHO] and b.ist[lay.S_RHO_AGE] == a.ist[lay.S_RHO_AGE]
+    a.advance_to(3.2 * 3600)
+    b.advance_to(3.2 * 3600)
+    ca, cb = a.cells(), b.cells()
+    assert a.n_cells > 10
+    for key in ca:
+        assert np.array_equal(ca[key], cb[key]), key
+    assert a.stats["steps"] == b.stats["steps"]
