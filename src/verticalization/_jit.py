@@ -1,4 +1,4 @@
-"""One place that decides how kernels are compiled.
+"""One place that decides how kernels are compiled, and where their machine code is cached.
 
 Every numba kernel in the package is decorated with :func:`kernel`, a
 ``numba.njit`` with ``cache=True`` and ``fastmath=False`` (float64 results must
@@ -8,51 +8,107 @@ compiles a kernel with ``prange`` loops for numba's thread pool (thread count fr
 Set the environment variable ``NUMBA_DISABLE_JIT=1`` to run the same code as plain
 Python.
 
-Cache invalidation.  numba keys a cached kernel by its own bytecode and source file
+Cache location and invalidation.  numba keys a cached kernel by its own source file
 only: neither the constants it imports (the engine layout) nor the kernels it calls
-(whose machine code is linked into the caller's cache entry) are part of the key, so
-an edit of a callee or of :mod:`verticalization.abm.layout` would silently leave
-callers running the old code.  :func:`kernel` therefore adds to the key a hash of
-every module of the kernel's own sub-package (and of this file): any edit there
-recompiles the sub-package's kernels once.
+(whose machine code is linked into the caller's cache entry, possibly from another
+module such as :mod:`verticalization.shapes`) are part of its key, so an edit of a
+callee would silently leave callers running old code; and numba's default location,
+``__pycache__`` beside the sources, is shared by every process that imports them
+(several Dask workers of different versions writing into one folder crashed).
+:func:`kernel` therefore stores every kernel of the package in a folder keyed by
+:data:`SOURCE_HASH`, a hash of *all* the package's ``.py`` files (names and bytes), the
+numba version and the Python version::
+
+    <root>/verticalization-<SOURCE_HASH[:16]>/<sub-package>/...
+
+with ``<root>`` = ``NUMBA_CACHE_DIR`` when it is set (numba's own setting, honoured),
+else the user cache folder (``$XDG_CACHE_HOME/verticalization/numba`` or
+``~/.cache/verticalization/numba``).  Any edit of any source file moves the whole
+package to a fresh folder, so a kernel can only ever load machine code compiled from
+exactly the sources it is running with.  The hash is also part of each cache entry's
+index key, which keeps the guarantee when neither root is writable and numba falls back
+to its own locations.  Old folders are not deleted (``verticalization-*`` under the root
+may be removed at any time; they are only caches).
 """
 
 from __future__ import annotations
 
 import hashlib
+import os
+import sys
 from pathlib import Path
 
 import numba
-from numba.core.caching import FunctionCache
+from numba.core import config
+from numba.core.caching import (CompileResultCacheImpl, FunctionCache,
+                                _CacheLocator, _SourceFileBackedLocatorMixin)
 
-__all__ = ["kernel"]
+__all__ = ["kernel", "SOURCE_HASH", "cache_root", "package_hash"]
 
-_HASHES: dict[Path, str] = {}
+PACKAGE_ROOT = Path(__file__).resolve().parent
 
 
-def _package_hash(source: str) -> str:
-    folder = Path(source).resolve().parent
-    if folder not in _HASHES:
-        h = hashlib.sha256(Path(__file__).read_bytes())
-        for path in sorted(folder.glob("*.py")):
-            h.update(path.name.encode())
-            h.update(path.read_bytes())
-        _HASHES[folder] = h.hexdigest()
-    return _HASHES[folder]
+def package_hash(root: Path = PACKAGE_ROOT) -> str:
+    """SHA-256 (hex) of every ``.py`` file under ``root`` (relative names and bytes, in
+    sorted order), the numba version and the Python version."""
+    h = hashlib.sha256(f"numba {numba.__version__} python {sys.version}".encode())
+    for path in sorted(root.rglob("*.py")):
+        h.update(path.relative_to(root).as_posix().encode() + b"\0")
+        h.update(path.read_bytes())
+        h.update(b"\0")
+    return h.hexdigest()
+
+
+#: Hash of the sources this process imported (computed once, at import).
+SOURCE_HASH = package_hash()
+
+
+def cache_root() -> Path:
+    """The folder under which the package's hash-keyed cache folder lives."""
+    if config.CACHE_DIR:
+        return Path(config.CACHE_DIR)
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return Path(base) / "verticalization" / "numba"
+
+
+class _HashedLocator(_SourceFileBackedLocatorMixin, _CacheLocator):
+    """Cache folder ``<root>/verticalization-<hash>/<sub-package>`` for the package's files."""
+
+    def __init__(self, py_func, py_file):
+        self._py_file = py_file
+        self._lineno = py_func.__code__.co_firstlineno
+        rel = Path(py_file).resolve().parent.relative_to(PACKAGE_ROOT)
+        self._cache_path = str(cache_root() / f"verticalization-{SOURCE_HASH[:16]}" / rel)
+
+    def get_cache_path(self):
+        return self._cache_path
+
+    @classmethod
+    def from_function(cls, py_func, py_file):
+        try:
+            Path(py_file).resolve().relative_to(PACKAGE_ROOT)
+        except (ValueError, OSError):
+            return None  # not one of the package's files: numba's own locators
+        return super().from_function(py_func, py_file)
+
+
+class _HashedImpl(CompileResultCacheImpl):
+    _locator_classes = [_HashedLocator, *CompileResultCacheImpl._locator_classes]
 
 
 class _PackageCache(FunctionCache):
-    """numba's function cache with the sub-package's source hash in the index key."""
+    """numba's function cache in the hash-keyed folder, with the hash in the index key."""
+
+    _impl_class = _HashedImpl
 
     def _index_key(self, sig, codegen):
-        return super()._index_key(sig, codegen) + (_package_hash(self._py_func.__code__
-                                                                 .co_filename),)
+        return super()._index_key(sig, codegen) + (SOURCE_HASH,)
 
 
 def _compile(func, opts):
-    # Hash now, at import, so that the key describes the sources this bytecode came from.
-    _package_hash(func.__code__.co_filename)
-    dispatcher = numba.njit(**opts)(func)
+    # Compile without numba's own cache (whose locator would create folders beside the
+    # sources or under NUMBA_CACHE_DIR), then attach the hash-keyed one.
+    dispatcher = numba.njit(**dict(opts, cache=False))(func)
     if opts.get("cache") and hasattr(dispatcher, "_cache"):
         dispatcher._cache = _PackageCache(dispatcher.py_func)
     return dispatcher
