@@ -8,7 +8,9 @@
 Prints Markdown tables.  Part 1 times one evaluation of all generalized
 forces and velocities (pairs, surface, mobility) in a dense monolayer of N
 horizontal cells (N = 1e3, 1e4, 1e5) with each thread count (one thread: the serial
-path; more: the parallel loops), plus the Verlet-list build.  The first line records the
+path; more: the parallel loops), plus the Verlet-list build; ``eval_us_per_cell`` is
+wall time (best of 3), ``cpu_us_per_cell`` the process CPU time (all threads together: on
+a loaded machine the one-thread CPU time is the steadier measure).  The first line records the
 machine and its load average: timings on a shared machine scatter.  Part 2 runs
 the standard biofilm (preset ``paper``, l0 = 1 µm, 6 h, one founder) and
 reports wall time, accepted and rejected steps, force evaluations, the final
@@ -30,7 +32,7 @@ from verticalization import preset
 import numba
 
 from verticalization.abm import layout as lay
-from verticalization.abm.forces import assemble, pack_params, pair_index
+from verticalization.abm.forces import PAIR_ROW, assemble, pack_params, pair_index
 from verticalization.abm.neighbours import build_pairs
 from verticalization.abm.simulation import Simulation, set_threads
 from verticalization.units import parse_duration
@@ -73,7 +75,7 @@ def time_forces(n: int, law: str, threads: int, repeats: int | None = None) -> d
     start = np.zeros(n + 1, dtype=np.int64)
     entry = np.zeros(2 * npairs, dtype=np.int64)
     pair_index(pairs, npairs, n, start, entry)
-    pout = np.zeros((npairs, 5, 3))
+    pout = np.zeros(PAIR_ROW * npairs)
     buf = np.zeros((n, 8))
     noise = np.zeros((n, 6))
     v = np.zeros((n, 6))
@@ -86,16 +88,20 @@ def time_forces(n: int, law: str, threads: int, repeats: int | None = None) -> d
         assemble(*args)
         repeats = repeats or max(3, int(2e6 / n))
         best = np.inf
+        best_cpu = np.inf
         for _ in range(3):
             t0 = time.perf_counter()
+            c0 = time.process_time()
             for _ in range(repeats):
                 assemble(*args)
             best = min(best, (time.perf_counter() - t0) / repeats)
+            best_cpu = min(best_cpu, (time.process_time() - c0) / repeats)
     finally:
         numba.set_num_threads(previous)
     return {"N": n, "threads": threads, "pairs": int(npairs),
             "contacts": int(diag[:n, lay.D_NCONTACT].sum() // 2),
-            "eval_us_per_cell": best / n * 1e6, "build_us_per_cell": t_build / n * 1e6}
+            "eval_us_per_cell": best / n * 1e6, "cpu_us_per_cell": best_cpu / n * 1e6,
+            "build_us_per_cell": t_build / n * 1e6}
 
 
 def standard_run(law: str, t_end: float, seed: int, atol: float | None, threads: int = 1
@@ -165,7 +171,7 @@ def main(argv=None) -> int:
                 rows.append(row)
         print(f"\nForce evaluation, dense monolayer, contact law '{args.law}':\n")
         print(_table(rows, ["N", "threads", "pairs", "contacts", "eval_us_per_cell", "speedup",
-                            "build_us_per_cell"]))
+                            "cpu_us_per_cell", "build_us_per_cell"]))
         sys.stdout.flush()
     if not args.forces_only:
         t_end = parse_duration(args.t_end, "--t-end")

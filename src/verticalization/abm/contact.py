@@ -109,33 +109,35 @@ from __future__ import annotations
 import math
 
 from verticalization._jit import kernel
-from verticalization.abm.geometry import segment_closest
+from verticalization.abm.geometry import closest_params
 
-__all__ = ["LAW_EXACT", "LAW_SMOOTH", "pair_contact", "contact_distance"]
+__all__ = ["LAW_EXACT", "LAW_SMOOTH", "pair_contact", "contact_distance", "hertz",
+           "distance_gradient"]
 
 LAW_EXACT = 0
 LAW_SMOOTH = 1
 
 
 @kernel
-def _unit_or_normal(vx, vy, vz, norm, ni, nj):
+def _unit_or_normal(vx, vy, vz, norm, nix, niy, niz, njx, njy, njz):
     """``v / norm``, or a fixed unit normal of the pair when ``norm == 0``."""
     if norm > 0.0:
-        return vx / norm, vy / norm, vz / norm
-    mx = ni[1] * nj[2] - ni[2] * nj[1]
-    my = ni[2] * nj[0] - ni[0] * nj[2]
-    mz = ni[0] * nj[1] - ni[1] * nj[0]
+        inv = 1.0 / norm
+        return vx * inv, vy * inv, vz * inv
+    mx = niy * njz - niz * njy
+    my = niz * njx - nix * njz
+    mz = nix * njy - niy * njx
     mm = math.sqrt(mx * mx + my * my + mz * mz)
     if mm > 0.0:
         return mx / mm, my / mm, mz / mm
     # parallel: cross n_i with the coordinate axis least aligned with it
-    ax, ay, az = abs(ni[0]), abs(ni[1]), abs(ni[2])
+    ax, ay, az = abs(nix), abs(niy), abs(niz)
     if ax <= ay and ax <= az:
-        mx, my, mz = 0.0, ni[2], -ni[1]
+        mx, my, mz = 0.0, niz, -niy
     elif ay <= az:
-        mx, my, mz = -ni[2], 0.0, ni[0]
+        mx, my, mz = -niz, 0.0, nix
     else:
-        mx, my, mz = ni[1], -ni[0], 0.0
+        mx, my, mz = niy, -nix, 0.0
     mm = math.sqrt(mx * mx + my * my + mz * mz)
     if mm > 0.0:
         return mx / mm, my / mm, mz / mm
@@ -151,51 +153,58 @@ def _distance_and_gradient(ri, ni, hi, rj, nj, hj, law, phi_c, cutoff):
     is ``>= cutoff`` the gradients are zero and ``d`` is only known to be
     ``>= cutoff`` (``cutoff = inf`` always gives the exact ``d``).
     """
+    return distance_gradient(ri[0] - rj[0], ri[1] - rj[1], ri[2] - rj[2], ni[0], ni[1], ni[2],
+                             hi, nj[0], nj[1], nj[2], hj, law, phi_c, cutoff)
+
+
+@kernel
+def distance_gradient(w0x, w0y, w0z, nix, niy, niz, hi, njx, njy, njz, hj, law, phi_c,
+                      cutoff):
+    """:func:`_distance_and_gradient` on scalars (the engine's form: no array views):
+    ``w0 = r_i - r_j``, ``n_i``, ``n_j`` by components."""
     zero = (0.0, 0.0, 0.0)
-    # cheap bounding-sphere rejection (neighbour lists hand over pairs within a skin)
-    w0x = ri[0] - rj[0]
-    w0y = ri[1] - rj[1]
-    w0z = ri[2] - rj[2]
-    reach = (hi * math.sqrt(ni[0] * ni[0] + ni[1] * ni[1] + ni[2] * ni[2])
-             + hj * math.sqrt(nj[0] * nj[0] + nj[1] * nj[1] + nj[2] * nj[2]) + cutoff)
+    ni2 = nix * nix + niy * niy + niz * niz
+    nj2 = njx * njx + njy * njy + njz * njz
+    # Cheap bounding-sphere rejection (neighbour lists hand over pairs within a skin):
+    # the segments lie within h |n| of their centres, and |n| <= (1 + |n|^2) / 2.
+    reach = 0.5 * (hi * (1.0 + ni2) + hj * (1.0 + nj2)) + cutoff
     if w0x * w0x + w0y * w0y + w0z * w0z > reach * reach:
         return cutoff, zero, zero, zero
-    s, t = segment_closest(ri, ni, hi, rj, nj, hj)
-    vx = ri[0] + s * ni[0] - rj[0] - t * nj[0]
-    vy = ri[1] + s * ni[1] - rj[1] - t * nj[1]
-    vz = ri[2] + s * ni[2] - rj[2] - t * nj[2]
+    s, t = closest_params(w0x, w0y, w0z, nix, niy, niz, hi, njx, njy, njz, hj)
+    vx = w0x + s * nix - t * njx
+    vy = w0y + s * niy - t * njy
+    vz = w0z + s * niz - t * njz
     dp = math.sqrt(vx * vx + vy * vy + vz * vz)
     if dp >= cutoff:
         return dp, zero, zero, zero
-    upx, upy, upz = _unit_or_normal(vx, vy, vz, dp, ni, nj)
+    upx, upy, upz = _unit_or_normal(vx, vy, vz, dp, nix, niy, niz, njx, njy, njz)
 
     w = 1.0
     dw_dx = 0.0
-    ni2 = 1.0
-    nj2 = 1.0
     if law == 1 and phi_c > 0.0:
-        ni2 = ni[0] * ni[0] + ni[1] * ni[1] + ni[2] * ni[2]
-        nj2 = nj[0] * nj[0] + nj[1] * nj[1] + nj[2] * nj[2]
-        cx = ni[1] * nj[2] - ni[2] * nj[1]
-        cy = ni[2] * nj[0] - ni[0] * nj[2]
-        cz = ni[0] * nj[1] - ni[1] * nj[0]
-        x = (cx * cx + cy * cy + cz * cz) / (ni2 * nj2)
-        sc = math.sin(phi_c)
-        xc = sc * sc
-        if x < xc:
-            tau = x / xc
-            w = tau * (2.0 - tau)
-            dw_dx = 2.0 * (1.0 - tau) / xc
+        cx = niy * njz - niz * njy
+        cy = niz * njx - nix * njz
+        cz = nix * njy - niy * njx
+        nn = ni2 * nj2
+        x = (cx * cx + cy * cy + cz * cz) / nn
+        # x_c = sin^2(phi_c) <= phi_c^2: the sine is needed only below phi_c^2
+        if x < phi_c * phi_c:
+            sc = math.sin(phi_c)
+            xc = sc * sc
+            if x < xc:
+                tau = x / xc
+                w = tau * (2.0 - tau)
+                dw_dx = 2.0 * (1.0 - tau) / xc
     if w >= 1.0:
         return (dp, (upx, upy, upz), (s * upx, s * upy, s * upz),
                 (-t * upx, -t * upy, -t * upz))
 
     # mid-overlap point contact (lam* on the anti-diagonal of the (s, t) box)
-    b = ni[0] * nj[0] + ni[1] * nj[1] + ni[2] * nj[2]
+    b = nix * njx + niy * njy + niz * njz
     sigma = 1.0 if b >= 0.0 else -1.0
-    ux = hi * ni[0] + sigma * hj * nj[0]
-    uy = hi * ni[1] + sigma * hj * nj[1]
-    uz = hi * ni[2] + sigma * hj * nj[2]
+    ux = hi * nix + sigma * hj * njx
+    uy = hi * niy + sigma * hj * njy
+    uz = hi * niz + sigma * hj * njz
     uu = ux * ux + uy * uy + uz * uz
     lam = 0.0
     if uu > 0.0:
@@ -207,21 +216,21 @@ def _distance_and_gradient(ri, ni, hi, rj, nj, hj, law, phi_c, cutoff):
     my = w0y + lam * uy
     mz = w0z + lam * uz
     dm = math.sqrt(mx * mx + my * my + mz * mz)
-    umx, umy, umz = _unit_or_normal(mx, my, mz, dm, ni, nj)
+    umx, umy, umz = _unit_or_normal(mx, my, mz, dm, nix, niy, niz, njx, njy, njz)
 
     d = w * dp + (1.0 - w) * dm
     v = 1.0 - w
     gri = (w * upx + v * umx, w * upy + v * umy, w * upz + v * umz)
     # angle-weight term (d_p - d_m) w'(x) dx/dn
-    k = (dp - dm) * dw_dx * (-2.0 * b / (ni2 * nj2))
+    k = (dp - dm) * dw_dx * (-2.0 * b / nn)
     pi_ = b / ni2
     pj_ = b / nj2
-    gni = (w * s * upx + v * sm * umx + k * (nj[0] - pi_ * ni[0]),
-           w * s * upy + v * sm * umy + k * (nj[1] - pi_ * ni[1]),
-           w * s * upz + v * sm * umz + k * (nj[2] - pi_ * ni[2]))
-    gnj = (-w * t * upx - v * tm * umx + k * (ni[0] - pj_ * nj[0]),
-           -w * t * upy - v * tm * umy + k * (ni[1] - pj_ * nj[1]),
-           -w * t * upz - v * tm * umz + k * (ni[2] - pj_ * nj[2]))
+    gni = (w * s * upx + v * sm * umx + k * (njx - pi_ * nix),
+           w * s * upy + v * sm * umy + k * (njy - pi_ * niy),
+           w * s * upz + v * sm * umz + k * (njz - pi_ * niz))
+    gnj = (-w * t * upx - v * tm * umx + k * (nix - pj_ * njx),
+           -w * t * upy - v * tm * umy + k * (niy - pj_ * njy),
+           -w * t * upz - v * tm * umz + k * (niz - pj_ * njz))
     return d, gri, gni, gnj
 
 
@@ -264,21 +273,30 @@ def pair_contact(ri, ni, li, rj, nj, lj, R, E0, law, phi_c, out):
     E : float
         ``E0 R^(1/2) delta^(5/2)`` [pN µm], ``delta = 2R - d`` (0 when ``delta <= 0``).
     """
+    f, energy, gri, gni, gnj = hertz(ri[0] - rj[0], ri[1] - rj[1], ri[2] - rj[2], ni[0], ni[1],
+                                     ni[2], 0.5 * li, nj[0], nj[1], nj[2], 0.5 * lj, R, E0,
+                                     law, phi_c)
+    write_pair_forces(f, gri, gni, gnj, out)
+    return energy
+
+
+@kernel
+def hertz(w0x, w0y, w0z, nix, niy, niz, hi, njx, njy, njz, hj, R, E0, law, phi_c):
+    """:func:`pair_contact` on scalars (``w0 = r_i - r_j``, half lengths ``h``):
+    ``(f, E, gri, gni, gnj)`` with ``f = -dE/dd`` [pN] and the distance gradients of
+    :func:`distance_gradient`; ``f = E = 0`` (and zero gradients) when not touching."""
     two_r = 2.0 * R
-    d, gri, gni, gnj = _distance_and_gradient(ri, ni, 0.5 * li, rj, nj, 0.5 * lj, law,
-                                              phi_c, two_r)
+    d, gri, gni, gnj = distance_gradient(w0x, w0y, w0z, nix, niy, niz, hi, njx, njy, njz, hj,
+                                         law, phi_c, two_r)
     if d >= two_r:
-        for a in range(4):
-            for k in range(3):
-                out[a, k] = 0.0
-        return 0.0
+        zero = (0.0, 0.0, 0.0)
+        return 0.0, 0.0, zero, zero, zero
     delta = two_r - d
     c = E0 * math.sqrt(R)
     sd = math.sqrt(delta)
     energy = c * delta * delta * sd
     f = 2.5 * c * delta * sd          # -dE/dd, the repulsion magnitude [pN]
-    write_pair_forces(f, gri, gni, gnj, out)
-    return energy
+    return f, energy, gri, gni, gnj
 
 
 @kernel

@@ -30,7 +30,7 @@ import numpy as np
 
 from .._jit import kernel
 
-__all__ = ["constrained_velocity", "friction_matrix"]
+__all__ = ["constrained_velocity", "velocity", "friction_matrix"]
 
 
 @kernel
@@ -46,28 +46,37 @@ def constrained_velocity(n, F_r, F_n, l, eta0, eta1_over_R, A0, A1, A2, v_r, v_n
     [µm², µm³, µm⁴].
     v_r, v_n : (3,) outputs, ṙ [µm/s] and ṅ [1/s].
     """
+    vr0, vr1, vr2, vn0, vn1, vn2 = velocity(n[0], n[1], n[2], F_r[0], F_r[1], F_r[2], F_n[0],
+                                            F_n[1], F_n[2], l, eta0, eta1_over_R, A0, A1, A2)
+    v_r[0] = vr0
+    v_r[1] = vr1
+    v_r[2] = vr2
+    v_n[0] = vn0
+    v_n[1] = vn1
+    v_n[2] = vn2
+
+
+@kernel
+def velocity(n0, n1, n2, fr0, fr1, fr2, fn0, fn1, fn2, l, eta0, eta1_over_R, A0, A1, A2):
+    """:func:`constrained_velocity` on scalars: ``(ṙ_x, ṙ_y, ṙ_z, ṅ_x, ṅ_y, ṅ_z)``."""
     a = eta0 * l + eta1_over_R * A0
     b = eta1_over_R * A1
     c = eta0 * l * l * l / 12.0 + eta1_over_R * A2
     inv_det = 1.0 / (a * c - b * b)
     zr = 1.0 / (eta0 * l)
     zn = 12.0 / (eta0 * l * l * l)
-    # n·u_n and n·w_n
-    nu = 0.0
-    nw = 0.0
-    for k in range(2):
-        nu += n[k] * (a * F_n[k] - b * F_r[k]) * inv_det
-        nw += n[k] * n[k] * a * inv_det
-    nu += n[2] * F_n[2] * zn
-    nw += n[2] * n[2] * zn
+    # n·u_n and n·w_n (the in-plane axes first, then z, in this order)
+    nu = n0 * (a * fn0 - b * fr0) * inv_det
+    nw = n0 * n0 * a * inv_det
+    nu += n1 * (a * fn1 - b * fr1) * inv_det
+    nw += n1 * n1 * a * inv_det
+    nu += n2 * fn2 * zn
+    nw += n2 * n2 * zn
     lam = -nu / nw
-    for k in range(2):
-        fr = F_r[k]
-        fn = F_n[k] + lam * n[k]
-        v_r[k] = (c * fr - b * fn) * inv_det
-        v_n[k] = (a * fn - b * fr) * inv_det
-    v_r[2] = F_r[2] * zr
-    v_n[2] = (F_n[2] + lam * n[2]) * zn
+    g0 = fn0 + lam * n0
+    g1 = fn1 + lam * n1
+    return ((c * fr0 - b * g0) * inv_det, (c * fr1 - b * g1) * inv_det, fr2 * zr,
+            (a * g0 - b * fr0) * inv_det, (a * g1 - b * fr1) * inv_det, (fn2 + lam * n2) * zn)
 
 
 def friction_matrix(l: float, eta0: float, eta1_over_R: float, A0: float, A1: float,

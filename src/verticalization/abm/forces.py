@@ -7,8 +7,10 @@ Total energy (Supplementary "Equations of motion"):
 so that for each cell F_r = -∂E/∂r and F_n = -∂E/∂n.  Each term is one function with
 one signature, chosen by a parameter slot:
 
-* a **pair law** ``pair_term(law, ri, ni, li, rj, nj, lj, prm, out) -> E_ij`` writes the
-  generalized forces ``F_ri, F_ni, F_rj, F_nj`` into ``out`` (4, 3) (slot ``pair_law``:
+* a **pair law** ``pair_law(law, w0x, w0y, w0z, nix, niy, niz, hi, njx, njy, njz, hj, prm)
+  -> (E, f, dd/dr_i, dd/dn_i, dd/dn_j)``, a function of one centre-line distance ``d``
+  (``f = -dE/dd``; :func:`pair_term` is its array form, writing the generalized forces
+  ``F_ri, F_ni, F_rj, F_nj`` into ``out`` (4, 3)) (slot ``pair_law``:
   0 the paper's point-contact Hertz law, 1 the smooth near-parallel Hertz law of
   :mod:`.contact`, 2 an attractive test law, below).  The energy may have either sign:
   every listed pair with a non-zero energy contributes (an attractive pair is kept);
@@ -16,21 +18,26 @@ one signature, chosen by a parameter slot:
   (slot ``surface_law``: 0 the paper's elasticity and adhesion, :func:`.surface.surface_all`),
   which also returns the contact-area moments of the surface drag.
 
-The fixed per-step noise (and external load) is added, and :func:`.drag.constrained_velocity`
-turns the forces into velocities.
+The fixed per-step noise (and external load) is added, and :func:`.drag.velocity` (the
+scalar form of :func:`.drag.constrained_velocity`) turns the forces into velocities.
 
 Assembly, deterministic on any number of threads (numba ``prange``):
 
-1. per pair p (parallel): energy and the four generalized forces into row p of
-   ``pair_out`` (P, 5, 3) (row 0: energy; rows 1-4: F_ri, F_ni, F_rj, F_nj);
+1. per pair p (parallel): energy and the generalized forces into row p of a flat view of
+   ``pair_out`` (:data:`PAIR_ROW` = 10 doubles: E, F_ri, F_ni, F_nj; F_rj = -F_ri exactly);
 2. per cell i (parallel): the cell's pair rows are gathered in ascending pair order through
    the list's index (``pair_start``, ``pair_entry``, built with the list), then its surface
    term and mobility solve.  Every sum has a fixed order, so the result does not depend on
    the thread count, and it equals that of a serial loop over the pairs in list order;
 3. the total energy is summed serially (pairs in order, then cells).
 
-Colonies below the ``parallel_min`` slot run both passes serially (``*_ser``), with the same
-per-element arithmetic and hence the same bits as the parallel ones (``*_par``).
+Colonies below the ``parallel_min`` slot take the serial path, :func:`_assemble_ser`: one
+pass over the pairs that adds each pair's forces to both of its cells at once (no pair rows,
+no index).  Each cell then receives its contributions in the same (ascending pair) order
+and from the same arithmetic as in the parallel gather, so both paths give the same bits.
+
+The pair laws run on scalars read straight from the state arrays (``w0 = r_i - r_j``, the
+directors' components, half lengths): no array views are made per pair.
 
 Per-cell contact diagnostics (columns ``D_*`` of :mod:`.layout`): the sum of the in-plane
 magnitudes of the pair forces, the net pair force, the pair part of F_n (for the torque of the
@@ -50,15 +57,15 @@ import numpy as np
 from numba import prange
 
 from .._jit import kernel
-from .contact import _distance_and_gradient, pair_contact, write_pair_forces
-from .drag import constrained_velocity
+from .contact import distance_gradient, hertz, write_pair_forces
+from .drag import velocity
 from .layout import (D_FN, D_FORCE, D_FSUM, D_NCONTACT, LAW_CODES, N_DIAG, N_PRM, P_E0,
                      P_ECYL, P_EPS, P_ESPH, P_ETA0, P_ETA1R, P_LAW, P_PARMIN, P_PHIC, P_R, P_SCYL,
                      P_SSPH, P_SURFACE, P_WELL_DEPTH, P_WELL_WIDTH, pack_params)
 from .surface import surface_all
 
-__all__ = ["pack_params", "velocities", "assemble", "pair_term", "surface_term", "pair_range",
-           "pair_index", "N_PRM", "LAW_CODES"]
+__all__ = ["pack_params", "velocities", "assemble", "pair_law", "pair_term", "PAIR_ROW",
+           "surface_term", "pair_range", "pair_index", "N_PRM", "LAW_CODES"]
 
 LAW_WELL = 2
 
@@ -75,15 +82,21 @@ def pair_range(prm):
 
 
 @kernel
-def pair_term(law, ri, ni, li, rj, nj, lj, prm, out):
-    """Energy [pN µm] of one pair under pair law ``law``; forces into ``out`` (4, 3)."""
+def pair_law(law, w0x, w0y, w0z, nix, niy, niz, hi, njx, njy, njz, hj, prm):
+    """Pair law ``law`` on scalars (``w0 = r_i - r_j``, half lengths ``h``):
+    ``(E, f, gri, gni, gnj)``, the energy [pN µm], ``f = -dE/dd`` [pN] and the distance
+    gradients ``dd/dr_i`` (``dd/dr_j = -dd/dr_i``), ``dd/dn_i``, ``dd/dn_j`` (3-tuples);
+    the generalized forces are ``f`` times the gradients (:func:`.contact.write_pair_forces`).
+    """
     R = prm[P_R]
     if law != LAW_WELL:
-        return pair_contact(ri, ni, li, rj, nj, lj, R, prm[P_E0], law, prm[P_PHIC], out)
+        f, energy, gri, gni, gnj = hertz(w0x, w0y, w0z, nix, niy, niz, hi, njx, njy, njz, hj,
+                                         R, prm[P_E0], law, prm[P_PHIC])
+        return energy, f, gri, gni, gnj
     w = prm[P_WELL_WIDTH]
     two_r = 2.0 * R
-    d, gri, gni, gnj = _distance_and_gradient(ri, ni, 0.5 * li, rj, nj, 0.5 * lj, 1,
-                                              prm[P_PHIC], two_r + w)
+    d, gri, gni, gnj = distance_gradient(w0x, w0y, w0z, nix, niy, niz, hi, njx, njy, njz, hj,
+                                         1, prm[P_PHIC], two_r + w)
     energy = 0.0
     f = 0.0  # -dE/dd [pN]
     if d < two_r:
@@ -98,8 +111,27 @@ def pair_term(law, ri, ni, li, rj, nj, lj, prm, out):
         q = 1.0 - s * s
         energy -= A * q * q
         f -= 4.0 * A * s * q / w
+    return energy, f, gri, gni, gnj
+
+
+@kernel
+def pair_term(law, ri, ni, li, rj, nj, lj, prm, out):
+    """Energy [pN µm] of one pair under pair law ``law``; forces into ``out`` (4, 3)."""
+    energy, f, gri, gni, gnj = pair_law(law, ri[0] - rj[0], ri[1] - rj[1], ri[2] - rj[2],
+                                        ni[0], ni[1], ni[2], 0.5 * li, nj[0], nj[1], nj[2],
+                                        0.5 * lj, prm)
     write_pair_forces(f, gri, gni, gnj, out)
     return energy
+
+
+@kernel
+def _pair_of(p, pos, dirn, length, pairs, law, prm):
+    """:func:`pair_law` of listed pair ``p`` (read straight from the state arrays)."""
+    i = pairs[p, 0]
+    j = pairs[p, 1]
+    return pair_law(law, pos[i, 0] - pos[j, 0], pos[i, 1] - pos[j, 1], pos[i, 2] - pos[j, 2],
+                    dirn[i, 0], dirn[i, 1], dirn[i, 2], 0.5 * length[i],
+                    dirn[j, 0], dirn[j, 1], dirn[j, 2], 0.5 * length[j], prm)
 
 
 @kernel
@@ -134,89 +166,125 @@ def pair_index(pairs, npairs, n, start, entry):
         fill[b] += 1
 
 
+#: Doubles per pair row of the parallel assembly: E, F_ri (3), F_ni (3), F_nj (3)
+#: (F_rj = -F_ri exactly).
+PAIR_ROW = 10
+
+
 @kernel
-def _pair(p, pos, dirn, length, pairs, law, prm, out):
-    i = pairs[p, 0]
-    j = pairs[p, 1]
-    row = out[p]
-    row[0, 0] = pair_term(law, pos[i], dirn[i], length[i], pos[j], dirn[j], length[j], prm,
-                          row[1:5])
+def _pair_row(p, pos, dirn, length, pairs, law, prm, rows):
+    energy, f, gri, gni, gnj = _pair_of(p, pos, dirn, length, pairs, law, prm)
+    o = PAIR_ROW * p
+    rows[o] = energy
+    for k in range(3):
+        rows[o + 1 + k] = f * gri[k]
+        rows[o + 4 + k] = f * gni[k]
+        rows[o + 7 + k] = f * gnj[k]
 
 
 @kernel(parallel=True)
-def _pair_pass_par(pos, dirn, length, pairs, npairs, prm, out):
+def _pair_pass_par(pos, dirn, length, pairs, npairs, prm, rows):
     law = int(prm[P_LAW])
     for p in prange(npairs):
-        _pair(p, pos, dirn, length, pairs, law, prm, out)
+        _pair_row(p, pos, dirn, length, pairs, law, prm, rows)
 
 
 @kernel
-def _pair_pass_ser(pos, dirn, length, pairs, npairs, prm, out):
-    law = int(prm[P_LAW])
-    for p in range(npairs):
-        _pair(p, pos, dirn, length, pairs, law, prm, out)
+def _add_contact(i, fr0, fr1, fr2, fn0, fn1, fn2, F, diag):
+    """Add one pair's generalized forces on cell i to its sums and diagnostics (the one
+    order of operations both assembly paths use)."""
+    F[i, 0] += fr0
+    F[i, 1] += fr1
+    F[i, 2] += fr2
+    F[i, 3] += fn0
+    F[i, 4] += fn1
+    F[i, 5] += fn2
+    diag[i, D_FORCE] += fr0
+    diag[i, D_FORCE + 1] += fr1
+    diag[i, D_FORCE + 2] += fr2
+    diag[i, D_FN] += fn0
+    diag[i, D_FN + 1] += fn1
+    diag[i, D_FN + 2] += fn2
+    diag[i, D_FSUM] += np.sqrt(fr0 ** 2 + fr1 ** 2)
+    diag[i, D_NCONTACT] += 1.0
 
 
 @kernel
-def _pair_pass(pos, dirn, length, pairs, npairs, prm, out, par):
-    if par:
-        _pair_pass_par(pos, dirn, length, pairs, npairs, prm, out)
-    else:
-        _pair_pass_ser(pos, dirn, length, pairs, npairs, prm, out)
-
-
-@kernel
-def _cell(i, pos, dirn, length, start, entry, pout, prm, noise, v, diag, buf):
-    """Gather cell i's pair forces in list order, add its surface term, solve its mobility."""
+def _clear_cell(i, F, diag):
     for k in range(N_DIAG):
         diag[i, k] = 0.0
-    F = buf[i]
     for k in range(6):
-        F[k] = 0.0
-    for q in range(start[i], start[i + 1]):
-        e = entry[q]
-        p = e >> 1
-        if pout[p, 0, 0] == 0.0:
-            continue  # not interacting
-        side = 2 * (e & 1)
-        fr = pout[p, 1 + side]
-        fn = pout[p, 2 + side]
-        for k in range(3):
-            F[k] += fr[k]
-            F[3 + k] += fn[k]
-            diag[i, D_FORCE + k] += fr[k]
-            diag[i, D_FN + k] += fn[k]
-        diag[i, D_FSUM] += np.sqrt(fr[0] ** 2 + fr[1] ** 2)
-        diag[i, D_NCONTACT] += 1.0
+        F[i, k] = 0.0
+
+
+@kernel
+def _finish_cell(i, pos, dirn, length, prm, noise, v, buf):
+    """Cell i's surface term and mobility solve, with its pair sums in ``buf[i, :6]``;
+    its surface energy into ``buf[i, 6]``."""
     es, dz, dnz, A0, A1, A2 = surface_term(int(prm[P_SURFACE]), pos[i, 2], dirn[i, 2],
                                            length[i], prm)
     buf[i, 6] = es
-    for k in range(6):
-        F[k] += noise[i, k]
-    F[2] -= dz
-    F[5] -= dnz
-    constrained_velocity(dirn[i], F[0:3], F[3:6], length[i], prm[P_ETA0], prm[P_ETA1R], A0, A1,
-                         A2, v[i, 0:3], v[i, 3:6])
+    vr0, vr1, vr2, vn0, vn1, vn2 = velocity(
+        dirn[i, 0], dirn[i, 1], dirn[i, 2], buf[i, 0] + noise[i, 0], buf[i, 1] + noise[i, 1],
+        (buf[i, 2] + noise[i, 2]) - dz, buf[i, 3] + noise[i, 3], buf[i, 4] + noise[i, 4],
+        (buf[i, 5] + noise[i, 5]) - dnz, length[i], prm[P_ETA0], prm[P_ETA1R], A0, A1, A2)
+    v[i, 0] = vr0
+    v[i, 1] = vr1
+    v[i, 2] = vr2
+    v[i, 3] = vn0
+    v[i, 4] = vn1
+    v[i, 5] = vn2
+
+
+@kernel
+def _cell(i, pos, dirn, length, start, entry, rows, prm, noise, v, diag, buf):
+    """Gather cell i's pair forces in list order, add its surface term, solve its mobility."""
+    _clear_cell(i, buf, diag)
+    for q in range(start[i], start[i + 1]):
+        e = entry[q]
+        o = PAIR_ROW * (e >> 1)
+        if rows[o] == 0.0:
+            continue  # not interacting
+        if e & 1 == 0:
+            _add_contact(i, rows[o + 1], rows[o + 2], rows[o + 3], rows[o + 4], rows[o + 5],
+                         rows[o + 6], buf, diag)
+        else:
+            _add_contact(i, -rows[o + 1], -rows[o + 2], -rows[o + 3], rows[o + 7],
+                         rows[o + 8], rows[o + 9], buf, diag)
+    _finish_cell(i, pos, dirn, length, prm, noise, v, buf)
 
 
 @kernel(parallel=True)
-def _cell_pass_par(pos, dirn, length, n, start, entry, pout, prm, noise, v, diag, buf):
+def _cell_pass_par(pos, dirn, length, n, start, entry, rows, prm, noise, v, diag, buf):
     for i in prange(n):
-        _cell(i, pos, dirn, length, start, entry, pout, prm, noise, v, diag, buf)
+        _cell(i, pos, dirn, length, start, entry, rows, prm, noise, v, diag, buf)
 
 
 @kernel
-def _cell_pass_ser(pos, dirn, length, n, start, entry, pout, prm, noise, v, diag, buf):
+def _assemble_ser(pos, dirn, length, n, pairs, npairs, prm, noise, v, diag, buf):
+    """Serial assembly in one pass over the pairs (no pair rows): each pair's forces are
+    added to both cells at once.  Every cell receives its pairs' contributions in
+    ascending pair order, exactly as the parallel gather adds them, so both paths give
+    the same bits.  Returns the pair energy."""
+    law = int(prm[P_LAW])
     for i in range(n):
-        _cell(i, pos, dirn, length, start, entry, pout, prm, noise, v, diag, buf)
-
-
-@kernel
-def _cell_pass(pos, dirn, length, n, start, entry, pout, prm, noise, v, diag, buf, par):
-    if par:
-        _cell_pass_par(pos, dirn, length, n, start, entry, pout, prm, noise, v, diag, buf)
-    else:
-        _cell_pass_ser(pos, dirn, length, n, start, entry, pout, prm, noise, v, diag, buf)
+        _clear_cell(i, buf, diag)
+    energy = 0.0
+    for p in range(npairs):
+        e, f, gri, gni, gnj = _pair_of(p, pos, dirn, length, pairs, law, prm)
+        if e == 0.0:
+            continue  # not interacting
+        energy += e
+        fr0 = f * gri[0]
+        fr1 = f * gri[1]
+        fr2 = f * gri[2]
+        _add_contact(pairs[p, 0], fr0, fr1, fr2, f * gni[0], f * gni[1], f * gni[2], buf,
+                     diag)
+        _add_contact(pairs[p, 1], -fr0, -fr1, -fr2, f * gnj[0], f * gnj[1], f * gnj[2], buf,
+                     diag)
+    for i in range(n):
+        _finish_cell(i, pos, dirn, length, prm, noise, v, buf)
+    return energy
 
 
 @kernel
@@ -229,20 +297,24 @@ def assemble(pos, dirn, length, n, pairs, npairs, start, entry, pout, prm, noise
     pos, dirn : (C, 3) centres [µm] and unit directors; only the first n rows are used.
     length : (C,) cylinder lengths [µm].
     pairs : (P, 2) int32 pair list, the first ``npairs`` used; ``start`` (C + 1,) and
-        ``entry`` (2P,) its per-cell index (:func:`pair_index`).
-    pout : (P, 5, 3) scratch: per-pair energy and generalized forces.
+        ``entry`` (2P,) its per-cell index (:func:`pair_index`; parallel path only).
+    pout : C-contiguous float64 scratch of at least ``PAIR_ROW * npairs`` elements, any
+        shape (the parallel path's pair rows).
     prm : (N_PRM,) parameter vector of :func:`pack_params`.
     noise : (C, 6) fixed generalized forces of this step (F_r [pN], F_n [pN µm]).
     v : (C, 6) output: ṙ [µm/s] and ṅ [1/s].
     diag : (C, N_DIAG) output: diagnostics (module docstring).
     buf : (C, >= 7) scratch.
     """
-    par = n >= prm[P_PARMIN]
-    _pair_pass(pos, dirn, length, pairs, npairs, prm, pout, par)
-    _cell_pass(pos, dirn, length, n, start, entry, pout, prm, noise, v, diag, buf, par)
-    energy = 0.0
-    for p in range(npairs):
-        energy += pout[p, 0, 0]
+    if n < prm[P_PARMIN]:
+        energy = _assemble_ser(pos, dirn, length, n, pairs, npairs, prm, noise, v, diag, buf)
+    else:
+        rows = pout.reshape(pout.size)
+        _pair_pass_par(pos, dirn, length, pairs, npairs, prm, rows)
+        _cell_pass_par(pos, dirn, length, n, start, entry, rows, prm, noise, v, diag, buf)
+        energy = 0.0
+        for p in range(npairs):
+            energy += rows[PAIR_ROW * p]
     for i in range(n):
         energy += buf[i, 6]
     return energy
@@ -255,7 +327,7 @@ def velocities(pos, dirn, length, n, pairs, npairs, prm, noise, v, diag, pair_bu
     start = np.empty(n + 1, dtype=np.int64)
     entry = np.empty(max(2 * npairs, 1), dtype=np.int64)
     pair_index(pairs, npairs, n, start, entry)
-    pout = np.zeros((max(npairs, 1), 5, 3))
+    pout = np.zeros(max(PAIR_ROW * npairs, 1))
     buf = np.zeros((max(n, 1), 8))
     return assemble(pos, dirn, length, n, pairs, npairs, start, entry, pout, prm, noise, v,
                     diag, buf)

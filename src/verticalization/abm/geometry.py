@@ -49,7 +49,7 @@ import math
 
 from verticalization._jit import kernel
 
-__all__ = ["segment_closest", "segment_distance", "point_segment_closest"]
+__all__ = ["segment_closest", "closest_params", "segment_distance", "point_segment_closest"]
 
 
 @kernel
@@ -95,11 +95,14 @@ def segment_closest(p1, d1, h1, p2, d2, h2):
         ``|p1 + s d1 - p2 - t d2|``.  Exact (up to round-off) in every
         configuration; see the module docstring for the method.
     """
-    wx = p1[0] - p2[0]
-    wy = p1[1] - p2[1]
-    wz = p1[2] - p2[2]
-    ax, ay, az = d1[0], d1[1], d1[2]
-    bx, by, bz = d2[0], d2[1], d2[2]
+    return closest_params(p1[0] - p2[0], p1[1] - p2[1], p1[2] - p2[2], d1[0], d1[1], d1[2],
+                          h1, d2[0], d2[1], d2[2], h2)
+
+
+@kernel
+def closest_params(wx, wy, wz, ax, ay, az, h1, bx, by, bz, h2):
+    """:func:`segment_closest` on scalars: ``w0 = p1 - p2`` = (wx, wy, wz),
+    ``d1`` = (ax, ay, az), ``d2`` = (bx, by, bz) (the kernels' form: no array views)."""
     a = ax * ax + ay * ay + az * az
     g = bx * bx + by * by + bz * bz
     if a <= 0.0:

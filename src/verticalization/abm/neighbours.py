@@ -31,7 +31,7 @@ import numpy as np
 from numba import prange
 
 from .._jit import kernel
-from .geometry import segment_closest, segment_distance
+from .geometry import closest_params, segment_distance
 
 __all__ = ["build_pairs", "max_end_displacement", "list_covers", "missed_pairs"]
 
@@ -108,7 +108,9 @@ def build_pairs(pos, dirn, length, n, R, skin, pairs):
                             dz = pos[j, 2] - pos[i, 2]
                             reach = hi_ + hj + cutoff
                             if dx * dx + dy * dy + dz * dz < reach * reach:
-                                s, t = segment_closest(pos[i], dirn[i], hi_, pos[j], dirn[j], hj)
+                                s, t = closest_params(-dx, -dy, -dz, dirn[i, 0],
+                                                      dirn[i, 1], dirn[i, 2], hi_, dirn[j, 0],
+                                                      dirn[j, 1], dirn[j, 2], hj)
                                 ex = dx + t * dirn[j, 0] - s * dirn[i, 0]
                                 ey = dy + t * dirn[j, 1] - s * dirn[i, 1]
                                 ez = dz + t * dirn[j, 2] - s * dirn[i, 2]
@@ -124,56 +126,39 @@ def build_pairs(pos, dirn, length, n, R, skin, pairs):
 
 
 @kernel
+def _end_displacement2(i, pos, dirn, length, ref_pos, ref_dir, ref_len):
+    """Square of the larger displacement of cell i's two end points since the reference:
+    with ``a = r - r0`` and ``b = h n - h0 n0`` the ends move by ``a + b`` and ``a - b``,
+    and ``max |a +- b|^2 = |a|^2 + |b|^2 + 2 |a.b|`` (one pass, no square root)."""
+    h = 0.5 * length[i]
+    h0 = 0.5 * ref_len[i]
+    aa = 0.0
+    bb = 0.0
+    ab = 0.0
+    for k in range(3):
+        a = pos[i, k] - ref_pos[i, k]
+        b = h * dirn[i, k] - h0 * ref_dir[i, k]
+        aa += a * a
+        bb += b * b
+        ab += a * b
+    return aa + bb + 2.0 * abs(ab)
+
+
+@kernel
 def max_end_displacement(pos, dirn, length, ref_pos, ref_dir, ref_len, n):
     """Largest displacement of a cell end point since the reference state [µm]."""
     worst = 0.0
     for i in range(n):
-        h = 0.5 * length[i]
-        h0 = 0.5 * ref_len[i]
-        for sign in (-1.0, 1.0):
-            d2 = 0.0
-            for k in range(3):
-                e = (pos[i, k] + sign * h * dirn[i, k]) - (ref_pos[i, k] + sign * h0 * ref_dir[i, k])
-                d2 += e * e
-            if d2 > worst:
-                worst = d2
+        d2 = _end_displacement2(i, pos, dirn, length, ref_pos, ref_dir, ref_len)
+        if d2 > worst:
+            worst = d2
     return np.sqrt(worst)
 
 
 @kernel(parallel=True)
 def _end_displacements_par(pos, dirn, length, ref_pos, ref_dir, ref_len, n, out):
     for i in prange(n):
-        out[i] = _end_displacement(i, pos, dirn, length, ref_pos, ref_dir, ref_len)
-
-
-@kernel
-def _end_displacements_ser(pos, dirn, length, ref_pos, ref_dir, ref_len, n, out):
-    for i in range(n):
-        out[i] = _end_displacement(i, pos, dirn, length, ref_pos, ref_dir, ref_len)
-
-
-@kernel
-def _end_displacements(pos, dirn, length, ref_pos, ref_dir, ref_len, n, out, par):
-    if par:
-        _end_displacements_par(pos, dirn, length, ref_pos, ref_dir, ref_len, n, out)
-    else:
-        _end_displacements_ser(pos, dirn, length, ref_pos, ref_dir, ref_len, n, out)
-
-
-@kernel
-def _end_displacement(i, pos, dirn, length, ref_pos, ref_dir, ref_len):
-    h = 0.5 * length[i]
-    h0 = 0.5 * ref_len[i]
-    worst = 0.0
-    for sign in (-1.0, 1.0):
-        d2 = 0.0
-        for k in range(3):
-            e = ((pos[i, k] + sign * h * dirn[i, k])
-                 - (ref_pos[i, k] + sign * h0 * ref_dir[i, k]))
-            d2 += e * e
-        if d2 > worst:
-            worst = d2
-    return np.sqrt(worst)
+        out[i] = _end_displacement2(i, pos, dirn, length, ref_pos, ref_dir, ref_len)
 
 
 @kernel
@@ -181,22 +166,32 @@ def list_covers(pos, dirn, length, ref_pos, ref_dir, ref_len, n, skin, buf, par=
     """Whether a list built at the reference state holds every interacting pair of the
     state (pos, dirn, length): the two largest end-point displacements sum to < skin.
 
-    ``buf`` (C,) is scratch (receives each cell's largest end displacement [µm]);
-    ``par``: run the per-cell loop on all threads.
+    ``buf`` (C,) is scratch (parallel path: receives each cell's squared largest end
+    displacement [µm²]); ``par``: run the per-cell loop on all threads.  The serial path
+    is one loop that keeps the two largest; both paths compare the same numbers.
     """
     if n < 2:
         return True
-    _end_displacements(pos, dirn, length, ref_pos, ref_dir, ref_len, n, buf, par)
     d1 = 0.0
     d2 = 0.0
-    for i in range(n):
-        d = buf[i]
-        if d > d1:
-            d2 = d1
-            d1 = d
-        elif d > d2:
-            d2 = d
-    return d1 + d2 < skin
+    if par:
+        _end_displacements_par(pos, dirn, length, ref_pos, ref_dir, ref_len, n, buf)
+        for i in range(n):
+            d = buf[i]
+            if d > d1:
+                d2 = d1
+                d1 = d
+            elif d > d2:
+                d2 = d
+    else:
+        for i in range(n):
+            d = _end_displacement2(i, pos, dirn, length, ref_pos, ref_dir, ref_len)
+            if d > d1:
+                d2 = d1
+                d1 = d
+            elif d > d2:
+                d2 = d
+    return np.sqrt(d1) + np.sqrt(d2) < skin
 
 
 @kernel
