@@ -32,7 +32,7 @@ from verticalization import preset
 import numba
 
 from verticalization.abm import layout as lay
-from verticalization.abm.forces import PAIR_ROW, assemble, pack_params, pair_index
+from verticalization.abm.forces import assemble, pack_params, pair_index
 from verticalization.abm.neighbours import build_pairs
 from verticalization.abm.simulation import Simulation, set_threads
 from verticalization.units import parse_duration
@@ -75,7 +75,7 @@ def time_forces(n: int, law: str, threads: int, repeats: int | None = None) -> d
     start = np.zeros(n + 1, dtype=np.int64)
     entry = np.zeros(2 * npairs, dtype=np.int64)
     pair_index(pairs, npairs, n, start, entry)
-    pout = np.zeros(PAIR_ROW * npairs)
+    pout = np.zeros((npairs, 5, 3))   # pair rows of the parallel path (10 doubles used)
     buf = np.zeros((n, 8))
     noise = np.zeros((n, 6))
     v = np.zeros((n, 6))

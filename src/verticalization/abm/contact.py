@@ -181,20 +181,22 @@ def distance_gradient(w0x, w0y, w0z, nix, niy, niz, hi, njx, njy, njz, hj, law, 
 
     w = 1.0
     dw_dx = 0.0
+    nn = ni2 * nj2
     if law == 1 and phi_c > 0.0:
         cx = niy * njz - niz * njy
         cy = niz * njx - nix * njz
         cz = nix * njy - niy * njx
-        nn = ni2 * nj2
-        x = (cx * cx + cy * cy + cz * cz) / nn
-        # x_c = sin^2(phi_c) <= phi_c^2: the sine is needed only below phi_c^2
-        if x < phi_c * phi_c:
+        cc = cx * cx + cy * cy + cz * cz
+        # x = cc / nn < x_c = sin^2(phi_c) <= phi_c^2: no division, no sine above phi_c^2
+        if cc < phi_c * phi_c * nn:
+            x = cc / nn
             sc = math.sin(phi_c)
             xc = sc * sc
             if x < xc:
-                tau = x / xc
+                inv_xc = 1.0 / xc
+                tau = x * inv_xc
                 w = tau * (2.0 - tau)
-                dw_dx = 2.0 * (1.0 - tau) / xc
+                dw_dx = 2.0 * (1.0 - tau) * inv_xc
     if w >= 1.0:
         return (dp, (upx, upy, upz), (s * upx, s * upy, s * upz),
                 (-t * upx, -t * upy, -t * upz))
@@ -222,9 +224,11 @@ def distance_gradient(w0x, w0y, w0z, nix, niy, niz, hi, njx, njy, njz, hj, law, 
     v = 1.0 - w
     gri = (w * upx + v * umx, w * upy + v * umy, w * upz + v * umz)
     # angle-weight term (d_p - d_m) w'(x) dx/dn
-    k = (dp - dm) * dw_dx * (-2.0 * b / nn)
-    pi_ = b / ni2
-    pj_ = b / nj2
+    inv_ni2 = 1.0 / ni2
+    inv_nj2 = 1.0 / nj2
+    k = (dp - dm) * dw_dx * (-2.0 * b * (inv_ni2 * inv_nj2))
+    pi_ = b * inv_ni2
+    pj_ = b * inv_nj2
     gni = (w * s * upx + v * sm * umx + k * (njx - pi_ * nix),
            w * s * upy + v * sm * umy + k * (njy - pi_ * niy),
            w * s * upz + v * sm * umz + k * (njz - pi_ * niz))

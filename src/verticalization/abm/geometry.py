@@ -122,22 +122,25 @@ def closest_params(wx, wy, wz, ax, ay, az, h1, bx, by, bz, h2):
         # (d1 x d2).(d2 x w0) and (d1 x d2).(d1 x w0)
         ns = mx * (by * wz - bz * wy) + my * (bz * wx - bx * wz) + mz * (bx * wy - by * wx)
         nt = mx * (ay * wz - az * wy) + my * (az * wx - ax * wz) + mz * (ax * wy - ay * wx)
-        s = ns / det
-        t = nt / det
+        inv = 1.0 / det
+        s = ns * inv
+        t = nt * inv
         if abs(s) <= h1 and abs(t) <= h2:
             return s, t
 
     # 2. the least of the four edge minima
+    inv_g = 1.0 / g if g > 0.0 else 0.0
+    inv_a = 1.0 / a if a > 0.0 else 0.0
     best = math.inf
     bs = 0.0
     bt = 0.0
     for k in range(4):
         if k < 2:
             s = h1 if k == 0 else -h1
-            t = _clamp((e + b * s) / g, -h2, h2) if g > 0.0 else 0.0
+            t = _clamp((e + b * s) * inv_g, -h2, h2)
         else:
             t = h2 if k == 2 else -h2
-            s = _clamp((b * t - c) / a, -h1, h1) if a > 0.0 else 0.0
+            s = _clamp((b * t - c) * inv_a, -h1, h1)
         vx = wx + s * ax - t * bx
         vy = wy + s * ay - t * by
         vz = wz + s * az - t * bz
