@@ -11,10 +11,16 @@ still farther apart than ``r_c`` at any state where
 
     D_(1) + D_(2) < skin      (the two largest displacements over all cells),
 
-which :func:`list_covers` checks.  The integrator checks it before *every* force
-evaluation, Runge-Kutta stages included (a trial step whose stage fails it is
-abandoned: the list is rebuilt, or the step shortened when the list is already
-fresh), so no evaluation can miss a pair.  Independently it rebuilds after an
+which :func:`list_covers` checks.  With ``a = r - r0`` and ``b = h n - h0 n0`` the two
+ends move by ``a + b`` and ``a - b``, so ``D_i^2 = |a|^2 + |b|^2 + 2 |a.b|`` (exactly the
+larger of the two): one pass over the cells, the two largest kept, two square roots in
+all.  The integrator checks it before *every* force evaluation, Runge-Kutta stages
+included (a trial step whose stage fails it is abandoned: the list is rebuilt, or the
+step shortened when the list is already fresh), so no evaluation can miss a pair.  (A
+single check per step cannot replace the per-stage ones: a stage's state depends on the
+velocities of the earlier stages, unknown before they are evaluated, so no bound on it
+exists in advance without an assumed bound on the velocities; the per-stage check costs
+a few per cent of an evaluation.)  Independently it rebuilds after an
 accepted step when an end point has moved more than ``0.45 skin``, which keeps
 such abandoned steps rare.  :func:`missed_pairs` is the brute-force check of the
 debug mode (``Simulation.check_pairs``).
