@@ -17,6 +17,7 @@ A configuration file (``verticalization run --config run.toml``) has up to four 
     checkpoint_wall = "15min"   # wall-clock time between checkpoints
     log_interval = "30s"        # status lines when the output is not a terminal
     max_cells = 700             # stop at the first frame with this many cells (optional)
+    record = "2s,10min,4min"    # per-event traces: cadence, window before, time after; "off"
     out = "run.h5"
 
     [derived]                   # optional, informational: what `verticalization params`
@@ -69,6 +70,7 @@ RUN_DEFAULTS: dict[str, Any] = {
     "checkpoint_wall": None,
     "log_interval": 30.0,
     "max_cells": None,
+    "record": "2s,10min,4min",
     "out": "run.h5",
 }
 _RUN_DOCS = {
@@ -79,6 +81,8 @@ _RUN_DOCS = {
     "checkpoint_wall": "wall-clock time between checkpoints (unset: off)",
     "log_interval": "wall-clock time between status lines off a terminal (0s: every frame)",
     "max_cells": "stop at the first frame with at least this many cells (unset: no limit)",
+    "record": "event recorder: 'off', or CADENCE,WINDOW,AFTER of the per-event traces "
+              "(cadence 'step': every accepted step, window then in samples)",
     "out": "trajectory file to write",
 }
 _DURATIONS = ("t_end", "frame_interval", "checkpoint_every", "checkpoint_wall", "log_interval")
@@ -231,6 +235,8 @@ def _check_run(run: Mapping[str, Any], where: str) -> dict[str, Any]:
                 raise ConfigError(f"{where}: [run] max_cells = {value!r} must be an integer "
                                   f">= 1")
             out[key] = value
+        elif key == "record":
+            out[key] = _record_spec(value, f"{where}: [run] record")
         else:  # out
             if not isinstance(value, str) or not value:
                 raise ConfigError(f"{where}: [run] out must be a file name, got {value!r}")
@@ -258,6 +264,7 @@ class RunConfig:
     log_interval: float
     out: str
     max_cells: int | None = None
+    record: str = RUN_DEFAULTS["record"]
 
     def run_table(self) -> dict[str, Any]:
         return {name: getattr(self, name) for name in RUN_DEFAULTS}
@@ -308,10 +315,23 @@ def resolve(config: Mapping[str, Any] | None = None, *, preset: str | None = Non
     for key in _DURATIONS:
         if values[key] is not None:
             values[key] = duration(values[key], key, key == "log_interval")
+    values["record"] = _record_spec(values["record"], "record")
     cells = values["max_cells"]
     if cells is not None and (isinstance(cells, bool) or not isinstance(cells, int) or cells < 1):
         raise ConfigError(f"max_cells={cells!r} is not allowed: use an integer >= 1")
     return RunConfig(params=params, preset=name, **values)
+
+
+def _record_spec(value: Any, where: str) -> str:
+    """The recorder setting in its canonical form (:class:`~.abm.recording.RecordSettings`)."""
+    from .abm.recording import RecordSettings
+
+    if isinstance(value, bool):
+        value = "on" if value else "off"
+    try:
+        return RecordSettings.parse(value).spec()
+    except ConfigError as exc:
+        raise ConfigError(f"{where}: {exc}") from None
 
 
 def build_params(name: str, changes: Mapping[str, Any]) -> ModelParams:

@@ -344,7 +344,7 @@ def start(cfg: "RunConfig", *, overwrite: bool = False, progress: bool | None = 
     out = Path(cfg.out)
     _check_new_output(out, overwrite)
     plan = _plan_of(cfg)
-    sim = Simulation(cfg.params, seed=cfg.seed)
+    sim = Simulation(cfg.params, seed=cfg.seed, record=getattr(cfg, "record", None))
     stored = {"preset": cfg.preset, **config_dict(cfg), "config": cfg.to_toml()}
     stored.update(meta or {})
     with TrajectoryWriter(out, cfg.params, cfg.seed, meta=stored, overwrite=overwrite) as writer:
@@ -372,13 +372,15 @@ def run(params: "ModelParams | str | None" = None, *, t_end: float | str = "6h",
         overwrite: bool = False, checkpoint_every: float | str | None = None,
         checkpoint_wall: float | str | None = None, log_interval: float | str = "30s",
         max_cells: int | None = None, progress: bool | None = None,
-        **overrides: Any) -> "Trajectory":
+        record: str | None = None, **overrides: Any) -> "Trajectory":
     """Grow a biofilm from one founder cell into ``out`` and return the trajectory (open).
 
     ``params``: a :class:`~verticalization.params.ModelParams`, or the name of a preset
     (default ``"paper"``); ``overrides`` change its parameters (``l0=1.2``,
     ``eta1=1e5``, ...; not with a ModelParams).  Durations are seconds or strings with a
-    unit (``"6h"``, ``"10min"``).  The rest as for ``verticalization run``.  Close the
+    unit (``"6h"``, ``"10min"``).  ``record``: the event recorder (``"off"`` or
+    ``"CADENCE,WINDOW,AFTER"``, default ``"2s,10min,4min"``).  The rest as for
+    ``verticalization run``.  Close the
     returned :class:`~verticalization.io.Trajectory` (or use it in ``with``)::
 
         with verticalization.run("paper", l0=2.0, t_end="4h", out="run.h5") as traj:
@@ -390,7 +392,8 @@ def run(params: "ModelParams | str | None" = None, *, t_end: float | str = "6h",
 
     run_opts = {"t_end": t_end, "frame_interval": frame_interval, "seed": seed, "out": str(out),
                 "checkpoint_every": checkpoint_every, "checkpoint_wall": checkpoint_wall,
-                "log_interval": log_interval, "max_cells": max_cells}
+                "log_interval": log_interval, "max_cells": max_cells,
+                "record": record}
     if isinstance(params, ModelParams):
         if overrides:
             raise ConfigError(f"parameter overrides ({', '.join(overrides)}) need a preset "

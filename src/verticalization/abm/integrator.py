@@ -42,7 +42,7 @@ from .evaluation import covered, evaluate
 from .forces import pair_index, pair_range, velocities
 from .layout import (C_EXT, C_EXT_N, C_TDIV, P_DTMAX, P_DTMIN, P_INTEGRATOR,
                      P_NOISE_F, P_NOISE_T, P_SKIN, R_DT, R_ERR, R_T, S_ERR_CELL, S_FRESH, S_K1,
-                     S_N, S_NPAIRS, S_NREO, S_REBUILD, S_REBUILDS, S_REJECTED, S_STALE,
+                     S_N, S_NPAIRS, S_NREO, S_REBUILD, S_TRACK, S_REBUILDS, S_REJECTED, S_STALE,
                      S_STEPS)
 from .neighbours import build_pairs, max_end_displacement
 from .rkf45 import ACCEPT, STALE, WHAT_DIRECTOR, WHAT_POSITION, rkf45_step
@@ -147,7 +147,11 @@ def advance(t_end, st):
             if not evaluate(st, st.pos, st.dirn, st.length, st.work[0], st.diag):
                 return ERR_STEP  # unreachable: maintain_list made the list cover the state
             ist[S_K1] = 1
-            track_events(st)
+            ist[S_TRACK] = 1
+        if ist[S_TRACK] != 0:  # event tracking and the recorder (.events)
+            if track_events(st) != DONE:
+                return FLUSH_EVENTS  # trace rows full: flushed, then tracking resumes
+            ist[S_TRACK] = 0
         # Step size, clipped to the next division and to t_end.
         h = min(rst[R_DT], prm[P_DTMAX])
         clipped = False

@@ -69,6 +69,9 @@ CELL_FLOAT = (
     Column("peak_nz", 1, "-", "|n_z| at the peak"),
     Column("external_force", 3, "pN", "external load added to F_r (set_external_force)"),
     Column("external_director_force", 3, "pN µm", "external load added to F_n"),
+    Column("trace_next", 1, "s", "time of the next trace sample (recorder, .events)"),
+    Column("trace_stop", 1, "s", "end of the trace after the event (-1: no trace open)",
+           init=-1.0),
 )
 
 # --- per-cell integers (int64 table ``ci``) --------------------------------------------------
@@ -77,6 +80,9 @@ CELL_INT = (
     Column("parent", 1, "-", "id of the mother (-1: none)", init=-1),
     Column("reoriented", 1, "-", "0: armed, 1: reorientation logged, 2: born tilted "
            "(armed once |n_z| <= 0.25)"),
+    Column("trace_head", 1, "-", "ring-buffer slot of the next trace sample"),
+    Column("trace_count", 1, "-", "trace samples held in the ring buffer"),
+    Column("contact_count", 1, "-", "contact records held (at the force peak)"),
 )
 
 # --- integrator state: integers ``ist`` and reals ``rst`` --------------------------------
@@ -101,6 +107,11 @@ INT_STATE = (
     Column("missed_pairs", 1, "-", "pairs within range missing from the list at a checked "
            "evaluation (debug mode; 0 by construction)"),
     Column("list_fresh", 1, "-", "1: the pair list was built at the current state"),
+    Column("n_trace_rows", 1, "-", "pending rows of the trace buffer"),
+    Column("n_contact_rows", 1, "-", "pending rows of the contact-record buffer"),
+    Column("track_pending", 1, "-", "1: event tracking of the current state not finished "
+           "(it stopped to flush the trace buffers)"),
+    Column("contacts_dropped", 1, "-", "contacts beyond the record's capacity, not recorded"),
 )
 REAL_STATE = (
     Column("time", 1, "s", "simulated time"),
@@ -143,6 +154,22 @@ EVENTS = {
         Column("torque", 1, "pN µm", "contact torque at the peak"),
         Column("nz", 1, "-", "|n_z| at the peak"),
         Column("time_vertical", 1, "s", "when |n_z| first exceeded 0.25"),
+    ),
+    # The recorder (.events; settings .recording): per-event traces and contact records.
+    "traces": (
+        Column("id", 1, "-", "id of the reorienting cell", dtype="i8"),
+        Column("time", 1, "s", "time of the sample"),
+        Column("force_inplane_sum", 1, "pN", "sum over contacts of |in-plane contact force|"),
+        Column("pressure", 1, "pN/µm", "force sum / footprint perimeter"),
+        Column("torque", 1, "pN µm", "contact torque |F_n,z| sqrt(1 - n_z²)"),
+        Column("nz", 1, "-", "|n_z|"),
+    ),
+    "contacts": (
+        Column("id", 1, "-", "id of the reorienting cell", dtype="i8"),
+        Column("neighbour", 1, "-", "id of the touching neighbour", dtype="i8"),
+        Column("force", 1, "pN", "magnitude of the in-plane part of its contact force"),
+        Column("angle", 1, "rad", "direction of that force from the cell's in-plane axis"),
+        Column("position", 1, "µm", "point of application along the axis from the centre"),
     ),
 }
 EVENT_KINDS = tuple(EVENTS)
@@ -199,6 +226,12 @@ PARAMETERS = (
        "less overhead)"),
     _p("well_depth", "pN µm", lambda p: 0.0, "depth of the attractive test law (tests only)"),
     _p("well_width", "µm", lambda p: 0.25 * p.radius, "width of the attractive test law"),
+    # Run-level settings of the recorder (not model physics; set by the Simulation from
+    # its recording.RecordSettings, these are placeholders).
+    _p("record", "-", lambda p: 0.0, "1: record per-event traces and contact records"),
+    _p("record_cadence", "s", lambda p: 2.0, "time between trace samples (0: every "
+       "accepted step)"),
+    _p("record_after", "s", lambda p: 240.0, "trace kept after |n_z| first exceeds 0.25"),
 )
 
 
@@ -292,28 +325,43 @@ C_PK_L, C_PK_P = _o("cell_float", "peak_length"), _o("cell_float", "peak_pressur
 C_PK_TAU, C_PK_NZ = _o("cell_float", "peak_torque"), _o("cell_float", "peak_nz")
 C_EXT = _o("cell_float", "external_force")
 C_EXT_N = _o("cell_float", "external_director_force")
+C_TR_NEXT, C_TR_STOP = _o("cell_float", "trace_next"), _o("cell_float", "trace_stop")
 N_CF = ENGINE.width("cell_float")
 I_ID, I_PARENT, I_REORIENTED = (_o("cell_int", k) for k in ("id", "parent", "reoriented"))
+I_TR_HEAD, I_TR_COUNT, I_CREC = (_o("cell_int", k) for k in ("trace_head", "trace_count",
+                                                            "contact_count"))
 N_CI = ENGINE.width("cell_int")
 (S_N, S_NEXT_ID, S_REBUILD, S_K1, S_NPAIRS, S_STEPS, S_REJECTED, S_EVALS, S_REBUILDS,
  S_NDIV, S_NREM, S_NREO, S_ERR_CELL, S_ERR_WHAT, S_STALE, S_CHECKS, S_MISSED,
- S_FRESH) = (_o("int_state", c.name) for c in INT_STATE)
+ S_FRESH, S_NTRACE, S_NCONTACT, S_TRACK, S_CDROP) = (_o("int_state", c.name)
+                                                     for c in INT_STATE)
 N_ISTATE = ENGINE.width("int_state")
 R_T, R_DT, R_ERR = (_o("real_state", c.name) for c in REAL_STATE)
 N_RSTATE = ENGINE.width("real_state")
 (P_R, P_E0, P_ECYL, P_ESPH, P_SCYL, P_SSPH, P_EPS, P_ETA0, P_ETA1R, P_LAW, P_PHIC, P_SKIN,
  P_ATOL, P_RTOL, P_DTMIN, P_DTMAX, P_QUASI3D, P_L0, P_LDIV, P_ALPHA, P_ALPHA_SD, P_NOISE_F,
  P_NOISE_T, P_SURFACE, P_INTEGRATOR, P_CHECK, P_GUARD, P_PARMIN, P_WELL_DEPTH,
- P_WELL_WIDTH) = (_o("parameters", c.name) for c, _ in PARAMETERS)
+ P_WELL_WIDTH, P_RECORD, P_REC_CADENCE, P_REC_AFTER) = (_o("parameters", c.name)
+                                                       for c, _ in PARAMETERS)
 N_PRM = ENGINE.width("parameters")
 D_FSUM, D_FORCE, D_FN, D_NCONTACT = (_o("diagnostics", c.name) for c in DIAGNOSTICS)
 N_DIAG = ENGINE.width("diagnostics")
-EV_DIV, EV_REM, EV_REO = (ENGINE.width(k) for k in EVENT_KINDS)
+EV_DIV, EV_REM, EV_REO, EV_TRACE, EV_CONTACT = (ENGINE.width(k) for k in EVENT_KINDS)
 (EVD_TIME, EVD_PARENT, EVD_A, EVD_B, EVD_POS, EVD_DIR) = (
     _o("divisions", c.name) for c in EVENTS["divisions"])
 (EVR_TIME, EVR_ID, EVR_POS, EVR_DIR, EVR_LEN) = (_o("removals", c.name) for c in EVENTS["removals"])
 (EVO_ID, EVO_TIME, EVO_POS, EVO_LEN, EVO_FORCE, EVO_PRESSURE, EVO_TORQUE, EVO_NZ,
  EVO_TVERT) = (_o("reorientations", c.name) for c in EVENTS["reorientations"])
+(EVT_ID, EVT_TIME, EVT_FORCE, EVT_PRESSURE, EVT_TORQUE, EVT_NZ) = (
+    _o("traces", c.name) for c in EVENTS["traces"])
+(EVC_ID, EVC_NB, EVC_FORCE, EVC_ANGLE, EVC_POS) = (_o("contacts", c.name)
+                                                   for c in EVENTS["contacts"])
+#: Values of a ring-buffer sample (``State.trace[i, slot]``, float32): time since the
+#: cell's birth [s], force sum [pN], pressure [pN/µm], torque [pN µm], |n_z|.
+TRACE_SAMPLE = 5
+#: Values of a contact record (``State.contact_rec[i, k]``): neighbour id, force [pN],
+#: angle [rad], position [µm].
+CONTACT_RECORD = 4
 #: ``I_REORIENTED`` value of a cell born with |n_z| > 0.25.
 BORN_TILTED = 2
 
@@ -349,3 +397,7 @@ class State(NamedTuple):
     ev_div: np.ndarray    # (E, EV_DIV) pending event rows
     ev_rem: np.ndarray    # (E, EV_REM)
     ev_reo: np.ndarray    # (E, EV_REO)
+    trace: np.ndarray     # (C, L, TRACE_SAMPLE) float32 per-cell ring buffers (recorder)
+    contact_rec: np.ndarray  # (C, K, CONTACT_RECORD) contact records at the force peak
+    ev_trace: np.ndarray  # (E_t, EV_TRACE) pending trace rows
+    ev_contact: np.ndarray  # (E_c, EV_CONTACT) pending contact-record rows

@@ -33,6 +33,7 @@ from . import integrator as ig
 from . import layout as lay
 from .layout import ENGINE, EVENTS, Layout, State, pack_params
 from .neighbours import build_pairs
+from .recording import MAX_CONTACTS, RecordSettings
 from .rng import seed_state
 from .topology import draw_growth_rate, init_cell
 
@@ -100,10 +101,16 @@ class Simulation:
         Seed of the generator of growth rates and noise.
     capacity : int
         Initial size of the cell arrays (grown automatically).
+    record : the event recorder's settings (:class:`.recording.RecordSettings`, or a
+        string of :meth:`~.recording.RecordSettings.parse`: ``"off"``, ``"2s,10min,4min"``;
+        default on with the defaults).  Run-level, not model physics: the dynamics do not
+        depend on it.  The recorded tables: :meth:`event_table` ``"traces"`` and
+        ``"contacts"``.
     """
 
     def __init__(self, params: ModelParams, seed: int = 0, capacity: int = 64, *,
-                 layout: Layout | None = None) -> None:
+                 layout: Layout | None = None, record: RecordSettings | str | bool | None = None
+                 ) -> None:
         if not isinstance(params, ModelParams):
             raise ConfigError(f"params must be a ModelParams, got {type(params).__name__}")
         if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
@@ -116,6 +123,10 @@ class Simulation:
         self.params = params
         self.seed = int(seed)
         self.prm = pack_params(params)
+        self.record = RecordSettings() if record is None else RecordSettings.parse(record)
+        self.prm[lay.P_RECORD] = 1.0 if self.record.enabled else 0.0
+        self.prm[lay.P_REC_CADENCE] = self.record.cadence
+        self.prm[lay.P_REC_AFTER] = self.record.after
         self.rng = seed_state(self.seed)
         self.ist = np.zeros(layout.width("int_state"), dtype=np.int64)
         self.rst = np.zeros(layout.width("real_state"))
@@ -137,7 +148,8 @@ class Simulation:
 
     @classmethod
     def from_cells(cls, params: ModelParams, position, director, length, seed: int = 0,
-                   growth_rate=None, *, layout: Layout | None = None) -> "Simulation":
+                   growth_rate=None, *, layout: Layout | None = None,
+                   record: RecordSettings | str | bool | None = None) -> "Simulation":
         """A simulation starting from given cells instead of one founder.
 
         ``position`` (N, 3) [µm], ``director`` (N, 3) (normalised here),
@@ -157,7 +169,7 @@ class Simulation:
         if np.any(ln <= 0) or np.any(ln >= params.division_length):
             raise ConfigError(f"length must lie in (0, {params.division_length:g}) µm, the "
                               f"division length; got {ln.min():g} .. {ln.max():g}")
-        sim = cls(params, seed, capacity=2 * n + 8, layout=layout)
+        sim = cls(params, seed, capacity=2 * n + 8, layout=layout, record=record)
         st = sim.state()
         for i in range(n):
             if growth_rate is None:
@@ -203,9 +215,22 @@ class Simulation:
         self.ev_div = np.zeros((ev, lay.EV_DIV))
         self.ev_rem = np.zeros((ev, lay.EV_REM))
         self.ev_reo = np.zeros((ev, lay.EV_REO))
+        # The recorder's ring buffers and contact records (one row each when it is off).
+        on = self.record.enabled
+        L = self.record.buffer_length
+        K = MAX_CONTACTS if on else 1
+        trace = np.zeros((cap if on else 1, L, lay.TRACE_SAMPLE), dtype=np.float32)
+        crec = np.zeros((cap if on else 1, K, lay.CONTACT_RECORD))
+        if old is not None and on:
+            trace[:n] = self.trace[:n]
+            crec[:n] = self.contact_rec[:n]
+        self.trace, self.contact_rec = trace, crec
+        self.ev_trace = np.zeros((64 * (L + 1) if on else 1, lay.EV_TRACE))
+        self.ev_contact = np.zeros((64 * K if on else 1, lay.EV_CONTACT))
         if old is not None:
             # Pending rows were flushed before any reallocation.
             assert self.ist[lay.S_NDIV] == self.ist[lay.S_NREM] == self.ist[lay.S_NREO] == 0
+            assert self.ist[lay.S_NTRACE] == self.ist[lay.S_NCONTACT] == 0
 
     def _alloc_pairs(self, cap: int) -> None:
         self.pairs = np.zeros((cap, 2), dtype=np.int32)
@@ -232,6 +257,7 @@ class Simulation:
             "list_stale": int(self.ist[lay.S_STALE]),
             "pair_checks": int(self.ist[lay.S_CHECKS]),
             "missed_pairs": int(self.ist[lay.S_MISSED]),
+            "contacts_dropped": int(self.ist[lay.S_CDROP]),
             "wall_time": self.wall_time,
         }
 
@@ -298,7 +324,8 @@ class Simulation:
         self.prm[lay.P_CHECK] = 1.0 if enable else 0.0
 
     def event_table(self, kind: str) -> dict[str, np.ndarray]:
-        """All events of ``kind`` so far (divisions, removals, reorientations)."""
+        """All events of ``kind`` so far (divisions, removals, reorientations) or the
+        recorder's rows (traces, contacts; :mod:`.events`)."""
         if kind not in EVENT_COLUMNS:
             raise ConfigError(f"event kind {kind!r} is not known: allowed "
                               f"{', '.join(EVENT_COLUMNS)}")
@@ -350,7 +377,9 @@ class Simulation:
     def _flush_events(self, writer: Any) -> None:
         for kind, counter, buf in (("divisions", ig.S_NDIV, self.ev_div),
                                    ("removals", ig.S_NREM, self.ev_rem),
-                                   ("reorientations", ig.S_NREO, self.ev_reo)):
+                                   ("reorientations", ig.S_NREO, self.ev_reo),
+                                   ("traces", lay.S_NTRACE, self.ev_trace),
+                                   ("contacts", lay.S_NCONTACT, self.ev_contact)):
             count = int(self.ist[counter])
             if count == 0:
                 continue
@@ -398,7 +427,9 @@ class Simulation:
         The arrays are the live rows of the per-cell state, the pair list, the
         integrator state, the generator and ``layout`` (the JSON of
         :meth:`.layout.Layout.describe` for the checkpointed tables, as uint8), by which
-        :meth:`from_checkpoint` maps the columns by name.
+        :meth:`from_checkpoint` maps the columns by name; and the recorder's settings,
+        ring buffers and contact records (``record``, ``trace_samples``,
+        ``contact_records``).
         """
         n = self.n_cells
         arrays = {name: getattr(self, name)[:n].copy() for name in _PER_CELL}
@@ -406,6 +437,10 @@ class Simulation:
         arrays["ist"] = self.ist.copy()
         arrays["rst"] = self.rst.copy()
         arrays["rng"] = self.rng.copy()
+        # The recorder: its settings, and the ring buffers (oldest sample first, cell by
+        # cell, trace_count samples each) and contact records (contact_count each).
+        arrays["record"] = self.record.to_array()
+        arrays["trace_samples"], arrays["contact_records"] = self._recorder_rows()
         described = self.layout.describe()
         text = json.dumps({key: described[table] for key, table in _CKPT_TABLES.items()})
         arrays["layout"] = np.frombuffer(text.encode("utf-8"), dtype=np.uint8).copy()
@@ -421,7 +456,9 @@ class Simulation:
         without one has the layout of the first file schema); columns the checkpoint
         lacks keep their newborn value, columns this layout lacks are dropped.
         """
-        sim = cls(params, seed, layout=layout)
+        record = (RecordSettings.from_array(arrays["record"]) if "record" in arrays
+                  else RecordSettings())
+        sim = cls(params, seed, layout=layout, record=record)
         if "layout" in arrays:
             stored = json.loads(np.asarray(arrays["layout"], np.uint8).tobytes().decode("utf-8"))
         else:
@@ -446,8 +483,50 @@ class Simulation:
         sim.rst[:] = _by_name(np.asarray(arrays["rst"]).reshape(1, -1), stored["rst"],
                               sim.layout, "real_state", np.zeros((1, sim.rst.size)))[0]
         sim.rng[:] = arrays["rng"]
+        sim._restore_recorder(arrays.get("trace_samples"), arrays.get("contact_records"))
         ig.reindex(sim.state())
         return sim
+
+    def _recorder_rows(self) -> tuple[np.ndarray, np.ndarray]:
+        """Ring buffers in logical order and contact records of the live cells, stacked."""
+        n = self.n_cells
+        if not self.record.enabled or n == 0:
+            return (np.zeros((0, lay.TRACE_SAMPLE), np.float32),
+                    np.zeros((0, lay.CONTACT_RECORD)))
+        L = self.trace.shape[1]
+        count = self.ci[:n, lay.I_TR_COUNT]
+        head = self.ci[:n, lay.I_TR_HEAD]
+        k = np.arange(L)
+        # Slot of the k-th oldest sample of each cell; keep k < count.
+        slots = (head[:, None] - count[:, None] + k[None, :]) % L
+        keep = k[None, :] < count[:, None]
+        rows = self.trace[np.arange(n)[:, None], slots][keep]
+        crec = self.contact_rec[:n][np.arange(self.contact_rec.shape[1])[None, :]
+                                    < self.ci[:n, lay.I_CREC][:, None]]
+        return rows.astype(np.float32), crec
+
+    def _restore_recorder(self, samples, records) -> None:
+        """Refill the ring buffers from :meth:`_recorder_rows` (oldest first from slot 0)."""
+        n = self.n_cells
+        if not self.record.enabled or samples is None or records is None:
+            # Recording starts now (a checkpoint without buffers): empty buffers.
+            self.ci[:n, lay.I_TR_COUNT] = 0
+            self.ci[:n, lay.I_TR_HEAD] = 0
+            self.ci[:n, lay.I_CREC] = 0
+            return
+        L = self.trace.shape[1]
+        count = self.ci[:n, lay.I_TR_COUNT]
+        if int(count.sum()) != len(samples) or int(self.ci[:n, lay.I_CREC].sum()) != len(records):
+            raise ConfigError("checkpoint recorder buffers do not match its cell rows")
+        k = np.arange(L)
+        keep = k[None, :] < count[:, None]
+        rows_i, rows_k = np.nonzero(keep)
+        self.trace[rows_i, rows_k] = np.asarray(samples, np.float32)
+        self.ci[:n, lay.I_TR_HEAD] = count % L
+        K = self.contact_rec.shape[1]
+        keep = np.arange(K)[None, :] < self.ci[:n, lay.I_CREC][:, None]
+        rows_i, rows_k = np.nonzero(keep)
+        self.contact_rec[rows_i, rows_k] = np.asarray(records, float)
 
 
 def _by_name(block: np.ndarray, stored: list, layout: Layout, table: str,

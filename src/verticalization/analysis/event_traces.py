@@ -20,8 +20,9 @@
   below ``min_age``, default 5 min): whether p_r is a threshold crossed slowly
   or the pressure a daughter inherits at its birth.
 
-The inputs are the tables of :mod:`.probe` (:class:`.probe.ProbeResult`), which
-the engine will write itself once it records per-event traces.
+The inputs are the tables of :mod:`.probe` (:class:`.probe.ProbeResult`): those the
+engine's recorder wrote into a trajectory (pass the :class:`~verticalization.io.Trajectory`
+or its path; :meth:`.probe.ProbeResult.from_trajectory`) or those of a Python-level probe.
 """
 
 from __future__ import annotations
@@ -43,14 +44,29 @@ GREEN, PURPLE, MAGENTA = "#2e9d49", "#7b3fa0", "#d61fbd"
 LEVELS = (0.5, 1.0 / math.e)
 
 
+def _as_probe(d):
+    from pathlib import Path
+
+    from ..io import Trajectory
+
+    if isinstance(d, ProbeResult):
+        return d
+    if isinstance(d, (Trajectory, str, Path)):
+        return ProbeResult.from_trajectory(d)
+    return None
+
+
 def _probes(data) -> list[ProbeResult]:
-    if isinstance(data, ProbeResult):
-        return [data]
-    if isinstance(data, (list, tuple)) and data and all(isinstance(d, ProbeResult)
-                                                          for d in data):
-        return list(data)
-    raise ConfigError(f"expected a ProbeResult or a list of them (verticalization.analysis."
-                      f"probe.probe_events), got {type(data).__name__}")
+    """ProbeResults from probes, trajectories (the engine's recorded tables) or paths."""
+    one = _as_probe(data)
+    if one is not None:
+        return [one]
+    if isinstance(data, (list, tuple)) and data:
+        out = [_as_probe(d) for d in data]
+        if all(o is not None for o in out):
+            return out
+    raise ConfigError(f"expected a ProbeResult, a Trajectory (with recorded event traces) or "
+                      f"a list of them, got {type(data).__name__}")
 
 
 def uniform_threshold(params, lengths) -> np.ndarray:
@@ -110,13 +126,17 @@ def loading_rates(probe: ProbeResult, window: float = 30.0, column: str = "press
 def perimeter_ratio(probe: ProbeResult, radius: float) -> np.ndarray:
     """Per event: ``p_r`` normalised by the full perimeter ``2 l + 2 pi R`` over ``p_r``
     normalised by the projected footprint's ``2 l sqrt(1 - n_z²) + 2 pi R`` (the probe's and
-    the engine's), with ``n_z`` of the trace sample at t_r; <= 1, NaN without that sample."""
+    the engine's), with ``n_z`` at t_r (the events' ``nz`` column of a recorded run, else
+    the trace sample at t_r); <= 1, NaN without it."""
     ev, tr = probe.events, probe.traces
     out = np.full(len(probe), np.nan)
     for k in range(len(probe)):
-        sel = (tr["event"] == k) & (np.abs(tr["time"] - ev["time"][k]) < 1e-9)
-        if sel.any():
-            nz = float(tr["nz"][sel][0])
+        if "nz" in ev:
+            sel, nz = True, float(ev["nz"][k])
+        else:
+            sel = (tr["event"] == k) & (np.abs(tr["time"] - ev["time"][k]) < 1e-9)
+            nz = float(tr["nz"][sel][0]) if sel.any() else math.nan
+        if np.any(sel):
             l = float(ev["length"][k])
             out[k] = ((2.0 * l * math.sqrt(max(0.0, 1.0 - nz * nz)) + 2.0 * math.pi * radius)
                       / (2.0 * l + 2.0 * math.pi * radius))

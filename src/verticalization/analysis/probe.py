@@ -1,11 +1,10 @@
 """A Python-level probe of reorientation events at fine time resolution (Supplementary Figs. 5, 6).
 
-The engine logs one row per reorientation event (the peak of the in-plane
-force since birth, and the moment ``|n_z|`` first exceeds 0.25); the frames
-are 5-10 min apart while an event takes 10-50 s.  Until the engine records
-per-event traces itself (a per-cell ring buffer inside the compiled step
-loop, not done), this probe produces the same tables from a real run by
-stepping :meth:`Simulation.advance_to` at a fixed cadence over a window:
+The engine records these tables itself in every run (the recorder of
+:mod:`verticalization.abm.events`; :meth:`ProbeResult.from_trajectory` reads them
+back from a trajectory file).  This probe produces the same tables at the Python
+level, as an independent check of the recorder and for runs made without it,
+by stepping :meth:`Simulation.advance_to` at a fixed cadence over a window:
 
 * the simulation is grown from the founder cell to ``t_start`` as the engine
   would (one call of ``advance_to``: the trajectory then differs from a stored
@@ -87,6 +86,76 @@ class ProbeResult:
         arrays["params"] = np.array(self.params.to_json() if self.params is not None else "")
         arrays["settings"] = np.array(repr(self.settings))
         np.savez_compressed(path, **arrays)
+
+    @classmethod
+    def from_trajectory(cls, traj) -> "ProbeResult":
+        """The tables the engine recorded in a run (a :class:`~verticalization.io.Trajectory`
+        or a path): the reorientation events with their traces and contact records.
+
+        ``events`` gains ``nz`` (|n_z| at t_r) and ``time`` is the peak over every accepted
+        state, not a sampled one; ``birth_time`` comes from the division table (the
+        initial cells: their first frame); ``complete`` is 1 when the trace's first sample
+        is at the cell's birth.  Rows of ``traces`` and ``contacts`` are matched to events
+        by cell id (each cell reorients at most once).  Raises ConfigError when the run
+        recorded no traces (``--record off``, or a file written before the recorder).
+        """
+        from ..io import Trajectory
+
+        own = not isinstance(traj, Trajectory)
+        t = Trajectory(traj) if own else traj
+        try:
+            reo = t.events("reorientations")
+            tr = t.events("traces")
+            co = t.events("contacts")
+            div = t.events("divisions")
+            params = t.params
+            meta = t.meta
+            first = t.frame(0, ["id", "birth_time"]) if t.n_frames else None
+            path = str(t.path)
+            seed = t.seed
+        finally:
+            if own:
+                t.close()
+        run = meta.get("run", {}) if isinstance(meta.get("run"), dict) else {}
+        spec = run.get("record")
+        if len(tr["id"]) == 0 and (spec == "off" or len(reo["id"]) > 0):
+            raise ConfigError(f"{path} holds no recorded event traces (record = "
+                              f"{spec or 'not recorded: written before the recorder'}): "
+                              f"run it with --record on, or use probe_events")
+        ids = np.asarray(reo["id"], np.int64)
+        n = ids.size
+        index = {int(c): k for k, c in enumerate(ids)}
+        birth = {}
+        if first is not None:
+            birth.update({int(c): float(b) for c, b in zip(first["id"], first["birth_time"])})
+        for col in ("child_a", "child_b"):
+            birth.update({int(c): float(x) for c, x in zip(div[col], div["time"])})
+        births = np.array([birth.get(int(c), math.nan) for c in ids])
+
+        def rows(tab, names):
+            ev = np.array([index.get(int(c), -1) for c in tab["id"]], np.int64)
+            keep = ev >= 0
+            out = {"event": ev[keep]}
+            out.update({k: np.asarray(tab[k])[keep] for k in names})
+            order = np.lexsort((out["time"], out["event"])) if "time" in out \
+                else np.argsort(out["event"], kind="stable")
+            return {k: v[order] for k, v in out.items()}
+
+        traces = rows(tr, TRACE_COLUMNS[1:])
+        contacts = rows(co, CONTACT_COLUMNS[1:])
+        start = np.full(n, np.inf)
+        np.minimum.at(start, traces["event"], traces["time"])
+        complete = (start <= births + 1e-3).astype(np.int64)
+        events = {"event": np.arange(n, dtype=np.int64), "id": ids,
+                  "time": np.asarray(reo["time"], float),
+                  "time_vertical": np.asarray(reo["time_vertical"], float),
+                  "birth_time": births, "length": np.asarray(reo["length"], float),
+                  "pressure": np.asarray(reo["pressure"], float),
+                  "force_inplane_sum": np.asarray(reo["force_inplane_sum"], float),
+                  "torque": np.asarray(reo["torque"], float), "complete": complete,
+                  "nz": np.asarray(reo["nz"], float)}
+        settings = {"source": path, "seed": seed, "record": spec}
+        return cls(events, traces, contacts, params, settings)
 
     @classmethod
     def load(cls, path) -> "ProbeResult":

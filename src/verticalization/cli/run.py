@@ -88,6 +88,10 @@ def _execute(work, path, quiet: bool) -> None:
 @click.option("--max-cells", type=int, default=None, metavar="N",
               help="stop at the first frame with at least N cells (e.g. 700, the published "
                    "program's cap)")
+@click.option("--record", "record", default=None, metavar="SPEC",
+              help="event recorder (per-event traces and contact records): 'off', or "
+                   "CADENCE,WINDOW,AFTER ('step' as cadence: every accepted step, the window "
+                   "then a number of samples) [default: 2s,10min,4min]")
 @click.option("--out", "out", default=None, type=click.Path(),
               help="trajectory file to write [default: run.h5]")
 @click.option("--overwrite", is_flag=True, help="replace an existing output file")
@@ -97,7 +101,7 @@ def _execute(work, path, quiet: bool) -> None:
                    "[default: NUMBA_NUM_THREADS, all cores]")
 def command(config, resume, preset_name, l0, t_end, frame_interval, seed, contact_law,
             overrides, checkpoint_every, checkpoint_wall, log_interval, max_cells, out, overwrite,
-            quiet, threads=None):
+            quiet, threads=None, record=None):
     """Grow a biofilm from one founder cell and write its trajectory (HDF5).
 
     With --resume RUN.h5, continue that run from its latest checkpoint instead
@@ -128,7 +132,8 @@ def command(config, resume, preset_name, l0, t_end, frame_interval, seed, contac
         given = [name for name, value in (
             ("--config", config), ("--preset", preset_name), ("--l0", l0),
             ("--contact-law", contact_law), ("--set", overrides or None), ("--seed", seed),
-            ("--out", out), ("--overwrite", overwrite or None)) if value is not None]
+            ("--out", out), ("--overwrite", overwrite or None), ("--record", record))
+            if value is not None]
         if given:
             raise ConfigError(f"--resume continues {resume} with its stored parameters, seed and "
                               f"file: {', '.join(given)} cannot be combined with it")
@@ -137,7 +142,7 @@ def command(config, resume, preset_name, l0, t_end, frame_interval, seed, contac
         _execute(lambda: continue_run(resume, max_cells=max_cells, progress=progress,
                                       **run_opts), resume, quiet)
         return
-    run_opts.update(seed=seed, out=out, max_cells=max_cells)
+    run_opts.update(seed=seed, out=out, max_cells=max_cells, record=record)
     cfg = resolve(load_config(config) if config else None, preset=preset_name, l0=l0,
                   contact_law=contact_law, overrides=parse_set(overrides), run=run_opts)
     from ..runs import start

@@ -222,6 +222,8 @@ class Trajectory:
 
     # --- events ---------------------------------------------------------------------------
     def _event_rows(self, kind: str) -> int:
+        if kind not in self._pkg["events"]:
+            return 0  # a table this file's writer did not have (traces, contacts)
         g = self._pkg["events"][kind]
         return min([int(g.attrs["n_rows"])] + [ds.shape[0] for ds in g.values()])
 
@@ -231,6 +233,9 @@ class Trajectory:
             raise KeyError(f"unknown event table {kind!r}{did_you_mean(kind, EVENT_KINDS)} "
                            f"(valid: {', '.join(EVENT_KINDS)})")
         n = self._event_rows(kind)
+        if n == 0:
+            return {name: np.zeros((0, *shape), dtype) for name, (shape, dtype)
+                    in EVENT_COLUMNS[kind].items()}
         g = self._pkg["events"][kind]
         return {name: np.asarray(g[name][:n]) for name in EVENT_COLUMNS[kind]}
 
@@ -239,6 +244,14 @@ class Trajectory:
         if kind not in EVENT_COLUMNS:
             raise KeyError(f"unknown event table {kind!r} (valid: {', '.join(EVENT_KINDS)})")
         return self._event_rows(kind)
+
+    def event_records(self):
+        """The recorder's per-event traces and contact records with their events, as a
+        :class:`verticalization.analysis.probe.ProbeResult` (the tables of
+        ``docs/analysis.md`` "Event traces and contact records")."""
+        from ..analysis.probe import ProbeResult
+
+        return ProbeResult.from_trajectory(self)
 
     # --- checkpoint -----------------------------------------------------------------------
     def _checkpoint_slot(self) -> int | None:

@@ -237,7 +237,8 @@ class TrajectoryWriter:
                 slot = traj._f[f"{PKG}/checkpoint/slot_{ckpt}"]
                 keep_frames = min(keep_frames, int(slot.attrs["n_frames"]))
                 for kind in EVENT_KINDS:
-                    keep_rows[kind] = min(keep_rows[kind], int(slot.attrs[f"n_rows_{kind}"]))
+                    keep_rows[kind] = min(keep_rows[kind],
+                                          int(slot.attrs.get(f"n_rows_{kind}", 0)))
             counts = traj.n_cells[:keep_frames]
             last_time = float(traj.times[keep_frames - 1]) if keep_frames else -math.inf
         self = cls.__new__(cls)
@@ -248,6 +249,15 @@ class TrajectoryWriter:
             raise TrajectoryError(f"cannot reopen trajectory {self.path} for writing: "
                                   f"{str(exc).splitlines()[0]}") from None
         no_metadata_eviction(self._f)
+        # Tables added to the format after the file was written (the recorder's traces and
+        # contacts): created empty, as a new file has them.
+        events = self._f[f"{PKG}/events"]
+        for kind, columns in EVENT_COLUMNS.items():
+            if kind not in events:
+                g = events.create_group(kind)
+                g.attrs["n_rows"] = np.int64(0)
+                for name, (shape, dtype) in columns.items():
+                    extendable(g, name, shape, dtype, _CHUNK_EVENTS)
         n_points = int(counts.sum())
         vtk = self._f["VTKHDF"]
         # The index first, so that a crash during the trim leaves a consistent file.
@@ -349,7 +359,8 @@ class TrajectoryWriter:
     def append_events(self, kind: str, rows: Mapping[str, np.ndarray]) -> None:
         """Append rows to the event table ``kind``.
 
-        ``kind`` is ``'divisions'``, ``'removals'`` or ``'reorientations'``;
+        ``kind`` is ``'divisions'``, ``'removals'``, ``'reorientations'``, or one of the
+        recorder's tables ``'traces'`` and ``'contacts'``;
         ``rows`` holds every column of that table (``docs/architecture.md``)
         with the same number of rows (zero allowed).
         """
