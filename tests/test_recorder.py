@@ -19,7 +19,7 @@ P = preset("paper", noise=0.0, dt_max=DT_MAX)  # short steps: samples close to t
 R = P.radius
 
 
-def lifted_pair(record, lift=40.0, overlap=0.08):
+def lifted_pair(record, lift=16.6, overlap=0.08):
     """Cell 0 along x, pressed side by side by cell 1 (overlap [µm]), with an external
     director force ``lift`` [pN µm] along +z that tilts it up (the event); cell 2 far away
     (never touches, never reoriented)."""
@@ -192,7 +192,7 @@ def test_checkpoint_resume_with_recording_is_bit_identical():
             first = {k: {c: v[:0] for c, v in t.items()} for k, t in first.items()}
         return sim, first
 
-    LIFT = 25.0
+    LIFT = 16.6
     probe, _ = go(1.0, False)
     tv = float(probe.event_table("reorientations")["time_vertical"][0])
     assert tv > 24.0
@@ -249,3 +249,27 @@ def test_trajectory_round_trip_and_analysis_inputs(tmp_path):
         assert np.all(rec.traces["event"] == 0) and rec.contacts["neighbour"].tolist() == [1]
         et = EventTraces().compute(path, labels=["planted"])
         assert et.n_events == [1]
+
+
+def test_figures_s5_s6_draw_from_recorded_runs(tmp_path):
+    """Supplementary Figs. 5 and 6 come from a run's recorded tables (no probe), with a
+    comparison row per statement whose verdict is one of yes/no/unresolved."""
+    from types import SimpleNamespace
+
+    from verticalization.figures import FIGURES
+    from verticalization.figures.events import fig_s5, fig_s6
+    from verticalization.io import TrajectoryWriter
+
+    sim = lifted_pair("2s,10min,30s")
+    path = tmp_path / "run.h5"
+    with TrajectoryWriter(path, P, 0) as w:
+        sim.run(120.0, frame_interval=60.0, writer=w, progress=False)
+    ctx = SimpleNamespace(groups=[(1.5, [SimpleNamespace(name=str(path))], None, None)])
+    assert FIGURES["s5"].available and FIGURES["s6"].available
+    for draw, name in ((fig_s5, "s5"), (fig_s6, "s6")):
+        files, statements = draw(ctx, tmp_path / "fig")
+        assert (tmp_path / "fig" / f"{name}.png").stat().st_size > 0
+        assert any(f.endswith(f"{name}.csv") for f in files)
+        assert statements and all(s.agree in ("yes", "no", "unresolved") for s in statements)
+    # one event cannot decide a median relaxation time or a mean ratio
+    assert statements[0].agree == "unresolved"

@@ -37,7 +37,8 @@ from .orientation import RED
 from .probe import ProbeResult
 
 __all__ = ["EventTraces", "ContactThresholds", "threshold_ratio", "uniform_threshold",
-           "write_probe_plots",
+           "recorded_report",
+           "write_probe_plots", "merge_probes",
            "relaxation_times", "loading_rates", "perimeter_ratio"]
 
 GREEN, PURPLE, MAGENTA = "#2e9d49", "#7b3fa0", "#d61fbd"
@@ -67,6 +68,29 @@ def _probes(data) -> list[ProbeResult]:
             return out
     raise ConfigError(f"expected a ProbeResult, a Trajectory (with recorded event traces) or "
                       f"a list of them, got {type(data).__name__}")
+
+
+def merge_probes(probes) -> ProbeResult:
+    """Several ProbeResults (e.g. the replicate runs of one l0) as one: events renumbered
+    in order, the parameters of the first (ContactThresholds uses them for every event:
+    merge only runs of one parameter set)."""
+    probes = _probes(probes)
+    if len(probes) == 1:
+        return probes[0]
+    tabs: dict[str, dict[str, list]] = {"events": {}, "traces": {}, "contacts": {}}
+    offset = 0
+    for pr in probes:
+        for name, tab in (("events", pr.events), ("traces", pr.traces),
+                          ("contacts", pr.contacts)):
+            for k, v in tab.items():
+                tabs[name].setdefault(k, []).append(v + offset if k == "event" else v)
+        offset += len(pr)
+    common = {name: set.intersection(*[set(getattr(pr, name)) for pr in probes])
+              for name in tabs}
+    out = {name: {k: np.concatenate(v) for k, v in tab.items() if k in common[name]}
+           for name, tab in tabs.items()}
+    return ProbeResult(out["events"], out["traces"], out["contacts"], probes[0].params,
+                       {"merged": [pr.settings for pr in probes]})
 
 
 def uniform_threshold(params, lengths) -> np.ndarray:
@@ -472,3 +496,33 @@ def write_probe_plots(probes, directory, labels=None, overwrite: bool = False) -
     plt.close(fig)
     files.append(str(out / names[2]))
     return files
+
+
+def recorded_report(paths, label: str, seed: int = 0, contacts: bool = True):
+    """The recorded-trace part of ``analyze``'s group report: ``(dict, objects)``.
+
+    From the traces and contact records the engine wrote into the runs ``paths``
+    (pooled): the number of recorded events and of complete ones (trace from birth), the
+    median pressure and force relaxation times after the peak (``q`` = 1/2 and 1/e; SE by
+    bootstrap; censored events counted) and, with ``contacts``, the mean ratio of the
+    contact-record threshold to the uniform-pressure p_t (Supplementary Fig. 6).  Raises
+    ConfigError when the runs recorded no traces.
+    """
+    from .probe import ProbeResult
+
+    rec = merge_probes([ProbeResult.from_trajectory(p) for p in paths])
+    et = EventTraces(seed=seed).compute(rec, [label])
+    rep = {"n_recorded_events": len(rec),
+           "n_complete_traces": int(np.sum(rec.events["complete"])) if len(rec) else 0,
+           "relaxation_after_peak": [
+               {"column": s["column"], "level": s["level"],
+                "median_min": s["median_s"] / 60.0, "se_min": s["se_s"] / 60.0,
+                "n_events": s["n_events"], "n_censored": s["n_censored"]}
+               for s in et.summary]}
+    objs = {"event_traces": et}
+    if contacts and len(rec):
+        ct = ContactThresholds().compute(rec)
+        r, rs, n = ct.ratio_contacts_uniform
+        rep["p_contacts_over_p_t"] = {"mean": r, "sem": rs, "n": n}
+        objs["contact_thresholds"] = ct
+    return rep, objs

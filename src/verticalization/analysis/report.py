@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import ConfigError
+from ..errors import ConfigError, TrajectoryError
 from .avalanches import Avalanches, EventCorrelation
 from .continuum_fit import ContinuumFit
 from .base import check_positive, mean_sem
@@ -241,6 +241,15 @@ def analyze_group(runs: list[RunData], window: float = 30.0 * 60.0,
             })
     except ConfigError as exc:
         notes.append(f"reorientation events: {exc}")
+    if not imported:  # the engine's recorded traces and contact records (Suppl. Figs. 5, 6)
+        from .event_traces import recorded_report
+
+        try:
+            part, more = recorded_report([r.name for r in runs], rep["label"], seed)
+            rep["recorded_events"] = part
+            objs.update(more)
+        except (ConfigError, TrajectoryError) as exc:
+            notes.append(f"event traces: {exc}")
     rep["notes"] = notes
     return rep, objs
 

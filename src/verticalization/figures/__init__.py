@@ -21,6 +21,7 @@ __all__ = ["FIGURES", "SIZES", "Context", "make_figure", "figure_names"]
 
 
 def _registry() -> dict[str, Figure]:
+    from . import events as ev
     from . import panels as p
 
     figs = [
@@ -42,10 +43,9 @@ def _registry() -> dict[str, Figure]:
         Figure("s2", "Full 3D against quasi-3D", unavailable=(
             "needs full-3D runs at the paper's size (hours of growth with detached cells "
             "kept): waits for the stiff integrator (issue 10)")),
-        Figure("s5", "Per-event traces of force and n_z", unavailable=(
-            "needs per-event force traces recorded by the engine (issue 11)")),
-        Figure("s6", "Reorientation pressure with the contact-force distribution",
-               unavailable="needs the engine's per-contact records (issue 11)"),
+        # Supplementary Figs. 5 and 6: from the engine's recorded traces (figures/events.py).
+        Figure("s5", "Per-event traces of force and n_z", ev.fig_s5),
+        Figure("s6", "Reorientation pressure with the contact-force distribution", ev.fig_s6),
         Figure("s14", "Biofilms on curved surfaces", unavailable=(
             "needs curved substrates in the engine (issue 14)")),
         Figure("3", "Continuum profiles and the interior isobaricity", p.fig_3),
