@@ -143,7 +143,7 @@ def test_params_to_toml_lists_every_field_and_unset_ones():
     assert "[run]" not in text
     assert set(tomllib.loads(text)) == {"preset", "params", "derived"}
     assert set(RUN_DEFAULTS) == {"seed", "t_end", "frame_interval", "checkpoint_every",
-                                 "checkpoint_wall", "log_interval", "max_cells", "out"}
+                                 "checkpoint_wall", "log_interval", "max_cells", "record", "out"}
 
 
 def test_one_duration_formatter():

@@ -19,7 +19,7 @@ def test_constants_and_file_columns_derive_from_the_declarations():
     # offsets are the running sums of the declared widths
     cols = ENGINE.columns("cell_float")
     assert lay.C_EXT == sum(c.width for c in cols[:[c.name for c in cols].index("external_force")])
-    assert lay.N_CF == sum(c.width for c in cols) == 18
+    assert lay.N_CF == sum(c.width for c in cols) == 20  # 18 + the recorder's 2
     assert lay.N_PRM == len(lay.PARAMETERS) == len(lay.pack_params(preset("paper")))
     for kind, columns in lay.EVENTS.items():
         assert list(FILE_EVENT_COLUMNS[kind]) == [c.name for c in columns]

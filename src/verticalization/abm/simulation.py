@@ -483,7 +483,9 @@ class Simulation:
         sim.rst[:] = _by_name(np.asarray(arrays["rst"]).reshape(1, -1), stored["rst"],
                               sim.layout, "real_state", np.zeros((1, sim.rst.size)))[0]
         sim.rng[:] = arrays["rng"]
-        sim._restore_recorder(arrays.get("trace_samples"), arrays.get("contact_records"))
+        has_columns = any(name == "trace_count" for name, _ in stored["ci"])
+        sim._restore_recorder(arrays.get("trace_samples") if has_columns else None,
+                              arrays.get("contact_records") if has_columns else None)
         ig.reindex(sim.state())
         return sim
 
@@ -509,7 +511,8 @@ class Simulation:
         """Refill the ring buffers from :meth:`_recorder_rows` (oldest first from slot 0)."""
         n = self.n_cells
         if not self.record.enabled or samples is None or records is None:
-            # Recording starts now (a checkpoint without buffers): empty buffers.
+            # Recording starts now (a checkpoint without the recorder's buffers or its
+            # columns): empty buffers.
             self.ci[:n, lay.I_TR_COUNT] = 0
             self.ci[:n, lay.I_TR_HEAD] = 0
             self.ci[:n, lay.I_CREC] = 0
