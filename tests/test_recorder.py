@@ -273,3 +273,36 @@ def test_figures_s5_s6_draw_from_recorded_runs(tmp_path):
         assert statements and all(s.agree in ("yes", "no", "unresolved") for s in statements)
     # one event cannot decide a median relaxation time or a mean ratio
     assert statements[0].agree == "unresolved"
+
+
+def test_removal_moves_the_buffers_with_the_rows():
+    """Quasi-3D removal moves the last cell into the freed slot: its ring buffer goes along
+    (the committed trace is continuous from birth and is the lifted cell's, pressed by its
+    neighbour, not the removed cell's), also with the recorder off (one placeholder row:
+    no write beyond it)."""
+    z = R - P.delta0
+    # slot 0: a lone cell pulled off the surface (removed mid-run); slot 3: the lifted cell.
+    pos = [[-40.0, 0.0, z], [40.0, 0.0, z], [0.0, 2 * R - 0.08, z], [0.0, 0.0, z]]
+    for spec in ("2s,10min,30s", "off"):
+        sim = Simulation.from_cells(P, pos, [[1, 0, 0]] * 4, [1.5] * 4,
+                                    growth_rate=[1e-9] * 4, record=spec)
+        sim.set_external_force(3, director_force=(0.0, 0.0, 16.6))
+        sim.advance_to(10.0)
+        sim.set_external_force(0, force=(0.0, 0.0, PULL))   # snaps off at once
+        sim.advance_to(150.0)
+        rem = sim.event_table("removals")
+        ev = sim.event_table("reorientations")
+        assert rem["id"].tolist() == [0] and ev["id"].tolist() == [3]
+        assert 4.0 < rem["time"][0] < ev["time_vertical"][0] - 4.0
+        if spec == "off":
+            assert len(sim.event_table("traces")["id"]) == 0
+            continue
+        tr = trace_of(sim, 3)
+        pre = tr["time"] <= ev["time_vertical"][0] + 1e-6
+        t = tr["time"][pre]
+        assert t[0] == pytest.approx(0.0, abs=1e-3) and np.all(np.diff(t) > 0)
+        assert np.all(np.diff(t) <= 2.0 + DT_MAX + 1e-3)
+        assert np.all(tr["force_inplane_sum"][pre] > 1.0)
+
+
+PULL = 2000.0  # pN: detaches the lone cell within a second (200 pN does not)

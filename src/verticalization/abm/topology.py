@@ -79,9 +79,11 @@ def _move_cell(st, dst, src):
         st.cf[dst, k] = st.cf[src, k]
     for k in range(st.ci.shape[1]):
         st.ci[dst, k] = st.ci[src, k]
-    # The recorder's ring buffer and contact record move with the row (.events).
-    st.trace[dst] = st.trace[src]
-    st.contact_rec[dst] = st.contact_rec[src]
+    # The recorder's ring buffer and contact record move with the row (.events); with the
+    # recorder off they are one placeholder row.
+    if st.trace.shape[0] > max(dst, src):
+        st.trace[dst] = st.trace[src]
+        st.contact_rec[dst] = st.contact_rec[src]
 
 
 @kernel
