@@ -44,7 +44,7 @@ def main() -> None:
     one("off", "10min", out, -1)  # compile outside the timings
     rows = []
     for k in range(a.repeats):
-        for spec in ("off", "2s,10min,4min"):
+        for spec in ("off", "2s,10min,10min"):
             r = one(spec, a.t_end, out, k)
             r["load"] = os.getloadavg()[0]
             rows.append(r)

@@ -209,8 +209,8 @@ def test_checkpoint_resume_with_recording_is_bit_identical():
 
 
 def test_record_settings_parse_and_refuse():
-    s = RecordSettings.parse("2s,10min,4min")
-    assert (s.cadence, s.window, s.after, s.buffer_length) == (2.0, 600.0, 240.0, 301)
+    s = RecordSettings.parse("2s,10min,10min")
+    assert (s.cadence, s.window, s.after, s.buffer_length) == (2.0, 600.0, 600.0, 301)
     assert RecordSettings.parse(s.spec()) == s
     assert not RecordSettings.parse("off").enabled
     step = RecordSettings.parse("step,400,2min")
@@ -306,3 +306,22 @@ def test_removal_moves_the_buffers_with_the_rows():
 
 
 PULL = 2000.0  # pN: detaches the lone cell within a second (200 pN does not)
+
+
+def test_kaplan_meier_median_of_censored_relaxation_times():
+    """Planted exponential durations (median tau ln 2) censored at random times: the KM
+    median recovers tau ln 2, the median of the uncensored ones is biased low; with more
+    than half censored before the median there is none."""
+    from verticalization.analysis.event_traces import km_median
+
+    rng = np.random.default_rng(5)
+    tau = 100.0
+    d = rng.exponential(tau, 4000)
+    c = rng.uniform(0.0, 250.0, d.size)
+    seen = d <= c
+    t = np.minimum(d, c)
+    assert 0.3 < 1 - seen.mean() < 0.5
+    assert km_median(t, seen) == pytest.approx(tau * math.log(2), rel=0.05)
+    assert np.median(t[seen]) < 0.8 * tau * math.log(2)
+    assert km_median([10.0, 20.0, 30.0], [True, True, True]) == 20.0
+    assert math.isnan(km_median([10.0, 20.0, 30.0, 40.0], [True, False, False, False]))

@@ -17,7 +17,7 @@ A configuration file (``verticalization run --config run.toml``) has up to four 
     checkpoint_wall = "15min"   # wall-clock time between checkpoints
     log_interval = "30s"        # status lines when the output is not a terminal
     max_cells = 700             # stop at the first frame with this many cells (optional)
-    record = "2s,10min,4min"    # per-event traces: cadence, window before, time after; "off"
+    record = "2s,10min,10min"    # per-event traces: cadence, window before, time after; "off"
     out = "run.h5"
 
     [derived]                   # optional, informational: what `verticalization params`
@@ -70,7 +70,7 @@ RUN_DEFAULTS: dict[str, Any] = {
     "checkpoint_wall": None,
     "log_interval": 30.0,
     "max_cells": None,
-    "record": "2s,10min,4min",
+    "record": "2s,10min,10min",
     "out": "run.h5",
 }
 _RUN_DOCS = {

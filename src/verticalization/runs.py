@@ -379,7 +379,7 @@ def run(params: "ModelParams | str | None" = None, *, t_end: float | str = "6h",
     (default ``"paper"``); ``overrides`` change its parameters (``l0=1.2``,
     ``eta1=1e5``, ...; not with a ModelParams).  Durations are seconds or strings with a
     unit (``"6h"``, ``"10min"``).  ``record``: the event recorder (``"off"`` or
-    ``"CADENCE,WINDOW,AFTER"``, default ``"2s,10min,4min"``).  The rest as for
+    ``"CADENCE,WINDOW,AFTER"``, default ``"2s,10min,10min"``).  The rest as for
     ``verticalization run``.  Close the
     returned :class:`~verticalization.io.Trajectory` (or use it in ``with``)::
 

@@ -231,7 +231,7 @@ PARAMETERS = (
     _p("record", "-", lambda p: 0.0, "1: record per-event traces and contact records"),
     _p("record_cadence", "s", lambda p: 2.0, "time between trace samples (0: every "
        "accepted step)"),
-    _p("record_after", "s", lambda p: 240.0, "trace kept after |n_z| first exceeds 0.25"),
+    _p("record_after", "s", lambda p: 600.0, "trace kept after |n_z| first exceeds 0.25"),
 )
 
 

@@ -15,7 +15,7 @@ whether it runs and how:
 
 Memory: 20 bytes per sample per cell slot (float32: time since birth, force, pressure,
 torque, |n_z|), i.e. 6 kB per cell at the defaults (2 s, 10 min), plus 1 kB for the
-contact record.  ``RecordSettings.parse("2s,10min,4min")`` and ``parse("off")`` read
+contact record.  ``RecordSettings.parse("2s,10min,10min")`` and ``parse("off")`` read
 the ``[run] record`` option of a configuration (``verticalization run --record``).
 """
 
@@ -31,7 +31,7 @@ __all__ = ["RecordSettings", "DEFAULT_RECORD", "MAX_CONTACTS"]
 #: Contacts a contact record holds (more are counted in ``stats["contacts_dropped"]``).
 MAX_CONTACTS = 32
 #: The default of ``[run] record``.
-DEFAULT_RECORD = "2s,10min,4min"
+DEFAULT_RECORD = "2s,10min,10min"
 
 
 @dataclass(frozen=True)
@@ -41,7 +41,7 @@ class RecordSettings:
     enabled: bool = True
     cadence: float = 2.0
     window: float = 600.0
-    after: float = 240.0
+    after: float = 600.0
     samples: int | None = None
 
     def __post_init__(self) -> None:
@@ -75,7 +75,7 @@ class RecordSettings:
     @classmethod
     def parse(cls, spec) -> "RecordSettings":
         """``"off"``, ``"on"`` (the defaults) or ``"CADENCE,WINDOW,AFTER"`` with duration
-        strings (``"2s,10min,4min"``; ``"step,400,2min"``: every accepted step, a buffer of
+        strings (``"2s,10min,10min"``; ``"step,400,2min"``: every accepted step, a buffer of
         400 samples)."""
         from ..units import parse_duration
 

@@ -102,7 +102,7 @@ class Simulation:
     capacity : int
         Initial size of the cell arrays (grown automatically).
     record : the event recorder's settings (:class:`.recording.RecordSettings`, or a
-        string of :meth:`~.recording.RecordSettings.parse`: ``"off"``, ``"2s,10min,4min"``;
+        string of :meth:`~.recording.RecordSettings.parse`: ``"off"``, ``"2s,10min,10min"``;
         default on with the defaults).  Run-level, not model physics: the dynamics do not
         depend on it.  The recorded tables: :meth:`event_table` ``"traces"`` and
         ``"contacts"``.

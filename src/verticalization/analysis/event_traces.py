@@ -5,9 +5,11 @@
   (``|n_z|`` first above 0.25), and the **relaxation time** after the peak: for
   each event, the time from t_r (the force peak) until the cell's surface
   pressure (or force) first falls to a fraction ``q`` of its peak value; events
-  whose trace ends first are censored (counted, left out of the median).  The
-  median over events with a bootstrap standard error is reported for ``q = 1/2``
-  and ``q = 1/e`` (the dependence on this choice is part of the result).
+  whose trace ends first are right-censored at its end.  The Kaplan-Meier median
+  over events (censoring-aware; NaN, "unresolved", when more than half are censored
+  before it) with a bootstrap standard error is reported for ``q = 1/2`` and
+  ``q = 1/e`` (the dependence on this choice is part of the result), next to the
+  median of the uncensored events alone (biased low).
 * :class:`ContactThresholds` (Supplementary Fig. 6): for each event, the
   observed p_r, the uniform-pressure threshold p_t at its length (closed form,
   :func:`verticalization.theory.closed_forms.compression_threshold`) and the
@@ -37,7 +39,7 @@ from .orientation import RED
 from .probe import ProbeResult
 
 __all__ = ["EventTraces", "ContactThresholds", "threshold_ratio", "uniform_threshold",
-           "recorded_report",
+           "recorded_report", "km_median",
            "write_probe_plots", "merge_probes",
            "relaxation_times", "loading_rates", "perimeter_ratio"]
 
@@ -110,11 +112,17 @@ def _traces(probe: ProbeResult, column: str):
         yield k, tr["time"][sel], tr[column][sel], float(ev["time"][k])
 
 
-def relaxation_times(probe: ProbeResult, level: float, column: str = "pressure") -> np.ndarray:
+def relaxation_times(probe: ProbeResult, level: float, column: str = "pressure",
+                     censored: bool = False):
     """Per event: time [s] from the peak t_r until ``column`` first falls to ``level``
-    times its value at t_r (NaN: the trace ends first)."""
+    times its value at t_r (NaN: the trace ends first).
+
+    With ``censored``: ``(times, observed)``, where an event whose trace ends first has
+    the time from t_r to its last sample and ``observed`` False (NaN: no sample after
+    t_r), for :func:`km_median`."""
     ev = probe.events
     out = np.full(len(probe), np.nan)
+    seen = np.zeros(len(probe), bool)
     for k, t, y, t_r in _traces(probe, column):
         after = t >= t_r - 1e-9
         if not after.any():
@@ -124,7 +132,54 @@ def relaxation_times(probe: ProbeResult, level: float, column: str = "pressure")
         below = np.flatnonzero(y <= level * peak)
         if below.size:
             out[k] = t[below[0]] - t_r
-    return out
+            seen[k] = True
+        elif censored:
+            out[k] = t[-1] - t_r
+    return (out, seen) if censored else out
+
+
+def km_median(times, observed) -> float:
+    """Kaplan-Meier median of right-censored durations (NaN where the survival never falls
+    to 1/2: more than half the events are censored before it)."""
+    times = np.asarray(times, float)
+    observed = np.asarray(observed, bool)
+    ok = np.isfinite(times)
+    t, d = times[ok], observed[ok]
+    order = np.argsort(t, kind="stable")
+    t, d = t[order], d[order]
+    n, surv, i = t.size, 1.0, 0
+    at_risk = n
+    while i < n:
+        j = i
+        deaths = 0
+        while j < n and t[j] == t[i]:
+            deaths += int(d[j])
+            j += 1
+        if deaths:
+            surv *= 1.0 - deaths / at_risk
+            if surv <= 0.5 + 1e-12:
+                return float(t[i])
+        at_risk -= j - i
+        i = j
+    return math.nan
+
+
+def _km_median_se(times, observed, rng) -> tuple[float, float]:
+    """Kaplan-Meier median and its bootstrap SE (NaN when over 10% of the resamples have
+    no median)."""
+    ok = np.isfinite(times)
+    t, d = np.asarray(times)[ok], np.asarray(observed)[ok]
+    med = km_median(t, d)
+    if t.size < 3 or not math.isfinite(med):
+        return med, math.nan
+    boots = []
+    for _ in range(400):
+        pick = rng.integers(0, t.size, t.size)
+        boots.append(km_median(t[pick], d[pick]))
+    boots = np.asarray(boots)
+    if np.mean(np.isfinite(boots)) < 0.9:
+        return med, math.nan
+    return med, float(np.std(boots[np.isfinite(boots)], ddof=1))
 
 
 def loading_rates(probe: ProbeResult, window: float = 30.0, column: str = "pressure",
@@ -187,8 +242,9 @@ class EventTraces(Analysis):
     seed : seed of the bootstrap.
 
     Results: ``labels`` (one per probe), ``relaxation`` ``{(label, column, q): array [s]}``
-    per event, ``summary`` (list of dicts: label, column, q, median [s], SE [s],
-    n_events, n_censored), ``n_events``.
+    per event (NaN: censored), ``summary`` (list of dicts: label, column, level,
+    median_s (Kaplan-Meier), se_s, median_uncensored_s, n_events, n_censored),
+    ``n_events``.
     """
 
     def __init__(self, levels=LEVELS, seed: int = 0) -> None:
@@ -205,19 +261,28 @@ class EventTraces(Analysis):
         if len(labels) != len(probes):
             raise ConfigError(f"{len(labels)} labels for {len(probes)} probes")
         rng = np.random.default_rng(self.seed)
-        relax, summary = {}, []
+        relax, summary, censor = {}, [], {}
         for lab, pr in zip(labels, probes):
             for col in ("pressure", "force_inplane_sum"):
                 for q in self.levels:
-                    v = relaxation_times(pr, q, col)
-                    relax[(lab, col, q)] = v
-                    med, se = _median_se(v, rng)
+                    v, seen = relaxation_times(pr, q, col, censored=True)
+                    relax[(lab, col, q)] = np.where(seen, v, np.nan)
+                    censor[(lab, col, q)] = (v, seen)
+                    med, se = _km_median_se(v, seen, rng)
+                    naive, _ = _median_se(np.where(seen, v, np.nan), rng)
                     summary.append({"label": lab, "column": col, "level": q,
-                                    "median_s": med, "se_s": se, "n_events": len(pr),
-                                    "n_censored": int(np.sum(~np.isfinite(v)))})
+                                    "median_s": med, "se_s": se,
+                                    "median_uncensored_s": naive, "n_events": len(pr),
+                                    "n_censored": int(np.sum(~seen))})
         self._probes, self._labels = probes, labels
-        self._relax, self._summary = relax, summary
+        self._relax, self._summary, self._censor = relax, summary, censor
         return self._done()
+
+    @result
+    def relaxation_censored(self) -> dict:
+        """``{(label, column, q): (times [s], observed)}``: censored events carry the time
+        to their trace's end and ``observed`` False (for :func:`km_median`)."""
+        return self._censor
 
     @result
     def labels(self) -> list[str]:
@@ -517,6 +582,7 @@ def recorded_report(paths, label: str, seed: int = 0, contacts: bool = True):
            "relaxation_after_peak": [
                {"column": s["column"], "level": s["level"],
                 "median_min": s["median_s"] / 60.0, "se_min": s["se_s"] / 60.0,
+                "median_uncensored_min": s["median_uncensored_s"] / 60.0,
                 "n_events": s["n_events"], "n_censored": s["n_censored"]}
                for s in et.summary]}
     objs = {"event_traces": et}

@@ -91,7 +91,7 @@ def _execute(work, path, quiet: bool) -> None:
 @click.option("--record", "record", default=None, metavar="SPEC",
               help="event recorder (per-event traces and contact records): 'off', or "
                    "CADENCE,WINDOW,AFTER ('step' as cadence: every accepted step, the window "
-                   "then a number of samples) [default: 2s,10min,4min]")
+                   "then a number of samples) [default: 2s,10min,10min]")
 @click.option("--out", "out", default=None, type=click.Path(),
               help="trajectory file to write [default: run.h5]")
 @click.option("--overwrite", is_flag=True, help="replace an existing output file")

@@ -81,8 +81,10 @@ def fig_s5(ctx: Context, out: Path):
     et = EventTraces().compute([p for _, p in cols], labels)
     axes = et.plot(n_examples=3)
     fig = axes.flat[0].figure
-    fig.suptitle("Suppl. Fig. 5: in-plane force sum (green) and |n_z| (purple) of reorienting "
-                 "cells;\nred: |n_z| first above 0.25 (t = 0), grey: the force peak t_r",
+    w, h = fig.get_size_inches()
+    fig.set_size_inches(max(w, 6.0), h + 0.6)
+    fig.suptitle("Suppl. Fig. 5: in-plane force sum (green) and |n_z| (purple)\n"
+                 "red: |n_z| first above 0.25 (t = 0); grey: the force peak t_r",
                  fontsize=8)
     files = save(fig, out, "s5")
     all_et = EventTraces().compute([p for _, p in groups], [f"l0 = {l0:g} µm"
@@ -99,16 +101,16 @@ def fig_s5(ctx: Context, out: Path):
 
 
 def _pooled_relaxation(et, column: str, level: float) -> tuple[float, float, int, int]:
-    """Median relaxation time [s] pooled over the groups, its bootstrap SE, the number of
-    events with a finite time and the number censored."""
-    v = np.concatenate([et.relaxation[(lab, column, level)] for lab in et.labels])
-    ok = v[np.isfinite(v)]
-    if ok.size == 0:
-        return math.nan, math.nan, 0, int(v.size)
-    rng = np.random.default_rng(0)
-    boots = [np.median(rng.choice(ok, ok.size)) for _ in range(400)] if ok.size > 2 else []
-    se = float(np.std(boots, ddof=1)) if boots else math.nan
-    return float(np.median(ok)), se, int(ok.size), int(v.size - ok.size)
+    """Kaplan-Meier median relaxation time [s] pooled over the groups (events whose trace
+    ends first are right-censored), its bootstrap SE, the number of events that relaxed
+    within their trace and the number censored."""
+    from ..analysis.event_traces import _km_median_se
+
+    parts = [et.relaxation_censored[(lab, column, level)] for lab in et.labels]
+    v = np.concatenate([p[0] for p in parts])
+    seen = np.concatenate([p[1] for p in parts])
+    med, se = _km_median_se(v, seen, np.random.default_rng(0))
+    return med, se, int(seen.sum()), int(v.size - seen.sum())
 
 
 def _s5_statements(et, groups) -> list[Statement]:
@@ -127,7 +129,8 @@ def _s5_statements(et, groups) -> list[Statement]:
         "before decaying rapidly", "Supplement, 'Tracking verticalization events'",
         "a peak, then a rapid decay",
         f"{n_ok} of {n_ev} events fall to half their peak force within the recorded trace "
-        f"(median {fmt(med / 60.0, se / 60.0, '.2f')} min after t_r; {n_cens} censored)",
+        f"(Kaplan-Meier median {fmt(med / 60.0, se / 60.0, '.2f')} min after t_r; "
+        f"{n_cens} censored by the trace's end)",
         agree, "share of events whose force falls to 1/2 of the peak within the trace "
         "> 1/2 by 2 binomial SE"))
     for q, name in ((0.5, "1/2"), (1.0 / math.e, "1/e")):
@@ -144,10 +147,10 @@ def _s5_statements(et, groups) -> list[Statement]:
             f"The time it takes for the surface pressure to relax is roughly a few minutes "
             f"(relaxation to {name} of the peak)",
             "Supplement, 'Facilitation' (Suppl. Figs. 5, 8)", "a few minutes",
-            f"median {fmt(med / 60.0, se / 60.0, '.2f')} min over {n_ok} events "
-            f"({n_cens} censored by the trace's end)", agree,
-            "median ± 2 SE inside 1-10 min; outside it: no",
-            note="depends on the level (1/2 or 1/e); censored events are left out"))
+            f"Kaplan-Meier median {fmt(med / 60.0, se / 60.0, '.2f')} min; {n_ok} events "
+            f"relaxed within their trace, {n_cens} censored by its end", agree,
+            "median ± 2 SE inside 1-10 min; outside it: no; no median (over half "
+            "censored): unresolved", note="depends on the level (1/2 or 1/e)"))
     return st
 
 
