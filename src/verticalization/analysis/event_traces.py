@@ -344,16 +344,21 @@ class EventTraces(Analysis):
         return axes
 
     def plot_relaxation(self, ax=None):
-        """Distribution of the pressure relaxation times (q = 1/2) per probe."""
+        """Distribution of the pressure relaxation times (q = 1/2) per probe (events that
+        relaxed within their trace; the legend gives the censoring-aware median)."""
         self._require()
         ax = new_axes(ax)
         q = self.levels[0]
         for lab in self._labels:
             v = self._relax[(lab, "pressure", q)]
+            n_cens = int(np.sum(~np.isfinite(v)))
             v = v[np.isfinite(v)] / 60.0
+            km = next(r["median_s"] for r in self._summary if r["label"] == lab
+                      and r["column"] == "pressure" and r["level"] == q)
             if v.size:
                 ax.hist(v, bins=np.linspace(0, max(v.max(), 1.0), 25), histtype="step", lw=1.5,
-                        label=f"{lab} (median {np.median(v):.2f} min, n = {v.size})")
+                        label=f"{lab}: Kaplan-Meier median {km / 60.0:.2f} min\n"
+                              f"({v.size} relaxed, {n_cens} censored by the trace's end)")
         ax.set_xlabel(f"pressure relaxation time to {q:.2g} of the peak [min]")
         ax.set_ylabel("events")
         ax.legend(fontsize=7, frameon=False)
