@@ -79,24 +79,24 @@ def fig_s5(ctx: Context, out: Path):
     cols = _columns(groups)
     labels = [f"l0 = {l0:g} µm" for l0, _ in cols]
     et = EventTraces().compute([p for _, p in cols], labels)
-    axes = et.plot(n_examples=3)
-    fig = axes.flat[0].figure
-    w, h = fig.get_size_inches()
-    fig.set_size_inches(max(w, 6.0), h + 0.6)
+    n_ex, n_col = 3, len(cols)
+    fig = plt.figure(figsize=(max(3.4 * n_col, 6.0), 2.1 * n_ex + 3.2), constrained_layout=True)
+    grid = fig.add_gridspec(n_ex + 1, n_col, height_ratios=[1.0] * n_ex + [1.35])
+    axes = np.array([[fig.add_subplot(grid[r, c]) for c in range(n_col)] for r in range(n_ex)])
+    et.plot(axes=axes, n_examples=n_ex)
     fig.suptitle("Suppl. Fig. 5: in-plane force sum (green) and |n_z| (purple)\n"
-                 "red: |n_z| first above 0.25 (t = 0); grey: the force peak t_r",
-                 fontsize=8)
-    files = save(fig, out, "s5")
+                 "red: |n_z| first above 0.25 (t = 0); grey: the force peak t_r", fontsize=8)
     all_et = EventTraces().compute([p for _, p in groups], [f"l0 = {l0:g} µm"
                                                             for l0, _ in groups])
-    f2, ax = plt.subplots(figsize=(4.8, 3.4), constrained_layout=True)
+    ax = fig.add_subplot(grid[n_ex, :])
     all_et.plot_relaxation(ax)
     ax.set_title("pressure relaxation after the force peak (all l0)", fontsize=8)
-    files += save(f2, out, "s5_relaxation")
-    rows = [(s["label"], s["column"], s["level"], s["median_s"], s["se_s"], s["n_events"],
-             s["n_censored"]) for s in all_et.summary]
-    files.append(write_csv(out / "s5.csv", ["group", "column", "level", "median_s", "se_s",
-                                            "n_events", "n_censored"], rows))
+    files = save(fig, out, "s5")
+    rows = [(s["label"], s["column"], s["level"], s["median_s"], s["se_s"],
+             s["median_uncensored_s"], s["n_events"], s["n_censored"]) for s in all_et.summary]
+    files.append(write_csv(out / "s5.csv", ["group", "column", "level", "km_median_s", "se_s",
+                                            "median_uncensored_s", "n_events", "n_censored"],
+                           rows))
     return files, _s5_statements(all_et, groups)
 
 
