@@ -5,9 +5,11 @@
   (``|n_z|`` first above 0.25), and the **relaxation time** after the peak: for
   each event, the time from t_r (the force peak) until the cell's surface
   pressure (or force) first falls to a fraction ``q`` of its peak value; events
-  whose trace ends first are censored (counted, left out of the median).  The
-  median over events with a bootstrap standard error is reported for ``q = 1/2``
-  and ``q = 1/e`` (the dependence on this choice is part of the result).
+  whose trace ends first are right-censored at its end.  The Kaplan-Meier median
+  over events (censoring-aware; NaN, "unresolved", when more than half are censored
+  before it) with a bootstrap standard error is reported for ``q = 1/2`` and
+  ``q = 1/e`` (the dependence on this choice is part of the result), next to the
+  median of the uncensored events alone (biased low).
 * :class:`ContactThresholds` (Supplementary Fig. 6): for each event, the
   observed p_r, the uniform-pressure threshold p_t at its length (closed form,
   :func:`verticalization.theory.closed_forms.compression_threshold`) and the
@@ -20,8 +22,9 @@
   below ``min_age``, default 5 min): whether p_r is a threshold crossed slowly
   or the pressure a daughter inherits at its birth.
 
-The inputs are the tables of :mod:`.probe` (:class:`.probe.ProbeResult`), which
-the engine will write itself once it records per-event traces.
+The inputs are the tables of :mod:`.probe` (:class:`.probe.ProbeResult`): those the
+engine's recorder wrote into a trajectory (pass the :class:`~verticalization.io.Trajectory`
+or its path; :meth:`.probe.ProbeResult.from_trajectory`) or those of a Python-level probe.
 """
 
 from __future__ import annotations
@@ -36,21 +39,60 @@ from .orientation import RED
 from .probe import ProbeResult
 
 __all__ = ["EventTraces", "ContactThresholds", "threshold_ratio", "uniform_threshold",
-           "write_probe_plots",
+           "recorded_report", "km_median",
+           "write_probe_plots", "merge_probes",
            "relaxation_times", "loading_rates", "perimeter_ratio"]
 
 GREEN, PURPLE, MAGENTA = "#2e9d49", "#7b3fa0", "#d61fbd"
 LEVELS = (0.5, 1.0 / math.e)
 
 
+def _as_probe(d):
+    from pathlib import Path
+
+    from ..io import Trajectory
+
+    if isinstance(d, ProbeResult):
+        return d
+    if isinstance(d, (Trajectory, str, Path)):
+        return ProbeResult.from_trajectory(d)
+    return None
+
+
 def _probes(data) -> list[ProbeResult]:
-    if isinstance(data, ProbeResult):
-        return [data]
-    if isinstance(data, (list, tuple)) and data and all(isinstance(d, ProbeResult)
-                                                          for d in data):
-        return list(data)
-    raise ConfigError(f"expected a ProbeResult or a list of them (verticalization.analysis."
-                      f"probe.probe_events), got {type(data).__name__}")
+    """ProbeResults from probes, trajectories (the engine's recorded tables) or paths."""
+    one = _as_probe(data)
+    if one is not None:
+        return [one]
+    if isinstance(data, (list, tuple)) and data:
+        out = [_as_probe(d) for d in data]
+        if all(o is not None for o in out):
+            return out
+    raise ConfigError(f"expected a ProbeResult, a Trajectory (with recorded event traces) or "
+                      f"a list of them, got {type(data).__name__}")
+
+
+def merge_probes(probes) -> ProbeResult:
+    """Several ProbeResults (e.g. the replicate runs of one l0) as one: events renumbered
+    in order, the parameters of the first (ContactThresholds uses them for every event:
+    merge only runs of one parameter set)."""
+    probes = _probes(probes)
+    if len(probes) == 1:
+        return probes[0]
+    tabs: dict[str, dict[str, list]] = {"events": {}, "traces": {}, "contacts": {}}
+    offset = 0
+    for pr in probes:
+        for name, tab in (("events", pr.events), ("traces", pr.traces),
+                          ("contacts", pr.contacts)):
+            for k, v in tab.items():
+                tabs[name].setdefault(k, []).append(v + offset if k == "event" else v)
+        offset += len(pr)
+    common = {name: set.intersection(*[set(getattr(pr, name)) for pr in probes])
+              for name in tabs}
+    out = {name: {k: np.concatenate(v) for k, v in tab.items() if k in common[name]}
+           for name, tab in tabs.items()}
+    return ProbeResult(out["events"], out["traces"], out["contacts"], probes[0].params,
+                       {"merged": [pr.settings for pr in probes]})
 
 
 def uniform_threshold(params, lengths) -> np.ndarray:
@@ -70,11 +112,17 @@ def _traces(probe: ProbeResult, column: str):
         yield k, tr["time"][sel], tr[column][sel], float(ev["time"][k])
 
 
-def relaxation_times(probe: ProbeResult, level: float, column: str = "pressure") -> np.ndarray:
+def relaxation_times(probe: ProbeResult, level: float, column: str = "pressure",
+                     censored: bool = False):
     """Per event: time [s] from the peak t_r until ``column`` first falls to ``level``
-    times its value at t_r (NaN: the trace ends first)."""
+    times its value at t_r (NaN: the trace ends first).
+
+    With ``censored``: ``(times, observed)``, where an event whose trace ends first has
+    the time from t_r to its last sample and ``observed`` False (NaN: no sample after
+    t_r), for :func:`km_median`."""
     ev = probe.events
     out = np.full(len(probe), np.nan)
+    seen = np.zeros(len(probe), bool)
     for k, t, y, t_r in _traces(probe, column):
         after = t >= t_r - 1e-9
         if not after.any():
@@ -84,7 +132,54 @@ def relaxation_times(probe: ProbeResult, level: float, column: str = "pressure")
         below = np.flatnonzero(y <= level * peak)
         if below.size:
             out[k] = t[below[0]] - t_r
-    return out
+            seen[k] = True
+        elif censored:
+            out[k] = t[-1] - t_r
+    return (out, seen) if censored else out
+
+
+def km_median(times, observed) -> float:
+    """Kaplan-Meier median of right-censored durations (NaN where the survival never falls
+    to 1/2: more than half the events are censored before it)."""
+    times = np.asarray(times, float)
+    observed = np.asarray(observed, bool)
+    ok = np.isfinite(times)
+    t, d = times[ok], observed[ok]
+    order = np.argsort(t, kind="stable")
+    t, d = t[order], d[order]
+    n, surv, i = t.size, 1.0, 0
+    at_risk = n
+    while i < n:
+        j = i
+        deaths = 0
+        while j < n and t[j] == t[i]:
+            deaths += int(d[j])
+            j += 1
+        if deaths:
+            surv *= 1.0 - deaths / at_risk
+            if surv <= 0.5 + 1e-12:
+                return float(t[i])
+        at_risk -= j - i
+        i = j
+    return math.nan
+
+
+def _km_median_se(times, observed, rng) -> tuple[float, float]:
+    """Kaplan-Meier median and its bootstrap SE (NaN when over 10% of the resamples have
+    no median)."""
+    ok = np.isfinite(times)
+    t, d = np.asarray(times)[ok], np.asarray(observed)[ok]
+    med = km_median(t, d)
+    if t.size < 3 or not math.isfinite(med):
+        return med, math.nan
+    boots = []
+    for _ in range(400):
+        pick = rng.integers(0, t.size, t.size)
+        boots.append(km_median(t[pick], d[pick]))
+    boots = np.asarray(boots)
+    if np.mean(np.isfinite(boots)) < 0.9:
+        return med, math.nan
+    return med, float(np.std(boots[np.isfinite(boots)], ddof=1))
 
 
 def loading_rates(probe: ProbeResult, window: float = 30.0, column: str = "pressure",
@@ -110,13 +205,17 @@ def loading_rates(probe: ProbeResult, window: float = 30.0, column: str = "press
 def perimeter_ratio(probe: ProbeResult, radius: float) -> np.ndarray:
     """Per event: ``p_r`` normalised by the full perimeter ``2 l + 2 pi R`` over ``p_r``
     normalised by the projected footprint's ``2 l sqrt(1 - n_z²) + 2 pi R`` (the probe's and
-    the engine's), with ``n_z`` of the trace sample at t_r; <= 1, NaN without that sample."""
+    the engine's), with ``n_z`` at t_r (the events' ``nz`` column of a recorded run, else
+    the trace sample at t_r); <= 1, NaN without it."""
     ev, tr = probe.events, probe.traces
     out = np.full(len(probe), np.nan)
     for k in range(len(probe)):
-        sel = (tr["event"] == k) & (np.abs(tr["time"] - ev["time"][k]) < 1e-9)
-        if sel.any():
-            nz = float(tr["nz"][sel][0])
+        if "nz" in ev:
+            sel, nz = True, float(ev["nz"][k])
+        else:
+            sel = (tr["event"] == k) & (np.abs(tr["time"] - ev["time"][k]) < 1e-9)
+            nz = float(tr["nz"][sel][0]) if sel.any() else math.nan
+        if np.any(sel):
             l = float(ev["length"][k])
             out[k] = ((2.0 * l * math.sqrt(max(0.0, 1.0 - nz * nz)) + 2.0 * math.pi * radius)
                       / (2.0 * l + 2.0 * math.pi * radius))
@@ -143,8 +242,9 @@ class EventTraces(Analysis):
     seed : seed of the bootstrap.
 
     Results: ``labels`` (one per probe), ``relaxation`` ``{(label, column, q): array [s]}``
-    per event, ``summary`` (list of dicts: label, column, q, median [s], SE [s],
-    n_events, n_censored), ``n_events``.
+    per event (NaN: censored), ``summary`` (list of dicts: label, column, level,
+    median_s (Kaplan-Meier), se_s, median_uncensored_s, n_events, n_censored),
+    ``n_events``.
     """
 
     def __init__(self, levels=LEVELS, seed: int = 0) -> None:
@@ -161,19 +261,28 @@ class EventTraces(Analysis):
         if len(labels) != len(probes):
             raise ConfigError(f"{len(labels)} labels for {len(probes)} probes")
         rng = np.random.default_rng(self.seed)
-        relax, summary = {}, []
+        relax, summary, censor = {}, [], {}
         for lab, pr in zip(labels, probes):
             for col in ("pressure", "force_inplane_sum"):
                 for q in self.levels:
-                    v = relaxation_times(pr, q, col)
-                    relax[(lab, col, q)] = v
-                    med, se = _median_se(v, rng)
+                    v, seen = relaxation_times(pr, q, col, censored=True)
+                    relax[(lab, col, q)] = np.where(seen, v, np.nan)
+                    censor[(lab, col, q)] = (v, seen)
+                    med, se = _km_median_se(v, seen, rng)
+                    naive, _ = _median_se(np.where(seen, v, np.nan), rng)
                     summary.append({"label": lab, "column": col, "level": q,
-                                    "median_s": med, "se_s": se, "n_events": len(pr),
-                                    "n_censored": int(np.sum(~np.isfinite(v)))})
+                                    "median_s": med, "se_s": se,
+                                    "median_uncensored_s": naive, "n_events": len(pr),
+                                    "n_censored": int(np.sum(~seen))})
         self._probes, self._labels = probes, labels
-        self._relax, self._summary = relax, summary
+        self._relax, self._summary, self._censor = relax, summary, censor
         return self._done()
+
+    @result
+    def relaxation_censored(self) -> dict:
+        """``{(label, column, q): (times [s], observed)}``: censored events carry the time
+        to their trace's end and ``observed`` False (for :func:`km_median`)."""
+        return self._censor
 
     @result
     def labels(self) -> list[str]:
@@ -235,16 +344,21 @@ class EventTraces(Analysis):
         return axes
 
     def plot_relaxation(self, ax=None):
-        """Distribution of the pressure relaxation times (q = 1/2) per probe."""
+        """Distribution of the pressure relaxation times (q = 1/2) per probe (events that
+        relaxed within their trace; the legend gives the censoring-aware median)."""
         self._require()
         ax = new_axes(ax)
         q = self.levels[0]
         for lab in self._labels:
             v = self._relax[(lab, "pressure", q)]
+            n_cens = int(np.sum(~np.isfinite(v)))
             v = v[np.isfinite(v)] / 60.0
+            km = next(r["median_s"] for r in self._summary if r["label"] == lab
+                      and r["column"] == "pressure" and r["level"] == q)
             if v.size:
                 ax.hist(v, bins=np.linspace(0, max(v.max(), 1.0), 25), histtype="step", lw=1.5,
-                        label=f"{lab} (median {np.median(v):.2f} min, n = {v.size})")
+                        label=f"{lab}: Kaplan-Meier median {km / 60.0:.2f} min\n"
+                              f"({v.size} relaxed, {n_cens} censored by the trace's end)")
         ax.set_xlabel(f"pressure relaxation time to {q:.2g} of the peak [min]")
         ax.set_ylabel("events")
         ax.legend(fontsize=7, frameon=False)
@@ -452,3 +566,34 @@ def write_probe_plots(probes, directory, labels=None, overwrite: bool = False) -
     plt.close(fig)
     files.append(str(out / names[2]))
     return files
+
+
+def recorded_report(paths, label: str, seed: int = 0, contacts: bool = True):
+    """The recorded-trace part of ``analyze``'s group report: ``(dict, objects)``.
+
+    From the traces and contact records the engine wrote into the runs ``paths``
+    (pooled): the number of recorded events and of complete ones (trace from birth), the
+    median pressure and force relaxation times after the peak (``q`` = 1/2 and 1/e; SE by
+    bootstrap; censored events counted) and, with ``contacts``, the mean ratio of the
+    contact-record threshold to the uniform-pressure p_t (Supplementary Fig. 6).  Raises
+    ConfigError when the runs recorded no traces.
+    """
+    from .probe import ProbeResult
+
+    rec = merge_probes([ProbeResult.from_trajectory(p) for p in paths])
+    et = EventTraces(seed=seed).compute(rec, [label])
+    rep = {"n_recorded_events": len(rec),
+           "n_complete_traces": int(np.sum(rec.events["complete"])) if len(rec) else 0,
+           "relaxation_after_peak": [
+               {"column": s["column"], "level": s["level"],
+                "median_min": s["median_s"] / 60.0, "se_min": s["se_s"] / 60.0,
+                "median_uncensored_min": s["median_uncensored_s"] / 60.0,
+                "n_events": s["n_events"], "n_censored": s["n_censored"]}
+               for s in et.summary]}
+    objs = {"event_traces": et}
+    if contacts and len(rec):
+        ct = ContactThresholds().compute(rec)
+        r, rs, n = ct.ratio_contacts_uniform
+        rep["p_contacts_over_p_t"] = {"mean": r, "sem": rs, "n": n}
+        objs["contact_thresholds"] = ct
+    return rep, objs
