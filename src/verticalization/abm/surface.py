@@ -73,6 +73,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from .._jit import kernel
 
 __all__ = [
@@ -87,6 +89,28 @@ _RHO_SERIES = 0.25  # below: binomial series of K; above: antiderivative (loses 
 _SERIES_TOL = 1.0e-17
 _SERIES_MAX = 200
 _INF = math.inf
+
+
+def _series_tables(nmax: int) -> tuple[np.ndarray, np.ndarray]:
+    """The rho-independent factors of the binomial series of :func:`_khalf`:
+    ``coef[n] = 2 C(-1/2, n) (1/(n+1), 1/(n+3), 1/(n+5))`` for even n (K_0, K_2, K_4) and
+    ``2 C(-1/2, n) (1/(n+2), 1/(n+4), 0)`` for odd n (K_1, K_3); ``absc[n] = |C(-1/2, n)|``
+    (the stopping test).  Tabulated once, so the series needs no division."""
+    coef = np.zeros((nmax, 3))
+    absc = np.zeros(nmax + 1)
+    c = 1.0
+    for n in range(nmax):
+        absc[n] = abs(c)
+        if n % 2 == 0:
+            coef[n] = (2.0 * c / (n + 1.0), 2.0 * c / (n + 3.0), 2.0 * c / (n + 5.0))
+        else:
+            coef[n] = (2.0 * c / (n + 2.0), 2.0 * c / (n + 4.0), 0.0)
+        c = c * (-0.5 - n) / (n + 1.0)
+    absc[nmax] = abs(c)
+    return coef, absc
+
+
+_SERIES_COEF, _SERIES_ABSC = _series_tables(_SERIES_MAX)
 
 
 @kernel
@@ -106,21 +130,19 @@ def _khalf(rho):
         k2 = 0.0
         k3 = 0.0
         k4 = 0.0
-        c = 1.0  # C(-1/2, n)
         r = 1.0  # (-rho)^n
+        tol = _SERIES_TOL * rho
         for n in range(_SERIES_MAX):
-            t = 2.0 * c * r
             if n % 2 == 0:
-                k0 += t / (n + 1.0)
-                k2 += t / (n + 3.0)
-                k4 += t / (n + 5.0)
+                k0 += _SERIES_COEF[n, 0] * r
+                k2 += _SERIES_COEF[n, 1] * r
+                k4 += _SERIES_COEF[n, 2] * r
             else:
-                k1 += t / (n + 2.0)
-                k3 += t / (n + 4.0)
-            c = c * (-0.5 - n) / (n + 1.0)
+                k1 += _SERIES_COEF[n, 0] * r
+                k3 += _SERIES_COEF[n, 1] * r
             r = -r * rho
             # the next term, relative to the odd K ~ rho (the even ones are ~ 1)
-            if abs(c * r) <= _SERIES_TOL * rho:
+            if _SERIES_ABSC[n + 1] * abs(r) <= tol:
                 break
         m0 = k0 - rho * k1
         m1 = k1 - rho * k2
