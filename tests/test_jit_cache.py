@@ -81,6 +81,8 @@ def test_cache_folder_keyed_by_sources(package_copy, tmp_path):
     assert sorted(p.name for p in cache.iterdir()) == [folder]
     assert Path(first["path"]) == cache / folder
     assert list((cache / folder).glob("shapes.footprint_perimeter-*.nbi"))
+    data = list((cache / folder).glob("shapes.footprint_perimeter-*.nbc"))
+    assert data and all(len(p.name.split(".")[-2]) == 24 for p in data)   # named by key
     # nor beside the sources
     assert not list(package_copy.rglob("*.nbi"))
 
@@ -106,3 +108,24 @@ def test_default_cache_root_is_user_cache(package_copy, tmp_path):
     assert Path(got["path"]) == expected
     assert list(expected.glob("shapes.footprint_perimeter-*.nbi"))
     assert not list(package_copy.rglob("*.nbi"))
+
+
+def test_racing_writers_cannot_swap_machine_code(tmp_path):
+    """Two processes save different signatures of one kernel, each from the index it read
+    before the other wrote (numba's own numbering gave both the data file ``.1.nbc``): with
+    data files named by key, a lookup gets its own entry's data or a miss, never the other's."""
+    stamp = "stamp"
+    a = _jit._KeyedDataFile(str(tmp_path), "mod.kern-10.py311", stamp)
+    b = _jit._KeyedDataFile(str(tmp_path), "mod.kern-10.py311", stamp)
+    key_x, key_y = ("sig_x", "magic", "h"), ("sig_y", "magic", "h")
+    stale = b._load_index()                 # B read the empty index ...
+    a.save(key_x, "code for x")             # ... then A saved X ...
+    b._load_index = lambda: dict(stale)     # ... and B saves Y on top of its stale read
+    b.save(key_y, "code for y")
+    reader = _jit._KeyedDataFile(str(tmp_path), "mod.kern-10.py311", stamp)
+    assert reader.load(key_y) == "code for y"
+    assert reader.load(key_x) in (None, "code for x")   # lost index entry: a miss
+    a.save(key_x, "code for x")
+    assert reader.load(key_x) == "code for x" and reader.load(key_y) == "code for y"
+    names = sorted(p.name for p in tmp_path.glob("*.nbc"))
+    assert len(names) == 2 and not any(n.endswith(".1.nbc") for n in names)

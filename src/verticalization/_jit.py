@@ -28,7 +28,9 @@ package to a fresh folder, so a kernel can only ever load machine code compiled 
 exactly the sources it is running with.  The hash is also part of each cache entry's
 index key, which keeps the guarantee when neither root is writable and numba falls back
 to its own locations.  Old folders are not deleted (``verticalization-*`` under the root
-may be removed at any time; they are only caches).
+may be removed at any time; they are only caches).  Data files are named by a hash of
+their entry's key (:class:`_KeyedDataFile`), so processes compiling one kernel for
+different signatures at the same time cannot swap each other's machine code.
 """
 
 from __future__ import annotations
@@ -40,7 +42,7 @@ from pathlib import Path
 
 import numba
 from numba.core import config
-from numba.core.caching import (CompileResultCacheImpl, FunctionCache,
+from numba.core.caching import (CompileResultCacheImpl, FunctionCache, IndexDataCacheFile,
                                 _CacheLocator, _SourceFileBackedLocatorMixin)
 
 __all__ = ["kernel", "SOURCE_HASH", "cache_root", "package_hash"]
@@ -96,10 +98,37 @@ class _HashedImpl(CompileResultCacheImpl):
     _locator_classes = [_HashedLocator, *CompileResultCacheImpl._locator_classes]
 
 
+class _KeyedDataFile(IndexDataCacheFile):
+    """numba's index + data files, with each data file named by a hash of its entry's key.
+
+    numba numbers the data files of a function 1, 2, ... in the order of the index it has
+    just read: two processes compiling *different* signatures of one kernel at the same
+    time both pick number 1, and the index one of them writes then points to the machine
+    code of the other signature (loading it crashed the next run).  Named by the key, a
+    data file can only hold its own entry's code; a lost index update is a cache miss.  The
+    data is written before the index that points to it."""
+
+    def save(self, key, data):
+        data_name = "%s.%s.nbc" % (self._index_name[:-4],
+                                   hashlib.sha256(repr(key).encode()).hexdigest()[:24])
+        self._save_data(data_name, data)
+        overloads = self._load_index()
+        if overloads.get(key) != data_name:
+            overloads[key] = data_name
+            self._save_index(overloads)
+
+
 class _PackageCache(FunctionCache):
-    """numba's function cache in the hash-keyed folder, with the hash in the index key."""
+    """numba's function cache in the hash-keyed folder, with the hash in the index key and
+    data files named by their key."""
 
     _impl_class = _HashedImpl
+
+    def __init__(self, py_func):
+        super().__init__(py_func)
+        self._cache_file = _KeyedDataFile(cache_path=self._cache_path,
+                                          filename_base=self._impl.filename_base,
+                                          source_stamp=self._impl.locator.get_source_stamp())
 
     def _index_key(self, sig, codegen):
         return super()._index_key(sig, codegen) + (SOURCE_HASH,)
