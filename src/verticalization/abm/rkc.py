@@ -57,7 +57,7 @@ from .._jit import kernel
 from .evaluation import evaluate
 from .layout import (C_ALPHA, P_ATOL, P_PARMIN, P_R, P_RTOL, R_RHO, S_ERR_CELL, S_ERR_WHAT,
                      S_N, S_RHO_AGE)
-from .rkf45 import ACCEPT, REJECT, STALE, WHAT_DIRECTOR, WHAT_POSITION
+from .rkf45 import ACCEPT, REJECT, STALE, WHAT_DIRECTOR, WHAT_POSITION, step_error
 
 __all__ = ["rkc_step", "rkc_coefficients", "stage_count", "spectral_radius", "EPS_DAMP",
            "S_MAX", "RHO_EVERY"]
@@ -355,17 +355,7 @@ def rkc_step(st, h):
     what = st.cell_buf[:, 6]
     _error(y0, ys, f0, fs, st.length, st.cf, n, h, R, st.prm[P_ATOL], st.prm[P_RTOL],
            cell_err, what, par)
-    err = 0.0
-    bad = -1
-    bad_what = 0
-    for i in range(n):
-        if cell_err[i] > err:
-            err = cell_err[i]
-        if bad < 0 and what[i] >= 0.0:
-            bad = i
-            bad_what = int(what[i])
-    if bad >= 0 or not np.isfinite(err):
-        err = 1.0e10
+    err, bad, bad_what = step_error(cell_err, what, n)
     if err <= 1.0:
         third = 4.0 * R / 3.0
         for i in range(n):

@@ -37,7 +37,7 @@ from .._jit import kernel
 from .evaluation import evaluate
 from .layout import C_ALPHA, P_ATOL, P_PARMIN, P_R, P_RTOL, S_ERR_CELL, S_ERR_WHAT, S_N
 
-__all__ = ["rkf45_step", "ACCEPT", "REJECT", "STALE"]
+__all__ = ["rkf45_step", "step_error", "ACCEPT", "REJECT", "STALE"]
 
 ACCEPT, REJECT, STALE = 0, 1, 2
 # What failed, for a non-finite state.
@@ -196,6 +196,25 @@ def _accept(pos, dirn, length, cf, n, h, R, y_new, par):
 
 
 @kernel
+def step_error(cell_err, what, n):
+    """The step's error ratio, the largest of the cells' (serially, so the result does not
+    depend on the thread count), and the first cell with a non-finite state and what was
+    non-finite (-1, 0 if none); a non-finite state gives the ratio 1e10 (a rejection)."""
+    err = 0.0
+    bad = -1
+    bad_what = 0
+    for i in range(n):
+        if cell_err[i] > err:
+            err = cell_err[i]
+        if bad < 0 and what[i] >= 0.0:
+            bad = i
+            bad_what = int(what[i])
+    if bad >= 0 or not np.isfinite(err):
+        err = 1.0e10
+    return err, bad, bad_what
+
+
+@kernel
 def rkf45_step(st, h):
     """One RKF45 trial step of size ``h`` (module docstring for the interface)."""
     n = st.ist[S_N]
@@ -239,17 +258,7 @@ def rkf45_step(st, h):
     what = st.cell_buf[:, 6]
     _solution(pos, dirn, length, cf, n, h, R, st.prm[P_ATOL], st.prm[P_RTOL], k1, k3, k4, k5,
               k6, y_new, cell_err, what, par)
-    err = 0.0
-    bad = -1
-    bad_what = 0
-    for i in range(n):
-        if cell_err[i] > err:
-            err = cell_err[i]
-        if bad < 0 and what[i] >= 0.0:
-            bad = i
-            bad_what = int(what[i])
-    if bad >= 0 or not np.isfinite(err):
-        err = 1.0e10
+    err, bad, bad_what = step_error(cell_err, what, n)
     if err <= 1.0:
         _accept(pos, dirn, length, cf, n, h, R, y_new, par)
         fac = 5.0 if err == 0.0 else min(5.0, max(0.2, 0.9 * err ** -0.2))
