@@ -113,7 +113,7 @@ def test_reproduce_makes_every_available_figure_with_its_table(tiny_reproduction
     assert result.exit_code == 0, (result.output, result.exception)
     names = figure_names(available_only=True)
     assert {"1c", "2a", "2b", "2c", "2d", "4b", "s3", "s4", "s5", "s6", "s8", "s9", "s10",
-            "s11", "s12", "s13", "3"} <= set(names)
+            "s11", "s12", "s13", "s14", "3"} <= set(names)
     for name in names:
         for ext in ("pdf", "png", "csv", "md"):
             assert (out / "figures" / f"{name}.{ext}").stat().st_size > 0, (name, ext)
@@ -136,7 +136,7 @@ def test_reproduce_makes_every_available_figure_with_its_table(tiny_reproduction
     report = (out / "report.md").read_text()
     for name in names:
         assert f"### Figure {name}:" in report and f"figures/{name}.png" in report
-    for name in ("s2", "s14"):
+    for name in ("s2",):
         assert f"- **{name}**" in report
     assert "## Provenance" in report and "seeds [1, 2]" in report and "commit" in report
     assert re.search(r"\d+ statements agree, \d+ disagree, \d+ are unresolved", report)
