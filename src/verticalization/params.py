@@ -8,7 +8,8 @@ Presets (:data:`PRESETS`, :func:`preset`):
 
 * ``paper`` -- the parameters of the paper's simulations (Methods, Supplementary
   "Choice of parameters"), quasi-3D: cells that lose surface contact are removed;
-* ``paper-3d`` -- the same in full 3D (no removal, ambient viscosity 20 Pa s);
+* ``paper-3d`` -- the same in full 3D (no removal, ambient viscosity 20 Pa s), stepped
+  with RKC (``integrator = "rkc"``: the full-3D surface modes are stiff);
 * ``code-compat`` -- the ratios of the paper's published C++ program (surface moduli
   1 and 100 E0, adhesion 0.1 E0 R on both terms, drags eta1 = 0.1 and
   eta0 = 0.001 E0/<alpha>, growth noise 0.2, founder 2R, division at 4.5 R; its
@@ -343,7 +344,10 @@ def _paper(**kw: Any) -> ModelParams:
 
 
 def _paper_3d(**kw: Any) -> ModelParams:
-    return ModelParams(**{"eta0": 20.0, "quasi_3d": False, **kw})
+    # RKC: in full 3D the surface springs under the ambient drag alone (~ -350/s) hold RKF45
+    # at its stability limit; RKC needs ~10x fewer evaluations at equal statistics
+    # (docs/performance.md)
+    return ModelParams(**{"eta0": 20.0, "quasi_3d": False, "integrator": "rkc", **kw})
 
 
 #: The published program's parameters in its reduced units (R = E0 = <alpha> = 1; its
@@ -419,7 +423,7 @@ def describe_preset(name: str, params: ModelParams | None = None) -> str:
                 "surface contact are removed), in µm, s, pN")
     if name == "paper-3d":
         return ("paper-3d: the paper's parameters in full 3D (no removal, ambient viscosity "
-                "eta0 = 20 Pa s), in µm, s, pN")
+                "eta0 = 20 Pa s, the RKC stepper), in µm, s, pN")
     if name == "code-compat":
         p = code_compat() if params is None else params
         return (f"code-compat: the published C++ program's parameter ratios (surface moduli E0 "
