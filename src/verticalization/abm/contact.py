@@ -308,19 +308,10 @@ def pair_contact(ri, ni, li, rj, nj, lj, R, E0, law, phi_c, out):
 def hertz(w0x, w0y, w0z, nix, niy, niz, hi, njx, njy, njz, hj, R, E0, law, phi_c):
     """:func:`pair_contact` on scalars (``w0 = r_i - r_j``, half lengths ``h``):
     ``(f, E, gri, gni, gnj)`` with ``f = -dE/dd`` [pN] and the distance gradients of
-    :func:`distance_gradient`; ``f = E = 0`` (and zero gradients) when not touching."""
-    two_r = 2.0 * R
-    d, gri, gni, gnj = distance_gradient(w0x, w0y, w0z, nix, niy, niz, hi, njx, njy, njz, hj,
-                                         law, phi_c, two_r)
-    if d >= two_r:
-        zero = (0.0, 0.0, 0.0)
-        return 0.0, 0.0, zero, zero, zero
-    delta = two_r - d
-    c = E0 * math.sqrt(R)
-    sd = math.sqrt(delta)
-    energy = c * delta * delta * sd
-    f = 2.5 * c * delta * sd          # -dE/dd, the repulsion magnitude [pN]
-    return f, energy, gri, gni, gnj
+    :func:`distance_gradient`; ``f = E = 0`` (and zero gradients) when not touching.
+    It is :func:`hertz_adhesive` without adhesion (``gamma = 0`` adds exact zeros)."""
+    return hertz_adhesive(w0x, w0y, w0z, nix, niy, niz, hi, njx, njy, njz, hj, R, E0, law,
+                          phi_c, 0.0, 0.0)
 
 
 @kernel

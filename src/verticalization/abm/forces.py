@@ -59,7 +59,7 @@ import numpy as np
 from numba import prange
 
 from .._jit import kernel
-from .contact import distance_gradient, hertz, hertz_adhesive, write_pair_forces
+from .contact import distance_gradient, hertz_adhesive, write_pair_forces
 from .drag import velocity
 from .layout import (D_FN, D_FORCE, D_FSUM, D_NCONTACT, LAW_CODES, N_DIAG, N_PRM, P_ADH_CC,
                      P_E0, P_ECYL, P_EPS, P_ESPH, P_ETA0, P_ETA1R, P_LAW, P_PARMIN, P_PHIC, P_R,
@@ -93,14 +93,11 @@ def pair_law(law, w0x, w0y, w0z, nix, niy, niz, hi, njx, njy, njz, hj, prm):
     """
     R = prm[P_R]
     if law != LAW_WELL:
-        gamma = prm[P_ADH_CC]
-        if gamma != 0.0:  # cell-cell adhesion (contact.hertz_adhesive)
-            f, energy, gri, gni, gnj = hertz_adhesive(w0x, w0y, w0z, nix, niy, niz, hi, njx,
-                                                      njy, njz, hj, R, prm[P_E0], law,
-                                                      prm[P_PHIC], gamma, prm[P_EPS])
-            return energy, f, gri, gni, gnj
-        f, energy, gri, gni, gnj = hertz(w0x, w0y, w0z, nix, niy, niz, hi, njx, njy, njz, hj,
-                                         R, prm[P_E0], law, prm[P_PHIC])
+        # Hertz contact plus the cell-cell adhesion of slot adhesion_cc (0: none, exact
+        # zeros added; contact.hertz_adhesive)
+        f, energy, gri, gni, gnj = hertz_adhesive(w0x, w0y, w0z, nix, niy, niz, hi, njx, njy,
+                                                  njz, hj, R, prm[P_E0], law, prm[P_PHIC],
+                                                  prm[P_ADH_CC], prm[P_EPS])
         return energy, f, gri, gni, gnj
     w = prm[P_WELL_WIDTH]
     two_r = 2.0 * R
