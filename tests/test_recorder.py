@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from verticalization import preset
+from verticalization.abm import layout as lay
 from verticalization.abm.recording import RecordSettings
 from verticalization.abm.simulation import Simulation
 from verticalization.analysis.probe import ProbeResult, contact_records, probe_events
@@ -206,6 +207,20 @@ def test_checkpoint_resume_with_recording_is_bit_identical():
             assert np.array_equal(a[col], b[col]), (kind, col)
     assert res.record == ref.record
     assert np.array_equal(res.pos[:3], ref.pos[:3])
+    # the state itself, ring-buffer heads included, is the uninterrupted one while the
+    # trace is still open: at the split the buffer is full and has wrapped, so refilling it
+    # from slot 0 would rotate the buffer and its head
+    sim = lifted_pair("2s,8s,30s", lift=LIFT)
+    sim.advance_to(split)
+    saved = sim.checkpoint()[0]
+    assert sim.ci[0, lay.I_TR_COUNT] == sim.trace.shape[1] and sim.ci[0, lay.I_TR_HEAD] != 0
+    resumed = Simulation.from_checkpoint(P, 0, saved)
+    for s in (sim, resumed):
+        s.advance_to(split + 5.0)
+    assert sim.ci[0, lay.I_TR_COUNT] > 0                # the trace still open
+    a, b = sim.checkpoint()[0], resumed.checkpoint()[0]
+    for name in a:
+        assert np.array_equal(a[name], b[name]), name
 
 
 def test_record_settings_parse_and_refuse():

@@ -508,7 +508,8 @@ class Simulation:
         return rows.astype(np.float32), crec
 
     def _restore_recorder(self, samples, records) -> None:
-        """Refill the ring buffers from :meth:`_recorder_rows` (oldest first from slot 0)."""
+        """Refill the ring buffers from :meth:`_recorder_rows` (their samples in the slots
+        they held, so the heads and the buffers are as checkpointed)."""
         n = self.n_cells
         if not self.record.enabled or samples is None or records is None:
             # Recording starts now (a checkpoint without the recorder's buffers or its
@@ -519,13 +520,20 @@ class Simulation:
             return
         L = self.trace.shape[1]
         count = self.ci[:n, lay.I_TR_COUNT]
+        head = self.ci[:n, lay.I_TR_HEAD]
         if int(count.sum()) != len(samples) or int(self.ci[:n, lay.I_CREC].sum()) != len(records):
             raise ConfigError("checkpoint recorder buffers do not match its cell rows")
+        if np.any((count > L) | (head < 0) | (head >= L)):
+            raise ConfigError(f"checkpoint ring buffers do not fit the recorder's {L} samples "
+                              "per cell")
+        # Each sample back into the slot it held, (head - count + k) mod L for the k-th
+        # oldest, and the heads as they were: the resumed state is the uninterrupted one
+        # bit for bit (refilling from slot 0 would rotate the buffers and their heads).
         k = np.arange(L)
         keep = k[None, :] < count[:, None]
+        slots = (head[:, None] - count[:, None] + k[None, :]) % L
         rows_i, rows_k = np.nonzero(keep)
-        self.trace[rows_i, rows_k] = np.asarray(samples, np.float32)
-        self.ci[:n, lay.I_TR_HEAD] = count % L
+        self.trace[rows_i, slots[rows_i, rows_k]] = np.asarray(samples, np.float32)
         K = self.contact_rec.shape[1]
         keep = np.arange(K)[None, :] < self.ci[:n, lay.I_CREC][:, None]
         rows_i, rows_k = np.nonzero(keep)
