@@ -68,6 +68,8 @@ __all__ = [
 CONTACT_LAWS = ("smooth", "exact")
 SURFACE_LAWS = ("paper",)
 INTEGRATORS = ("rkf45", "rkc")
+SUBSTRATES = ("plane", "sphere", "cylinder")
+SUBSTRATE_SIDES = ("outside", "inside")
 
 #: A cell is vertical when ``|n_z| > VERTICAL_NZ`` (main text Fig. 1: 0.5, i.e. tilted
 #: more than 30 degrees from the surface), horizontal otherwise.
@@ -171,6 +173,13 @@ class ModelParams:
         1.0e-3,
     )
     noise: float = _doc("noise amplitude relative to E0 R^2 (force) and E0 R^3 (torque)", 1.0e-8)
+    # --- substrate (beyond the paper; docs/substrates.md) ------------------------------
+    substrate: str = _doc("substrate shape: 'plane' (the paper's z = 0), 'sphere' or "
+                          "'cylinder' (axis along y), touching z = 0 at the origin", "plane")
+    substrate_radius: float | None = _doc(
+        "radius of a curved substrate [µm] (required for sphere and cylinder)", None)
+    substrate_side: str = _doc("cells 'outside' a curved substrate (a bead, a fibre) or "
+                               "'inside' it (a droplet, a tube)", "outside")
     # --- integrator -----------------------------------------------------------------
     integrator: str = _doc("stepper: 'rkf45' (adaptive Runge-Kutta-Fehlberg 4(5)) or 'rkc' "
                            "(second-order Runge-Kutta-Chebyshev, stable for stiff "
@@ -223,6 +232,21 @@ class ModelParams:
             if getattr(self, name) not in allowed:
                 raise ConfigError(f"{name}={getattr(self, name)!r} is not known: allowed "
                                   f"{', '.join(allowed)}")
+        for name, allowed in (("substrate", SUBSTRATES), ("substrate_side", SUBSTRATE_SIDES)):
+            if getattr(self, name) not in allowed:
+                raise ConfigError(f"{name}={getattr(self, name)!r} is not known: allowed "
+                                  f"{', '.join(allowed)}")
+        if self.substrate == "plane":
+            if self.substrate_radius is not None:
+                raise ConfigError(f"substrate_radius={self.substrate_radius!r} µm is set but "
+                                  "substrate='plane': give substrate='sphere' or 'cylinder', "
+                                  "or leave substrate_radius unset")
+        else:
+            if self.substrate_radius is None:
+                raise ConfigError(f"substrate={self.substrate!r} needs substrate_radius [µm]: "
+                                  f"allowed > {4 * self.radius:g} µm (4 R)")
+            _check_number("substrate_radius", self.substrate_radius, lo=4.0 * self.radius,
+                          lo_open=True)
         if not isinstance(self.quasi_3d, bool):
             raise ConfigError(f"quasi_3d={self.quasi_3d!r} must be true or false")
 

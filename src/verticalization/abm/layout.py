@@ -40,7 +40,8 @@ from typing import Any, Callable, NamedTuple
 import numpy as np
 
 __all__ = ["Column", "Layout", "ENGINE", "State", "EVENT_COLUMNS", "EVENT_KINDS",
-           "PARAMETERS", "pack_params", "LAW_CODES", "SURFACE_LAW_CODES", "INTEGRATOR_CODES"]
+           "PARAMETERS", "pack_params", "LAW_CODES", "SURFACE_LAW_CODES", "INTEGRATOR_CODES",
+           "SUBSTRATE_CODES"]
 
 
 class Column(NamedTuple):
@@ -183,6 +184,7 @@ EVENT_KINDS = tuple(EVENTS)
 LAW_CODES = {"exact": 0, "smooth": 1, "test_well": 2}
 SURFACE_LAW_CODES = {"paper": 0}
 INTEGRATOR_CODES = {"rkf45": 0, "rkc": 1}
+SUBSTRATE_CODES = {"plane": 0, "sphere": 1, "cylinder": 2}
 
 
 # --- parameters: slot name, unit, value from a ModelParams ----------------------------------
@@ -237,6 +239,12 @@ PARAMETERS = (
     _p("record_cadence", "s", lambda p: 2.0, "time between trace samples (0: every "
        "accepted step)"),
     _p("record_after", "s", lambda p: 600.0, "trace kept after |n_z| first exceeds 0.25"),
+    _p("substrate", "-", lambda p: SUBSTRATE_CODES[p.substrate],
+       "substrate shape code (SUBSTRATE_CODES; 0: the plane z = 0)"),
+    _p("substrate_radius", "µm", lambda p: p.substrate_radius or 0.0,
+       "radius of a curved substrate"),
+    _p("substrate_side", "-", lambda p: 1.0 if p.substrate_side == "outside" else -1.0,
+       "+1: cells outside the curved substrate (bead, fibre), -1: inside (droplet, tube)"),
 )
 
 
@@ -346,7 +354,8 @@ N_RSTATE = ENGINE.width("real_state")
 (P_R, P_E0, P_ECYL, P_ESPH, P_SCYL, P_SSPH, P_EPS, P_ETA0, P_ETA1R, P_LAW, P_PHIC, P_SKIN,
  P_ATOL, P_RTOL, P_DTMIN, P_DTMAX, P_QUASI3D, P_L0, P_LDIV, P_ALPHA, P_ALPHA_SD, P_NOISE_F,
  P_NOISE_T, P_SURFACE, P_INTEGRATOR, P_CHECK, P_GUARD, P_PARMIN, P_WELL_DEPTH,
- P_WELL_WIDTH, P_ADH_CC, P_RECORD, P_REC_CADENCE, P_REC_AFTER) = (
+ P_WELL_WIDTH, P_ADH_CC, P_RECORD, P_REC_CADENCE, P_REC_AFTER, P_SUBSTRATE, P_SUB_R,
+ P_SUB_SIDE) = (
     _o("parameters", c.name) for c, _ in PARAMETERS)
 N_PRM = ENGINE.width("parameters")
 D_FSUM, D_FORCE, D_FN, D_NCONTACT = (_o("diagnostics", c.name) for c in DIAGNOSTICS)
