@@ -30,7 +30,7 @@ import numpy as np
 
 from .._jit import kernel
 
-__all__ = ["constrained_velocity", "velocity", "friction_matrix"]
+__all__ = ["constrained_velocity", "velocity", "velocity_matrix", "friction_matrix"]
 
 
 @kernel
@@ -90,3 +90,47 @@ def friction_matrix(l: float, eta0: float, eta1_over_R: float, A0: float, A1: fl
     Z[3:, :3] = eta1_over_R * A1 * P
     Z[3:, 3:] = eta0 * l**3 / 12.0 * eye + eta1_over_R * A2 * P
     return Z
+
+
+@kernel
+def velocity_matrix(Z, n0, n1, n2, F):
+    """Constrained velocities ``(ṙ, ṅ)`` (6,) for a general symmetric positive-definite
+    6×6 friction matrix Z (a curved substrate's, :mod:`.curved`) and generalized forces
+    F = (F_r, F_n): ``u = Z⁻¹ F``, ``w = Z⁻¹ (0, n)``, ``λ = -(n·u_n)/(n·w_n)``,
+    ``q̇ = u + λ w``, by a Cholesky factorisation of Z."""
+    L = np.zeros((6, 6))
+    for j in range(6):
+        d = Z[j, j]
+        for k in range(j):
+            d -= L[j, k] * L[j, k]
+        d = np.sqrt(d)
+        L[j, j] = d
+        for i in range(j + 1, 6):
+            t = Z[i, j]
+            for k in range(j):
+                t -= L[i, k] * L[j, k]
+            L[i, j] = t / d
+    rhs = np.zeros((6, 2))
+    for k in range(6):
+        rhs[k, 0] = F[k]
+    rhs[3, 1] = n0
+    rhs[4, 1] = n1
+    rhs[5, 1] = n2
+    for c in range(2):  # forward, then backward substitution
+        for i in range(6):
+            t = rhs[i, c]
+            for k in range(i):
+                t -= L[i, k] * rhs[k, c]
+            rhs[i, c] = t / L[i, i]
+        for i in range(5, -1, -1):
+            t = rhs[i, c]
+            for k in range(i + 1, 6):
+                t -= L[k, i] * rhs[k, c]
+            rhs[i, c] = t / L[i, i]
+    nu = n0 * rhs[3, 0] + n1 * rhs[4, 0] + n2 * rhs[5, 0]
+    nw = n0 * rhs[3, 1] + n1 * rhs[4, 1] + n2 * rhs[5, 1]
+    lam = -nu / nw
+    out = np.empty(6)
+    for k in range(6):
+        out[k] = rhs[k, 0] + lam * rhs[k, 1]
+    return out

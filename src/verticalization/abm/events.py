@@ -50,6 +50,7 @@ import numpy as np
 
 from .._jit import kernel
 from ..shapes import footprint_perimeter
+from .curved import local_nz
 from .layout import (BORN_TILTED, C_BIRTH, C_PK_F, C_PK_L, C_PK_NZ, C_PK_P, C_PK_T, C_PK_TAU,
                      C_PK_X, C_TR_NEXT, C_TR_STOP, D_FN, D_FSUM, EVC_ANGLE, EVC_FORCE, EVC_ID,
                      EVC_NB, EVC_POS, EVO_FORCE, EVO_ID, EVO_LEN, EVO_NZ, EVO_POS, EVO_PRESSURE,
@@ -196,7 +197,9 @@ def track_events(st):
         if record and (ist[S_NTRACE] + L + 1 > st.ev_trace.shape[0]
                        or ist[S_NCONTACT] + st.contact_rec.shape[1] > st.ev_contact.shape[0]):
             return FLUSH_EVENTS
-        nz = abs(st.dirn[i, 2])
+        # verticality relative to the local normal of the substrate (the plane: |n_z|)
+        nz = local_nz(st.pos[i, 0], st.pos[i, 1], st.pos[i, 2], st.dirn[i, 0], st.dirn[i, 1],
+                      st.dirn[i, 2], st.prm)
         f = diag[i, D_FSUM]
         sampled = False
         if record and t >= cf[i, C_TR_NEXT] - (tol if cadence > 0.0 else 0.0):

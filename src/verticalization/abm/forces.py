@@ -63,7 +63,9 @@ from .contact import distance_gradient, hertz_adhesive, write_pair_forces
 from .drag import velocity
 from .layout import (D_FN, D_FORCE, D_FSUM, D_NCONTACT, LAW_CODES, N_DIAG, N_PRM, P_ADH_CC,
                      P_E0, P_ECYL, P_EPS, P_ESPH, P_ETA0, P_ETA1R, P_LAW, P_PARMIN, P_PHIC, P_R,
-                     P_SCYL, P_SSPH, P_SURFACE, P_WELL_DEPTH, P_WELL_WIDTH, pack_params)
+                     P_SCYL, P_SSPH, P_SUBSTRATE, P_SURFACE, P_WELL_DEPTH, P_WELL_WIDTH,
+                     pack_params)
+from .curved import finish as curved_finish
 from .surface import surface_all
 
 __all__ = ["pack_params", "velocities", "assemble", "pair_law", "pair_term", "PAIR_ROW",
@@ -226,7 +228,22 @@ def _clear_cell(i, F, diag):
 @kernel
 def _finish_cell(i, pos, dirn, length, prm, noise, v, buf):
     """Cell i's surface term and mobility solve, with its pair sums in ``buf[i, :6]``;
-    its surface energy into ``buf[i, 6]``."""
+    its surface energy into ``buf[i, 6]``.  On a curved substrate (slot ``substrate``
+    > 0): :func:`.curved.finish`, the surface law along the local normal and the drag in
+    the local tangent plane."""
+    if prm[P_SUBSTRATE] > 0.5:
+        es, vr0, vr1, vr2, vn0, vn1, vn2 = curved_finish(
+            pos[i, 0], pos[i, 1], pos[i, 2], dirn[i, 0], dirn[i, 1], dirn[i, 2], length[i],
+            prm, buf[i, 0] + noise[i, 0], buf[i, 1] + noise[i, 1], buf[i, 2] + noise[i, 2],
+            buf[i, 3] + noise[i, 3], buf[i, 4] + noise[i, 4], buf[i, 5] + noise[i, 5])
+        buf[i, 6] = es
+        v[i, 0] = vr0
+        v[i, 1] = vr1
+        v[i, 2] = vr2
+        v[i, 3] = vn0
+        v[i, 4] = vn1
+        v[i, 5] = vn2
+        return
     es, dz, dnz, A0, A1, A2 = surface_term(int(prm[P_SURFACE]), pos[i, 2], dirn[i, 2],
                                            length[i], prm)
     buf[i, 6] = es

@@ -18,6 +18,7 @@ from __future__ import annotations
 import numpy as np
 
 from .._jit import kernel
+from .curved import local_nz, max_penetration
 from .layout import (BORN_TILTED, C_ALPHA, C_BIRTH, C_TDIV, EVD_A, EVD_B, EVD_DIR,
                      EVD_PARENT, EVD_POS, EVD_TIME, EVR_DIR, EVR_ID, EVR_LEN, EVR_POS,
                      EVR_TIME, I_ID, I_PARENT, I_REORIENTED, P_ALPHA, P_ALPHA_SD, P_L0,
@@ -111,7 +112,8 @@ def _divide(st, i, t):
     alpha_b = draw_growth_rate(st.rng, prm[P_ALPHA], prm[P_ALPHA_SD])
     init_cell(st, i, a, mother, t, prm[P_L0], alpha_a)
     init_cell(st, n, b, mother, t, prm[P_L0], alpha_b)
-    if abs(dirn[i, 2]) > TILT:
+    if local_nz(pos[i, 0], pos[i, 1], pos[i, 2], dirn[i, 0], dirn[i, 1], dirn[i, 2],
+                prm) > TILT:
         st.ci[i, I_REORIENTED] = BORN_TILTED
         st.ci[n, I_REORIENTED] = BORN_TILTED
     ist[S_N] = n + 1
@@ -160,8 +162,11 @@ def topology(st):
         R = st.prm[P_R]
         i = 0
         while i < ist[S_N]:
-            lowest = st.pos[i, 2] - 0.5 * st.length[i] * abs(st.dirn[i, 2])
-            if lowest > R:
+            # no point of the centre line within R of the substrate (the plane:
+            # the lowest point above R)
+            if max_penetration(st.pos[i, 0], st.pos[i, 1], st.pos[i, 2], st.dirn[i, 0],
+                               st.dirn[i, 1], st.dirn[i, 2], 0.5 * st.length[i],
+                               st.prm) < 0.0:
                 if ist[S_NREM] >= st.ev_rem.shape[0]:
                     return FLUSH_EVENTS
                 _remove(st, i, t)
