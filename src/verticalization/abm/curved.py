@@ -62,7 +62,7 @@ from .layout import (P_ECYL, P_EPS, P_ESPH, P_ETA0, P_ETA1R, P_R, P_SCYL, P_SSPH
                      P_SUB_SIDE, P_SUBSTRATE)
 
 __all__ = ["N_NODES", "surface_grad", "surface_drag", "finish", "max_penetration",
-           "local_nz", "normal_at"]
+           "local_nz", "normal_at", "lifting_torque"]
 
 #: Gauss-Legendre nodes per piece of the centre line.
 N_NODES = 12
@@ -105,6 +105,19 @@ def local_nz(px, py, pz, nx, ny, nz, prm):
 def _pn(nx, ny, nz, kind):
     """``b = P n``."""
     return nx, (0.0 if kind == CYLINDER else ny), nz
+
+
+@kernel
+def lifting_torque(px, py, pz, nx, ny, nz, fx, fy, fz, prm):
+    """``(|n . nu|, |F_n . nu| (1 - (n . nu)^2)^(1/2))`` at the cell centre: the
+    verticality and the torque that lifts the cell off the substrate (the plane:
+    ``|F_n,z| cos theta``)."""
+    if int(prm[P_SUBSTRATE]) == 0:
+        u = abs(nz)
+        return u, abs(fz) * np.sqrt(max(0.0, 1.0 - u * u))
+    ux, uy, uz = normal_at(px, py, pz, prm)
+    u = abs(nx * ux + ny * uy + nz * uz)
+    return u, abs(fx * ux + fy * uy + fz * uz) * np.sqrt(max(0.0, 1.0 - u * u))
 
 
 @kernel

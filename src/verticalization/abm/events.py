@@ -50,7 +50,7 @@ import numpy as np
 
 from .._jit import kernel
 from ..shapes import footprint_perimeter
-from .curved import local_nz
+from .curved import lifting_torque
 from .layout import (BORN_TILTED, C_BIRTH, C_PK_F, C_PK_L, C_PK_NZ, C_PK_P, C_PK_T, C_PK_TAU,
                      C_PK_X, C_TR_NEXT, C_TR_STOP, D_FN, D_FSUM, EVC_ANGLE, EVC_FORCE, EVC_ID,
                      EVC_NB, EVC_POS, EVO_FORCE, EVO_ID, EVO_LEN, EVO_NZ, EVO_POS, EVO_PRESSURE,
@@ -197,16 +197,17 @@ def track_events(st):
         if record and (ist[S_NTRACE] + L + 1 > st.ev_trace.shape[0]
                        or ist[S_NCONTACT] + st.contact_rec.shape[1] > st.ev_contact.shape[0]):
             return FLUSH_EVENTS
-        # verticality relative to the local normal of the substrate (the plane: |n_z|)
-        nz = local_nz(st.pos[i, 0], st.pos[i, 1], st.pos[i, 2], st.dirn[i, 0], st.dirn[i, 1],
-                      st.dirn[i, 2], st.prm)
+        # verticality and lifting torque relative to the local normal of the substrate
+        # (the plane: |n_z| and |F_n,z| cos theta)
+        nz, tau = lifting_torque(st.pos[i, 0], st.pos[i, 1], st.pos[i, 2], st.dirn[i, 0],
+                                 st.dirn[i, 1], st.dirn[i, 2], diag[i, D_FN],
+                                 diag[i, D_FN + 1], diag[i, D_FN + 2], st.prm)
         f = diag[i, D_FSUM]
         sampled = False
         if record and t >= cf[i, C_TR_NEXT] - (tol if cadence > 0.0 else 0.0):
             sampled = True
             cf[i, C_TR_NEXT] = next_sample_time(t, cadence)
             p = f / footprint_perimeter(st.length[i], nz, R)
-            tau = abs(diag[i, D_FN + 2]) * np.sqrt(max(0.0, 1.0 - nz * nz))
             if ci[i, I_REORIENTED] == 1:
                 if cf[i, C_TR_STOP] >= 0.0:  # the open trace after the event
                     _trace_row(st, ci[i, I_ID], t, f, p, tau, nz)
@@ -230,7 +231,7 @@ def track_events(st):
                 cf[i, C_PK_X + k] = st.pos[i, k]
             cf[i, C_PK_L] = st.length[i]
             cf[i, C_PK_P] = f / footprint_perimeter(st.length[i], nz, R)
-            cf[i, C_PK_TAU] = abs(diag[i, D_FN + 2]) * np.sqrt(max(0.0, 1.0 - nz * nz))
+            cf[i, C_PK_TAU] = tau
             cf[i, C_PK_NZ] = nz
             if record:
                 ci[i, I_CREC] = record_contacts(st, i)
@@ -251,7 +252,7 @@ def track_events(st):
             if record:
                 if not sampled:  # the trace always holds the event's own state
                     _push(st, i, t, f, f / footprint_perimeter(st.length[i], nz, R),
-                          abs(diag[i, D_FN + 2]) * np.sqrt(max(0.0, 1.0 - nz * nz)), nz)
+                          tau, nz)
                 _commit(st, i, ci[i, I_ID])
                 cf[i, C_TR_STOP] = t + after if after > 0.0 else -1.0
     return DONE

@@ -66,6 +66,7 @@ from .layout import (D_FN, D_FORCE, D_FSUM, D_NCONTACT, LAW_CODES, N_DIAG, N_PRM
                      P_SCYL, P_SSPH, P_SUBSTRATE, P_SURFACE, P_WELL_DEPTH, P_WELL_WIDTH,
                      pack_params)
 from .curved import finish as curved_finish
+from .curved import normal_at
 from .surface import surface_all
 
 __all__ = ["pack_params", "velocities", "assemble", "pair_law", "pair_term", "PAIR_ROW",
@@ -198,9 +199,10 @@ def _pair_pass_par(pos, dirn, length, pairs, npairs, prm, rows):
 
 
 @kernel
-def _add_contact(i, fr0, fr1, fr2, fn0, fn1, fn2, F, diag):
+def _add_contact(i, fr0, fr1, fr2, fn0, fn1, fn2, F, diag, pos, prm):
     """Add one pair's generalized forces on cell i to its sums and diagnostics (the one
-    order of operations both assembly paths use)."""
+    order of operations both assembly paths use).  The in-plane force is the part in the
+    substrate's tangent plane at the cell centre (the plane: x and y)."""
     F[i, 0] += fr0
     F[i, 1] += fr1
     F[i, 2] += fr2
@@ -213,7 +215,12 @@ def _add_contact(i, fr0, fr1, fr2, fn0, fn1, fn2, F, diag):
     diag[i, D_FN] += fn0
     diag[i, D_FN + 1] += fn1
     diag[i, D_FN + 2] += fn2
-    diag[i, D_FSUM] += np.sqrt(fr0 ** 2 + fr1 ** 2)
+    if prm[P_SUBSTRATE] > 0.5:
+        ux, uy, uz = normal_at(pos[i, 0], pos[i, 1], pos[i, 2], prm)
+        fu = fr0 * ux + fr1 * uy + fr2 * uz
+        diag[i, D_FSUM] += np.sqrt(max(fr0 ** 2 + fr1 ** 2 + fr2 ** 2 - fu * fu, 0.0))
+    else:
+        diag[i, D_FSUM] += np.sqrt(fr0 ** 2 + fr1 ** 2)
     diag[i, D_NCONTACT] += 1.0
 
 
@@ -270,10 +277,10 @@ def _cell(i, pos, dirn, length, start, entry, rows, prm, noise, v, diag, buf):
             continue  # not interacting
         if e & 1 == 0:
             _add_contact(i, rows[o + 1], rows[o + 2], rows[o + 3], rows[o + 4], rows[o + 5],
-                         rows[o + 6], buf, diag)
+                         rows[o + 6], buf, diag, pos, prm)
         else:
             _add_contact(i, -rows[o + 1], -rows[o + 2], -rows[o + 3], rows[o + 7],
-                         rows[o + 8], rows[o + 9], buf, diag)
+                         rows[o + 8], rows[o + 9], buf, diag, pos, prm)
     _finish_cell(i, pos, dirn, length, prm, noise, v, buf)
 
 
@@ -302,9 +309,9 @@ def _assemble_ser(pos, dirn, length, n, pairs, npairs, prm, noise, v, diag, buf)
         fr1 = f * gri[1]
         fr2 = f * gri[2]
         _add_contact(pairs[p, 0], fr0, fr1, fr2, f * gni[0], f * gni[1], f * gni[2], buf,
-                     diag)
+                     diag, pos, prm)
         _add_contact(pairs[p, 1], -fr0, -fr1, -fr2, f * gnj[0], f * gnj[1], f * gnj[2], buf,
-                     diag)
+                     diag, pos, prm)
     for i in range(n):
         _finish_cell(i, pos, dirn, length, prm, noise, v, buf)
     return energy

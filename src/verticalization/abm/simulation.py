@@ -29,6 +29,7 @@ import numpy as np
 
 from ..errors import ConfigError, IntegrationError
 from ..params import ModelParams
+from ..substrate import Substrate
 from . import integrator as ig
 from . import layout as lay
 from .layout import ENGINE, EVENTS, Layout, State, pack_params
@@ -269,6 +270,11 @@ class Simulation:
         ig.evaluate_frame(self.pos, self.dirn, self.length, n, pairs, npairs, self.prm, diag)
         diag = diag[:n]
         nz = self.dirn[:n, 2]
+        fnz = diag[:, lay.D_FN + 2]
+        if self.params.substrate != "plane":  # relative to the local normal
+            nu = Substrate.of(self.params).normal(self.pos[:n])
+            nz = np.sum(self.dirn[:n] * nu, axis=1)
+            fnz = np.sum(diag[:, lay.D_FN:lay.D_FN + 3] * nu, axis=1)
         return {
             "id": self.ci[:n, ig.I_ID].copy(),
             "parent": self.ci[:n, ig.I_PARENT].copy(),
@@ -279,7 +285,7 @@ class Simulation:
             "birth_time": self.cf[:n, ig.C_BIRTH].copy(),
             "force_inplane_sum": diag[:, lay.D_FSUM].copy(),
             "contact_force": diag[:, lay.D_FORCE:lay.D_FORCE + 3].copy(),
-            "contact_torque": np.abs(diag[:, lay.D_FN + 2])
+            "contact_torque": np.abs(fnz)
             * np.sqrt(np.clip(1.0 - nz**2, 0.0, None)),
             "n_contacts": diag[:, lay.D_NCONTACT].astype(np.int32),
         }
