@@ -239,3 +239,137 @@ def to_surface_frame(frame: dict, substrate: Substrate) -> dict:
             if v.ndim == 2 and v.shape[1] == 3:
                 out[name] = np.einsum("nij,nj->ni", basis, v)
     return out
+
+
+# --- inverse map, areas and patches (analyses and renders on curved substrates) ----------
+__all__ += ["surface_point", "lab_point", "from_local", "cap_geodesic_radius", "map_stretch",
+            "surface_patch", "surface_events"]
+
+#: Event-table columns holding a lab position / a director (converted by
+#: :func:`surface_events`).
+EVENT_POSITION, EVENT_DIRECTOR = "position", "director"
+
+
+def surface_events(table: dict | None, substrate: Substrate) -> dict | None:
+    """A copy of an event table (``{column: array}``) with its ``position`` column (n, 3)
+    in surface coordinates ``(surface x, surface y, d)`` and its ``director`` column, if
+    any, in the local frame (e1, e2, nu) at that position (as :func:`to_surface_frame`
+    does for a frame).  Other columns pass unchanged; so does everything on the plane."""
+    if table is None or not substrate.curved or EVENT_POSITION not in table:
+        return table
+    pos = np.asarray(table[EVENT_POSITION], dtype=np.float64).reshape(-1, 3)
+    frame = {"position": pos}
+    if EVENT_DIRECTOR in table:
+        frame["director"] = np.asarray(table[EVENT_DIRECTOR], dtype=np.float64).reshape(-1, 3)
+    conv = to_surface_frame(frame, substrate)
+    out = dict(table)
+    out[EVENT_POSITION] = conv["position"]
+    if EVENT_DIRECTOR in table:
+        out[EVENT_DIRECTOR] = conv["director"]
+    return out
+
+def surface_point(substrate: Substrate, xy) -> np.ndarray:
+    """The surface point (..., 3) [µm] whose surface coordinates are ``xy`` (..., 2): the
+    inverse of :meth:`Substrate.surface_xy` on the surface.
+
+    Sphere: ``c + Rs (sin a cos psi, sin a sin psi, sigma cos a)`` with ``a = |xy| / Rs``
+    and ``psi`` the azimuth of ``xy`` (``a`` up to pi, the antipode of the origin);
+    cylinder: ``c + Rs (sin phi, 0, sigma cos phi) + y e_y`` with ``phi = x / Rs``;
+    plane: ``(x, y, 0)``."""
+    xy = np.asarray(xy, dtype=np.float64)
+    if xy.shape[-1:] != (2,):
+        raise ConfigError(f"surface coordinates must have shape (..., 2), got {xy.shape}")
+    s, rs = substrate.sigma, substrate.radius
+    if substrate.kind == "sphere":
+        a = np.hypot(xy[..., 0], xy[..., 1]) / rs
+        psi = np.arctan2(xy[..., 1], xy[..., 0])
+        q = np.stack([np.sin(a) * np.cos(psi), np.sin(a) * np.sin(psi), s * np.cos(a)],
+                     axis=-1)
+        return substrate.centre + rs * q
+    if substrate.kind == "cylinder":
+        phi = xy[..., 0] / rs
+        q = np.stack([np.sin(phi), xy[..., 1], s * np.cos(phi)], axis=-1)
+        q[..., 0] *= rs
+        q[..., 2] *= rs
+        return substrate.centre + q
+    return np.concatenate([xy, np.zeros(xy.shape[:-1] + (1,))], axis=-1)
+
+
+def lab_point(substrate: Substrate, xyd) -> np.ndarray:
+    """The point (..., 3) [µm] at height ``d`` above the surface point of coordinates
+    ``(x, y)``: ``surface_point(x, y) + d nu``, the inverse of the positions written by
+    :func:`to_surface_frame`."""
+    xyd = np.asarray(xyd, dtype=np.float64)
+    foot = surface_point(substrate, xyd[..., :2])
+    return foot + xyd[..., 2:3] * substrate.normal(foot)
+
+
+def from_local(substrate: Substrate, position, vectors) -> np.ndarray:
+    """Vectors (..., 3) written in the local frame (e1, e2, nu) at the lab points
+    ``position`` back in lab coordinates (the transpose of :meth:`Substrate.local_frame`)."""
+    basis = substrate.local_frame(np.asarray(position, dtype=np.float64))
+    return np.einsum("...ji,...j->...i", basis, np.asarray(vectors, dtype=np.float64))
+
+
+def cap_geodesic_radius(substrate: Substrate, area) -> np.ndarray:
+    """Geodesic radius [µm] of a geodesic disc of surface area ``area`` [µm²]: the inverse
+    of :meth:`Substrate.cap_area`, ``Rs arccos(1 - A / (2 pi Rs²))`` on a sphere (pi Rs for
+    ``A >= 4 pi Rs²``), ``sqrt(A / pi)`` on the plane and the cylinder."""
+    a = np.asarray(area, dtype=np.float64)
+    if substrate.kind == "sphere":
+        rs = substrate.radius
+        return rs * np.arccos(np.clip(1.0 - a / (2.0 * np.pi * rs ** 2), -1.0, 1.0))
+    return np.sqrt(np.maximum(a, 0.0) / np.pi)
+
+
+def map_stretch(substrate: Substrate, xy) -> np.ndarray:
+    """Stretch (...) of the surface coordinates in the direction across the radius from the
+    origin at surface coordinates ``xy``: map length per surface length, ``a / sin a`` with
+    ``a = |xy| / Rs`` on a sphere (the azimuthal equidistant map keeps radial lengths and
+    stretches the others by this factor), 1 on the plane and the unrolled cylinder."""
+    xy = np.asarray(xy, dtype=np.float64)
+    if substrate.kind != "sphere":
+        return np.ones(xy.shape[:-1])
+    a = np.hypot(xy[..., 0], xy[..., 1]) / substrate.radius
+    small = a < 1e-8
+    safe = np.where(small, 1.0, np.minimum(a, np.pi - 1e-9))
+    return np.where(small, 1.0, safe / np.sin(safe))
+
+
+def surface_patch(substrate: Substrate, centre_xy, half_width: float, n: int = 48
+                  ) -> tuple[np.ndarray, np.ndarray]:
+    """A grid of surface points (n_u, n_v, 3) and their normals, covering the substrate
+    around the surface point ``centre_xy`` (surface coordinates, µm) out to ``half_width``
+    [µm] along the surface (for drawing).  Sphere: the geodesic disc of radius
+    ``min(half_width, pi Rs)`` about the origin's map centre, in polar rings; cylinder:
+    ``|x - x_c| <= min(half_width, pi Rs)``, ``|y - y_c| <= half_width``; plane: a square."""
+    cx, cy = float(centre_xy[0]), float(centre_xy[1])
+    if substrate.kind == "sphere":
+        g = np.linspace(0.0, min(half_width, math.pi * substrate.radius), n)
+        psi = np.linspace(0.0, 2.0 * math.pi, 2 * n + 1)
+        gg, pp = np.meshgrid(g, psi, indexing="ij")
+        # geodesic rings built about the origin, then rotated onto the centre point
+        ring = surface_point(substrate, np.stack([gg * np.cos(pp), gg * np.sin(pp)], -1))
+        rot = _rotation_from_origin(substrate, (cx, cy))
+        pts = substrate.centre + (ring - substrate.centre) @ rot.T
+    else:
+        hx = min(half_width, math.pi * substrate.radius) if substrate.curved else half_width
+        u = np.linspace(cx - hx, cx + hx, n)
+        v = np.linspace(cy - half_width, cy + half_width, max(2, n // 2))
+        uu, vv = np.meshgrid(u, v, indexing="ij")
+        pts = surface_point(substrate, np.stack([uu, vv], axis=-1))
+    return pts, substrate.normal(pts)
+
+
+def _rotation_from_origin(substrate: Substrate, xy) -> np.ndarray:
+    """Rotation about the sphere's centre taking the origin to the surface point of
+    coordinates ``xy`` (the smallest one: about the axis normal to both radii)."""
+    g = float(np.hypot(xy[0], xy[1]))
+    if g == 0.0 or substrate.kind != "sphere":
+        return np.eye(3)
+    a = g / substrate.radius
+    psi = math.atan2(xy[1], xy[0])
+    axis = np.array([-math.sin(psi), math.cos(psi), 0.0]) * substrate.sigma
+    k = np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]],
+                  [-axis[1], axis[0], 0.0]])
+    return np.eye(3) + math.sin(a) * k + (1.0 - math.cos(a)) * (k @ k)

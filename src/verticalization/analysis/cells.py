@@ -21,7 +21,7 @@ from .summary import VERTICAL_NZ
 
 __all__ = ["VERTICAL_NZ", "verticality", "is_vertical", "projected_length",
            "footprint_perimeter", "stadium_area", "in_plane_radius", "on_surface",
-           "cell_volume"]
+           "cell_volume", "annulus_area"]
 
 
 def verticality(director) -> np.ndarray:
@@ -52,6 +52,20 @@ def footprint_perimeter(length, director, radius: float) -> np.ndarray:
 def stadium_area(length, director, radius: float) -> np.ndarray:
     """Area of one cell's footprint ``2 R L + π R²`` [µm²]."""
     return 2.0 * radius * projected_length(length, director) + np.pi * radius**2
+
+
+def annulus_area(substrate, inner, outer) -> np.ndarray:
+    """Surface area [µm²] between the distances ``inner`` and ``outer`` [µm] of a point:
+    ``pi (outer² - inner²)`` on the plane and the (developable) cylinder; on a sphere the
+    difference of cap areas ``2 pi Rs² (cos(inner / Rs) - cos(outer / Rs))``, exact for
+    geodesic distances from the centre of the surface coordinates' map (the origin) and
+    approximate, like the radii themselves, about a colony centre off the origin
+    (:mod:`.data`).  ``substrate`` None is the plane."""
+    inner = np.asarray(inner, dtype=np.float64)
+    outer = np.asarray(outer, dtype=np.float64)
+    if substrate is not None and substrate.kind == "sphere":
+        return substrate.cap_area(outer) - substrate.cap_area(inner)
+    return np.pi * (outer**2 - inner**2)
 
 
 def cell_volume(length, radius: float) -> np.ndarray:

@@ -57,7 +57,7 @@ import numpy as np
 from ..errors import ConfigError
 from .base import (Analysis, check_fraction, check_positive, check_window, linear_fit, mean_sem,
                    new_axes, result)
-from .cells import stadium_area
+from .cells import annulus_area, stadium_area
 from .data import RunData, as_runs, group_labels, group_runs
 from .expansion import ExpansionSpeed
 from .pressure import surface_pressure
@@ -206,19 +206,19 @@ class ContinuumFit(Analysis):
             r_i_all.append(r_i)
             if math.isfinite(r_i) and r_i > 0:
                 inside = r < r_i
-                area = math.pi * r_i**2
+                area = float(annulus_area(run.substrate, 0.0, r_i))
                 p_int.append(float(np.mean(p[inside])) if inside.any() else math.nan)
                 phi_int.append(float(fp[inside].sum() / area))
             if not (~vert).any():
                 continue
             edges = np.arange(0.0, r.max() + 1.0 + 1e-9, 1.0)
-            ann = np.pi * (edges[1:] ** 2 - edges[:-1] ** 2)
+            ann = annulus_area(run.substrate, edges[:-1], edges[1:])
             rho_h = np.histogram(r[~vert], bins=edges)[0] / ann
             c = 0.5 * (edges[1:] + edges[:-1])
             r_pk = float(c[int(np.argmax(_smooth3(rho_h)))])
             lo, hi = max(r_pk - 0.5 * self.peak_window, 0.0), r_pk + 0.5 * self.peak_window
             sel = (r >= lo) & (r < hi)
-            area = math.pi * (hi**2 - lo**2)
+            area = float(annulus_area(run.substrate, lo, hi))
             rho_t.append(((~vert & sel).sum() + xi * (vert & sel).sum()) / area)
             phi_t.append(float(fp[sel].sum() / area))
             p_t.append(float(np.mean(p[sel & ~vert])) if (sel & ~vert).any() else math.nan)

@@ -10,7 +10,33 @@ when known, the event tables and the model parameters.  It is built
   at least ``position`` (N, 3) [µm], ``director`` (N, 3) and ``length`` (N,)
   [µm] per frame; ``id`` (stable across frames, for event detection),
   ``force_inplane_sum`` etc. when available.  Positions are in the surface's
-  frame: the substrate is ``z = 0``.
+  frame: the substrate is ``z = 0`` unless a ``substrate`` is given.
+
+Curved substrates (``substrate = "sphere" | "cylinder"`` in the run's parameters, or a
+:class:`~verticalization.substrate.Substrate` given to the constructor): the frames and
+the ``position`` / ``director`` columns of the event tables are given in lab coordinates
+and are stored in *surface coordinates* (:func:`~verticalization.substrate.to_surface_frame`):
+a position becomes ``(x_s, y_s, d)`` (the azimuthal equidistant map about the origin on a
+sphere, the unrolled cylinder; ``d`` the height above the surface) and every vector field
+is written in the local frame ``(e1, e2, nu)``, so ``director[:, 2] = n . nu``.  Every
+analysis written for the plane then measures along the surface:
+
+* the verticality ``|n_z|`` is ``|n . nu|``, relative to the local normal (exact);
+* heights (surface cells, :func:`.cells.on_surface`) are distances from the surface (exact);
+* the in-plane distance from a point ``x_0`` is ``|x_s - x_0|``: on the cylinder the
+  geodesic distance (an isometry, for ``|Δx| < pi Rs``); on a sphere the geodesic distance
+  when ``x_0`` is the origin, otherwise the map's Euclidean distance, which differs from
+  the geodesic one by at most ``|x_0| (r / Rs)² / 6`` to leading order (the map keeps radial
+  lengths and stretches the others by ``a / sin a``, ``a = r / Rs``); the colony centre
+  (:meth:`RunData.centres`, the mean map position) stays near the origin, where the
+  founder starts, so radii from it are geodesic up to that small term;
+* areas (basal area, annuli) are surface areas: the map's area element is weighted by
+  :meth:`~verticalization.substrate.Substrate.area_factor` (``sin a / a``) and a disc of
+  map radius ``r`` about the origin has the cap area ``2 pi Rs² (1 - cos(r / Rs))``
+  (:mod:`.footprint`, :func:`.cells.annulus_area`).
+
+:attr:`RunData.substrate` keeps the substrate (the plane for imported and hand-built data
+without one).
 
 Every analysis accepts a ``RunData``, a ``Trajectory``, a path, or a list of
 these (:func:`as_runs`).
@@ -26,9 +52,15 @@ import numpy as np
 
 from ..errors import ConfigError
 from ..io import EVENT_KINDS, FRAME_FIELDS, Trajectory
+from ..substrate import Substrate, surface_events, to_surface_frame
 
 __all__ = ["RunData", "as_runs", "group_runs", "duplicate_runs", "group_labels",
            "REQUIRED_FIELDS"]
+
+#: Event tables whose ``position`` (n, 3) and ``director`` columns are lab vectors, put in
+#: surface coordinates on a curved substrate (the ``contacts`` table's ``position`` is a
+#: distance along the cell's axis; ``traces`` has no positions).
+SURFACE_EVENT_KINDS = ("divisions", "removals", "reorientations")
 
 #: The per-cell fields every frame must carry.
 REQUIRED_FIELDS = ("position", "director", "length")
@@ -82,12 +114,17 @@ class RunData:
         ℓ_f); default from ``params``, else NaN.
     params : the run's :class:`~verticalization.params.ModelParams`, if known.
     seed, name : labels.
+    substrate : the :class:`~verticalization.substrate.Substrate` the cells grow on;
+        default that of ``params`` (:meth:`Substrate.of`), the plane without params.  On a
+        curved one the frames and events, given in lab coordinates, are stored in surface
+        coordinates (module docstring).
     """
 
     def __init__(self, times, frames: Sequence[dict[str, Any]], radius: float,
                  events: dict[str, dict[str, Any]] | None = None,
                  division_length: float | None = None, params: Any = None,
-                 seed: int | None = None, name: str | None = None) -> None:
+                 seed: int | None = None, name: str | None = None,
+                 substrate: Substrate | None = None) -> None:
         t = np.asarray(times, dtype=np.float64).reshape(-1)
         if len(frames) != t.size:
             raise ConfigError(f"{t.size} times but {len(frames)} frames: give one time per frame")
@@ -96,8 +133,16 @@ class RunData:
         if not (isinstance(radius, (int, float, np.floating)) and math.isfinite(radius)
                 and radius > 0):
             raise ConfigError(f"radius={radius!r} must be a positive cell radius [µm]")
+        if substrate is None:
+            substrate = Substrate.of(params) if params is not None else Substrate()
+        if not isinstance(substrate, Substrate):
+            raise ConfigError(f"substrate={substrate!r} must be a verticalization.substrate."
+                              "Substrate (or None: that of params, else the plane)")
+        #: The substrate the cells grow on (frames and events are in its surface coordinates).
+        self.substrate = substrate
         self._times = t
-        self._frames = [_frame_arrays(f, k) for k, f in enumerate(frames)]
+        self._frames = [to_surface_frame(_frame_arrays(f, k), substrate)
+                        for k, f in enumerate(frames)]
         self.radius = float(radius)
         self.params = params
         self.seed = seed
@@ -109,7 +154,9 @@ class RunData:
         for kind, table in (events or {}).items():
             if kind not in EVENT_KINDS:
                 raise ConfigError(f"unknown event table {kind!r}: allowed {', '.join(EVENT_KINDS)}")
-            self._events[kind] = {c: np.asarray(v) for c, v in table.items()}
+            table = {c: np.asarray(v) for c, v in table.items()}
+            self._events[kind] = surface_events(table, substrate) \
+                if kind in SURFACE_EVENT_KINDS else table
         self._centres: np.ndarray | None = None
         #: ``{"kind": "segmentation-csv" | "original-program", "source": path}`` for data
         #: imported from outside the engine, else None.
@@ -181,7 +228,8 @@ class RunData:
         return math.nan
 
     def centre(self, i: int) -> np.ndarray:
-        """Colony centre of frame ``i``: the mean in-plane cell centre (2,) [µm]."""
+        """Colony centre of frame ``i``: the mean in-plane cell centre (2,) [µm] (on a
+        curved substrate the mean surface coordinates, module docstring)."""
         return self.centres()[i]
 
     def centres(self) -> np.ndarray:

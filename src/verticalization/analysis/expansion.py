@@ -42,7 +42,8 @@ __all__ = ["basal_radius_series", "ExpansionSpeed", "AspectRatio", "aspect_ratio
 
 def basal_radius_series(run: RunData, surface_tolerance: float | None = 0.25,
                         resolution: float | None = None) -> np.ndarray:
-    """R_B [µm] of every frame of ``run`` from the surface cells' footprints."""
+    """R_B [µm] of every frame of ``run`` from the surface cells' footprints (on a sphere
+    the geodesic radius of the cap with the footprints' surface area, :mod:`.footprint`)."""
     out = np.zeros(run.n_frames)
     for k in range(run.n_frames):
         cells = run.frame(k)
@@ -50,7 +51,8 @@ def basal_radius_series(run: RunData, surface_tolerance: float | None = 0.25,
             else on_surface(cells, run.radius, surface_tolerance)
         if keep.any():
             out[k] = basal_radius(cells["position"][keep], cells["director"][keep],
-                                  cells["length"][keep], run.radius, resolution)
+                                  cells["length"][keep], run.radius, resolution,
+                                  run.substrate)
     return out
 
 

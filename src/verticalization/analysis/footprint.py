@@ -22,6 +22,27 @@ sweep over intervals, so the cost is O(N (2R + l)/h log) with no image in
 memory.  The error is O(h × perimeter) at worst and much smaller on average
 (the boundary errors of the pixels cancel); ``basal_radius`` is
 ``sqrt(area / π)``.
+
+Curved substrates (``substrate=`` a :class:`~verticalization.substrate.Substrate`; the
+cells then in the surface coordinates of :func:`~verticalization.substrate.to_surface_frame`):
+
+* cylinder: the unrolled surface is an isometric map, so the computation is the plane's in
+  the coordinates ``(Rs phi, y)`` (exact up to the cells' own curvature, ``O(l / Rs)``);
+* sphere: the azimuthal equidistant map about the origin keeps lengths along the radius from
+  the origin and stretches those across it by ``k = a / sin a`` (``a = |x_s| / Rs``).  Each
+  footprint is drawn in the map with its axis mapped through the map's Jacobian at the
+  cell's foot (the across-radius director component times ``k``) and the radius ``k R``: a
+  stadium that contains the map image of the cell's footprint to first order in ``R / Rs``
+  (the image of a disc of radius R is an ellipse of semi-axes R and k R), so that cells
+  touching on the surface touch in the map.  The pixels are weighted by the map's area
+  element ``sin a / a`` (:meth:`~verticalization.substrate.Substrate.area_factor`): a pixel
+  row's covered intervals are integrated with 16-point Gauss–Legendre quadrature of that
+  weight, so that the union's *surface* area is measured; a geodesic disc about the origin
+  gives exactly its cap area ``2 pi Rs² (1 - cos(g / Rs))`` (up to the pixel error).  The
+  basal radius is then the geodesic radius of a cap of that area,
+  ``Rs arccos(1 - A / (2 pi Rs²))`` (:func:`~verticalization.substrate.cap_geodesic_radius`).
+  Approximate: the footprints' radial extent is overestimated by ``(k - 1) R`` (at a colony
+  edge of 0.75 Rs, 0.1 R); the map centred on the origin, not on the colony centre.
 """
 
 from __future__ import annotations
@@ -31,6 +52,7 @@ import math
 import numpy as np
 
 from ..errors import ConfigError
+from ..substrate import Substrate, cap_geodesic_radius, map_stretch
 
 __all__ = ["footprint_area", "basal_radius", "footprint_geometry"]
 
@@ -77,9 +99,11 @@ def _slab(alpha: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray
 
 
 def _row_intervals(centre, u, a, radius, h, y0, x0):
-    """For every (cell, pixel row) pair: the row index and the covered column range."""
+    """For every (cell, pixel row) pair: the row index and the covered column range
+    (``radius``: one value, or one per cell)."""
     cx, cy = centre[:, 0], centre[:, 1]
     ux, uy = u[:, 0], u[:, 1]
+    radius = np.broadcast_to(np.asarray(radius, dtype=np.float64), cx.shape)
     half_height = a * np.abs(uy) + radius
     r0 = np.ceil((cy - half_height - y0) / h - 0.5).astype(np.int64)
     r1 = np.floor((cy + half_height - y0) / h - 0.5).astype(np.int64)
@@ -89,7 +113,7 @@ def _row_intervals(centre, u, a, radius, h, y0, x0):
     first = np.cumsum(count) - count
     row = r0[cell] + (np.arange(total) - first[cell])
     dy = y0 + (row + 0.5) * h - cy[cell]
-    ux, uy, a = ux[cell], uy[cell], a[cell]
+    ux, uy, a, radius = ux[cell], uy[cell], a[cell], radius[cell]
     big = np.inf
     lo = np.full(total, big)
     hi = np.full(total, -big)
@@ -127,8 +151,39 @@ def _resolution(radius: float, resolution: float | None) -> float:
     return float(h)
 
 
+def _map_footprints(centre, u, a, radius, substrate):
+    """Footprint axes and radii in a sphere's map (module docstring): the axis through
+    the map's Jacobian at the foot, the radius times the across-radius stretch k."""
+    k = map_stretch(substrate, centre)
+    g = np.hypot(centre[:, 0], centre[:, 1])
+    far = g > 0.0
+    rx = np.where(far, centre[:, 0] / np.where(far, g, 1.0), 1.0)
+    ry = np.where(far, centre[:, 1] / np.where(far, g, 1.0), 0.0)
+    along = u[:, 0] * rx + u[:, 1] * ry          # radial component
+    across = -u[:, 0] * ry + u[:, 1] * rx        # across-radius component, stretched
+    m = np.column_stack([along * rx - k * across * ry, along * ry + k * across * rx])
+    stretch = np.hypot(m[:, 0], m[:, 1])
+    u = m / np.where(stretch > 0.0, stretch, 1.0)[:, None]
+    return u, a * stretch, radius * k
+
+
+#: Gauss–Legendre nodes and weights on [0, 1] for the area-element integrals.
+_GL_X, _GL_W = np.polynomial.legendre.leggauss(16)
+_GL_X, _GL_W = 0.5 * (_GL_X + 1.0), 0.5 * _GL_W
+
+
+def _weighted_length(substrate, y, xa, xb) -> np.ndarray:
+    """``int_xa^xb sin(a)/a dx`` at map height ``y`` (a = sqrt(x² + y²) / Rs), per interval."""
+    x = xa[:, None] + (xb - xa)[:, None] * _GL_X[None, :]
+    a = np.hypot(x, y[:, None]) / substrate.radius
+    safe = np.where(a > 1e-12, a, 1.0)
+    w = np.where(a > 1e-12, np.sin(safe) / safe, 1.0)
+    return (xb - xa) * (w @ _GL_W)
+
+
 def footprint_area(position, director, length, radius: float,
-                   resolution: float | None = None) -> float:
+                   resolution: float | None = None,
+                   substrate: Substrate | None = None) -> float:
     """Area [µm²] of the union of the cells' footprints on the surface.
 
     Parameters
@@ -138,6 +193,8 @@ def footprint_area(position, director, length, radius: float,
     length : (N,) cylinder lengths [µm] (or one value for all).
     radius : cell radius R [µm].
     resolution : pixel size h [µm]; default R/20.
+    substrate : a curved :class:`~verticalization.substrate.Substrate` with positions and
+        directors in its surface coordinates (module docstring); None: the plane.
 
     Returns 0 for no cells.  One cell gives ``2 R L + π R²`` with
     ``L = l sqrt(1 - n_z²)``, up to the sampling error.
@@ -147,6 +204,9 @@ def footprint_area(position, director, length, radius: float,
     if centre.shape[0] == 0:
         return 0.0
     radius = float(radius)
+    sphere = substrate is not None and substrate.kind == "sphere"
+    if sphere:
+        u, a, radius = _map_footprints(centre, u, a, radius, substrate)
     extent_x = a * np.abs(u[:, 0]) + radius
     extent_y = a * np.abs(u[:, 1]) + radius
     # The pixel lattice is anchored at the origin, so that a cell's sampled footprint
@@ -166,10 +226,26 @@ def footprint_area(position, director, length, radius: float,
     reach = np.maximum.accumulate(end)
     before = np.concatenate(([start[0] - 1], reach[:-1]))
     covered = np.maximum(end - np.maximum(start - 1, before), 0)
-    return float(covered.sum()) * h * h
+    if not sphere:
+        return float(covered.sum()) * h * h
+    # Surface area: integrate the map's area element over each newly covered run.
+    new = covered > 0
+    rows = row[order][new]
+    offset = rows * (width + 2)
+    first = np.maximum(start[new], before[new] + 1) - offset
+    last = end[new] - offset
+    y = y0 + (rows + 0.5) * h
+    xa, xb = x0 + first * h, x0 + (last + 1) * h
+    return float(_weighted_length(substrate, y, xa, xb).sum()) * h
 
 
 def basal_radius(position, director, length, radius: float,
-                 resolution: float | None = None) -> float:
-    """Radius [µm] of the disc with the colony's basal area, ``sqrt(area / π)``."""
-    return math.sqrt(footprint_area(position, director, length, radius, resolution) / math.pi)
+                 resolution: float | None = None, substrate: Substrate | None = None
+                 ) -> float:
+    """Radius [µm] of the disc with the colony's basal area, ``sqrt(area / π)``; on a
+    sphere the geodesic radius of the cap with that surface area,
+    ``Rs arccos(1 - A / (2 pi Rs²))`` (module docstring)."""
+    area = footprint_area(position, director, length, radius, resolution, substrate)
+    if substrate is not None and substrate.kind == "sphere":
+        return float(cap_geodesic_radius(substrate, area))
+    return math.sqrt(area / math.pi)

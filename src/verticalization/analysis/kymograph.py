@@ -7,7 +7,9 @@ its time interval; the map of several runs is the mean over the runs that have
 cells in the bin ("each spatiotemporal bin is averaged over ten simulated
 biofilms", Fig. 1d).  Bins with no cells in any run are NaN and drawn grey.
 
-The colony centre of a frame is the mean in-plane position of its cells.  The
+On a curved substrate r is measured along the surface and the verticality is
+``|n . nu|`` with nu the local normal (:mod:`.data`: the frames are in surface
+coordinates).  The colony centre of a frame is the mean in-plane position of its cells.  The
 biofilm edge drawn on the map (black dashed) is the basal radius R_B(t) of
 :mod:`.footprint` averaged over the runs; the onset of verticalization (pink
 dashed) is the mean of the runs' onsets (:func:`.orientation.onset_time`).
@@ -109,7 +111,8 @@ class VerticalityKymograph(Analysis):
                 r = in_plane_radius(pos, run.centre(k)) if pos.shape[0] else np.zeros(0)
                 vert = verticality(cells["director"][keep]) > VERTICAL_NZ
                 edge = basal_radius(pos, cells["director"][keep], cells["length"][keep],
-                                    run.radius, self.resolution) if pos.shape[0] else 0.0
+                                    run.radius, self.resolution, run.substrate) \
+                    if pos.shape[0] else 0.0
                 rows.append((float(run.times[k]), r, vert, edge))
                 if r.size:
                     r_far = max(r_far, float(r.max()))

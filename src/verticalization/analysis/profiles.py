@@ -40,7 +40,8 @@ import numpy as np
 
 from ..errors import ConfigError
 from .base import Analysis, check_fraction, check_positive, check_window, new_axes, result
-from .cells import VERTICAL_NZ, in_plane_radius, on_surface, stadium_area, verticality
+from .cells import (VERTICAL_NZ, annulus_area, in_plane_radius, on_surface, stadium_area,
+                    verticality)
 from .data import RunData, as_runs
 from .orientation import BLUE, RED
 
@@ -170,7 +171,7 @@ class RadialProfiles(Analysis):
                 cv += np.histogram(rt[vert], bins=edges)[0]
                 outer = np.clip(origin + edges[1:], 0.0, None)
                 inner = np.clip(origin + edges[:-1], 0.0, None)
-                area += np.pi * (outer**2 - inner**2)
+                area += annulus_area(run.substrate, inner, outer)
                 used += 1
                 if math.isfinite(r_i):
                     cells = run.frame(int(k))

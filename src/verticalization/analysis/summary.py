@@ -10,6 +10,11 @@ basal radius of the colony centre (the mean in-plane centre of the frame's
 cells).  The paper's biofilms develop "a roughly circular region of vertical
 cells" at their centre after about three hours (main text, Fig. 1); the core
 fraction is a one-number view of that.
+
+On a curved substrate (the run's ``substrate`` parameter) the frames are first put in
+surface coordinates (:func:`~verticalization.substrate.to_surface_frame`): vertical means
+``|n . nu| > 0.5`` with nu the local normal, distances and the basal radius are measured
+along the surface (:mod:`.data`, :mod:`.footprint`).
 """
 
 from __future__ import annotations
@@ -22,6 +27,7 @@ import numpy as np
 
 from ..io import EVENT_KINDS, Trajectory
 from ..params import VERTICAL_NZ  # re-exported: a cell is vertical when |n_z| > 0.5
+from ..substrate import Substrate, to_surface_frame
 from .footprint import basal_radius
 
 __all__ = ["VERTICAL_NZ", "frame_summary", "run_summary"]
@@ -33,17 +39,20 @@ def _json_float(value: float) -> float | None:
 
 
 def frame_summary(cells: dict[str, np.ndarray], radius: float,
-                  resolution: float | None = None) -> dict[str, Any]:
+                  resolution: float | None = None,
+                  substrate: Substrate | None = None) -> dict[str, Any]:
     """Counts, basal radius [µm] and core vertical fraction of one frame.
 
     ``cells`` needs ``position``, ``director`` and ``length``.  The core
     fraction is None when no cell lies in the core (or there are no cells).
+    ``substrate``: a curved substrate, with ``cells`` in its surface coordinates.
     """
     position = np.asarray(cells["position"], dtype=np.float64).reshape(-1, 3)
     director = np.asarray(cells["director"], dtype=np.float64).reshape(-1, 3)
     n = position.shape[0]
     vertical = np.abs(director[:, 2]) > VERTICAL_NZ
-    radius_b = basal_radius(position, director, cells["length"], radius, resolution)
+    radius_b = basal_radius(position, director, cells["length"], radius, resolution,
+                            substrate)
     core_fraction = None
     n_core = 0
     if n:
@@ -85,11 +94,14 @@ def run_summary(traj: Trajectory | str | os.PathLike, resolution: float | None =
         with Trajectory(traj) as opened:
             return run_summary(opened, resolution, frame_indices)
     radius = traj.params.radius
+    substrate = Substrate.of(traj.params)
     n_frames = traj.n_frames
     times_min = traj.times / 60.0
     n_vertical = np.zeros(n_frames, dtype=np.int64)
     for i in range(n_frames):
-        director = traj.frame(i, ["director"])["director"]
+        director = (traj.frame(i, ["director"])["director"] if not substrate.curved else
+                    to_surface_frame(traj.frame(i, ["position", "director"]),
+                                     substrate)["director"])
         n_vertical[i] = int(np.count_nonzero(np.abs(director[:, 2]) > VERTICAL_NZ))
     any_vertical = np.flatnonzero(n_vertical > 0)
     indices = range(n_frames) if frame_indices is None else frame_indices
@@ -97,8 +109,9 @@ def run_summary(traj: Trajectory | str | os.PathLike, resolution: float | None =
     for i in indices:
         i = int(i) + n_frames if int(i) < 0 else int(i)
         cells = traj.frame(i, ["position", "director", "length"])  # IndexError if out of range
+        cells = to_surface_frame(cells, substrate)
         frames.append({"index": i, "time_min": float(times_min[i]),
-                       **frame_summary(cells, radius, resolution)})
+                       **frame_summary(cells, radius, resolution, substrate)})
     counts = {kind: traj.n_events(kind) for kind in EVENT_KINDS}
     checkpoint = traj.checkpoint()
     last_cells = traj.n_cells
