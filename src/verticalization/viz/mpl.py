@@ -10,6 +10,13 @@ facets about 2.5 pixels wide, so that a founder cell filling the image is as smo
 a thousand small ones.  Contact forces are yellow bands between the cell centres, their
 width proportional to the force (green for adhesive pairs, with cell-cell adhesion).  Caption, legend, scale bar and force key are the 2D
 annotations of :mod:`.annotate`.
+
+On a curved substrate (:class:`~verticalization.substrate.Substrate` of the scene) the
+surface is a shaded sphere or cylinder (:func:`.scene.substrate_quads`, Lambert shading
+from the same light) drawn under the cells, the shadows are contact shadows on it
+(:func:`.scene.contact_shadows`) and the cells that a bead or a fibre hides are left out
+(:func:`.scene.hidden_by_substrate`); the top view then shows the substrate on the dark
+background.  The plane is drawn as before.
 """
 
 from __future__ import annotations
@@ -17,7 +24,8 @@ from __future__ import annotations
 import numpy as np
 
 from .annotate import Annotations, draw_annotations
-from .scene import COLORS, Camera, Scene, capsule_mesh, nice_number, stadium
+from .scene import (COLORS, Camera, Scene, capsule_mesh, contact_shadows, hidden_by_substrate,
+                    nice_number, stadium, substrate_quads)
 
 __all__ = ["render_matplotlib", "tessellation"]
 
@@ -59,6 +67,22 @@ def _clip_near(poly: np.ndarray, camera: Camera, near: float) -> np.ndarray:
     return np.array(out)
 
 
+def _draw_substrate(ax, scene: Scene, camera: Camera, light: np.ndarray, rgb) -> None:
+    """The curved substrate's visible quads, Lambert shaded, far to near (zorder 0)."""
+    from matplotlib.collections import PolyCollection
+
+    quads, normal = substrate_quads(scene, camera)
+    if not len(quads):
+        return
+    shade = np.clip(normal @ light, 0.0, None)[:, None]
+    colour = np.clip(np.asarray(rgb)[None, :] * (0.38 + 0.72 * shade), 0.0, 1.0)
+    screen, depth = camera.project(quads)
+    order = np.argsort(-depth.mean(axis=1), kind="stable")
+    ax.add_collection(PolyCollection(list(screen[order]), facecolors=colour[order],
+                                     edgecolors=colour[order], linewidths=0.3,
+                                     antialiaseds=True, zorder=0))
+
+
 def tessellation(radius_px: float, n_cells: int, facet_px: float = FACET_PX,
                  max_quads: int = MAX_QUADS) -> tuple[int, int]:
     """``(n_around, n_cap)`` for capsules whose radius is ``radius_px`` pixels on screen:
@@ -71,6 +95,21 @@ def tessellation(radius_px: float, n_cells: int, facet_px: float = FACET_PX,
     while n_around > 8 and n_cells * n_around * (n_around // 2 + 1) > max_quads:
         n_around -= 4
     return n_around, max(2, n_around // 4)
+
+
+def _without(scene: Scene, shown: np.ndarray) -> Scene:
+    """``scene`` with only the cells ``shown`` and the forces between them."""
+    index = np.full(len(shown), -1)
+    index[shown] = np.arange(int(shown.sum()))
+    pairs, force, attractive = scene.pairs, scene.force, scene.attractive
+    if pairs is not None and force is not None:
+        keep = shown[pairs[:, 0]] & shown[pairs[:, 1]]
+        pairs, force = index[pairs[keep]], force[keep]
+        if attractive is not None and len(attractive) == len(keep):
+            attractive = attractive[keep]
+    return Scene(scene.position[shown], scene.director[shown], scene.length[shown],
+                 scene.radius, scene.time, pairs, force, scene.label, scene.force_label,
+                 attractive, scene.substrate)
 
 
 def force_reference(force: np.ndarray | None) -> float:
@@ -105,6 +144,12 @@ def render_matplotlib(scene: Scene, camera: Camera, size: tuple[int, int] = (100
     light = _light(camera)
     top = camera.view == "top"
     surface_rgb = np.array(COLORS["surface"])
+    curved = scene.substrate.curved
+    caption_text = scene.caption()     # every cell, drawn or hidden behind the substrate
+    if curved and scene.n_cells:
+        shown = ~hidden_by_substrate(scene.substrate, scene.position, camera)
+        if not shown.all():
+            scene = _without(scene, shown)
 
     # --- framing and the surface ------------------------------------------------------
     if top:
@@ -115,8 +160,24 @@ def render_matplotlib(scene: Scene, camera: Camera, size: tuple[int, int] = (100
             hx, hy = camera.half_width, camera.half_width / aspect
         ax.set_xlim(cx - hx, cx + hx)
         ax.set_ylim(cy - hy, cy + hy)
-        ax.set_facecolor(surface_rgb)
-        fig.set_facecolor(surface_rgb)
+        back = COLORS["background"] if curved else surface_rgb
+        ax.set_facecolor(back)
+        fig.set_facecolor(back)
+        if curved:
+            _draw_substrate(ax, scene, camera, light, surface_rgb)
+    elif curved:
+        fig.set_facecolor(COLORS["background"])
+        ax.set_facecolor(COLORS["background"])
+        screen, _ = camera.project(scene.rim_points(camera.half_width))
+        lo, hi = screen.min(axis=0), screen.max(axis=0)
+        mid, half = 0.5 * (lo + hi), 0.5 * (hi - lo) * 1.04
+        if half[0] / half[1] < aspect:
+            half[0] = half[1] * aspect
+        else:
+            half[1] = half[0] / aspect
+        ax.set_xlim(mid[0] - half[0], mid[0] + half[0])
+        ax.set_ylim(mid[1] - half[1], mid[1] + half[1])
+        _draw_substrate(ax, scene, camera, light, surface_rgb)
     else:
         fig.set_facecolor(COLORS["background"])
         ax.set_facecolor(COLORS["background"])
@@ -159,7 +220,14 @@ def render_matplotlib(scene: Scene, camera: Camera, size: tuple[int, int] = (100
     r_px = R * px_per_unit / (1.0 if top else max(nearest, 1e-9))
     around, cap = tessellation(r_px, n)
     # --- shadows -------------------------------------------------------------------------
-    if n:
+    if n and curved:
+        shadow = contact_shadows(scene, 1.05, k=max(8, around // 2))
+        mid = shadow.mean(axis=1)
+        seen = np.sum(scene.substrate.normal(mid) * camera.towards_camera(mid), axis=1) > 0
+        shadow = camera.project(shadow[seen])[0]
+        ax.add_collection(PolyCollection(list(shadow), facecolors=(0.0, 0.0, 0.0, 0.28),
+                                         edgecolors="none", zorder=1))
+    elif n:
         half = 0.5 * scene.length[:, None] * scene.director
         ends = [scene.position - half, scene.position + half]
         feet = [e[:, :2] - (e[:, 2:3] / light[2]) * light[None, :2] for e in ends]
@@ -219,7 +287,6 @@ def render_matplotlib(scene: Scene, camera: Camera, size: tuple[int, int] = (100
         scale = force_width
 
     # --- annotations -----------------------------------------------------------------------
-    caption_text = scene.caption()
     forces_drawn = drawn_forces and scale is not None
     draw_annotations(fig, Annotations(
         width, height, caption=caption_text if caption else "", legend=legend,

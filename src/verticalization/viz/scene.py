@@ -14,6 +14,15 @@ cell centres with thickness proportional to the force.  With cell-cell adhesion
 (beyond the paper), a pair whose net force is attractive (adhesion stronger than the
 Hertz repulsion, shallow overlaps) is drawn green (``COLORS["adhesion"]``), with its
 own legend entry.
+
+Curved substrates (beyond the paper; the run's ``substrate`` parameter, docs/substrates.md):
+the scene knows its :class:`~verticalization.substrate.Substrate`; a cell is vertical when
+``|n . nu| > 0.5`` with nu the local surface normal at its centre, and the renderers draw
+the substrate's surface around the colony (:func:`substrate_quads`: a shaded sphere or
+cylinder, seen from its cells' side; on the inside of a droplet or a tube the wall nearer
+the camera is cut away), the cells' contact shadows on it (:func:`contact_shadows`) and
+hide the cells that the body of a bead or a fibre hides (:func:`hidden_by_substrate`).
+On the plane nothing changes.
 """
 
 from __future__ import annotations
@@ -25,6 +34,7 @@ import numpy as np
 
 from ..errors import ConfigError
 from ..params import VERTICAL_NZ, ModelParams
+from ..substrate import Substrate, surface_patch, surface_point
 from ..units import format_duration
 
 __all__ = [
@@ -34,9 +44,12 @@ __all__ = [
     "Camera",
     "Scene",
     "capsule_mesh",
+    "contact_shadows",
+    "hidden_by_substrate",
     "nice_number",
     "pair_forces",
     "stadium",
+    "substrate_quads",
 ]
 
 #: RGB colours in [0, 1].
@@ -137,6 +150,8 @@ class Scene:
     forces in the legend (for imported data: the model's contact law applied to the
     overlaps of the imported cells, not a measured force).  ``attractive`` (M,) bool
     marks the adhesive pairs (drawn in ``COLORS["adhesion"]``; None: all repulsive).
+    ``substrate``: the surface the cells grow on (default the plane z = 0); ``vertical``
+    is ``|n . nu| > 0.5`` with nu its normal at each cell centre.
     """
 
     position: np.ndarray
@@ -149,6 +164,7 @@ class Scene:
     label: str = ""
     force_label: str = "contact force"
     attractive: np.ndarray | None = None
+    substrate: Substrate = field(default_factory=Substrate)
     vertical: np.ndarray = field(init=False)
 
     def __post_init__(self) -> None:
@@ -157,7 +173,14 @@ class Scene:
         norm = np.linalg.norm(d, axis=1, keepdims=True)
         self.director = d / np.where(norm > 0, norm, 1.0)
         self.length = np.asarray(self.length, dtype=np.float64).reshape(-1)
-        self.vertical = np.abs(self.director[:, 2]) > VERTICAL_NZ
+        if not isinstance(self.substrate, Substrate):
+            raise ConfigError(f"substrate={self.substrate!r} must be a "
+                              "verticalization.substrate.Substrate")
+        if self.substrate.curved:
+            nu = self.substrate.normal(self.position)
+            self.vertical = np.abs(np.sum(self.director * nu, axis=1)) > VERTICAL_NZ
+        else:
+            self.vertical = np.abs(self.director[:, 2]) > VERTICAL_NZ
         if self.attractive is not None:
             self.attractive = np.asarray(self.attractive, dtype=bool).reshape(-1)
 
@@ -203,7 +226,7 @@ class Scene:
         return cls(cells["position"], cells["director"], cells["length"], params.radius, t,
                    pairs, force, label=source_label(source),
                    force_label=IMPORTED_FORCE_LABEL if source else "contact force",
-                   attractive=attractive)
+                   attractive=attractive, substrate=Substrate.of(params))
 
     @property
     def n_cells(self) -> int:
@@ -238,6 +261,37 @@ class Scene:
             return self.radius
         top = self.position[:, 2] + 0.5 * self.length * np.abs(self.director[:, 2])
         return float(top.max()) + self.radius
+
+    def surface_centre(self) -> np.ndarray:
+        """Surface coordinates (2,) [µm] of the foot of the mean cell centre (the origin
+        without cells)."""
+        if self.n_cells == 0:
+            return np.zeros(2)
+        return self.substrate.surface_xy(self.position.mean(axis=0))
+
+    def rim_points(self, half_width: float) -> np.ndarray:
+        """Points (K, 3) that a view must hold: on the plane the circle of radius
+        ``half_width`` about the centre at z = 0 and at the colony's height; on a curved
+        substrate the surface at distance ``half_width`` along it from
+        :meth:`surface_centre` and the same points raised by the colony's thickness."""
+        top = max(self.height(), 2 * self.radius)
+        if not self.substrate.curved:
+            c = self.centre()
+            ang = np.linspace(0.0, 2.0 * np.pi, 48, endpoint=False)
+            rim = np.column_stack([c[0] + half_width * np.cos(ang),
+                                   c[1] + half_width * np.sin(ang), np.zeros_like(ang)])
+            raised = rim.copy()
+            raised[:, 2] = top
+            return np.concatenate([rim, raised])
+        pts, nu = surface_patch(self.substrate, self.surface_centre(), half_width, 16)
+        if self.substrate.kind == "sphere":
+            pts, nu = pts[-1], nu[-1]
+        else:
+            pts = np.concatenate([pts[0], pts[-1], pts[:, 0], pts[:, -1]])
+            nu = self.substrate.normal(pts)
+        thick = top - (float(self.substrate.distance(self.position).min())
+                       if self.n_cells else 0.0) + self.radius
+        return np.concatenate([pts, pts + max(thick, 2 * self.radius) * nu])
 
 
 @dataclass(frozen=True)
@@ -308,6 +362,78 @@ class Camera:
             return v
         v = np.asarray(self.eye) - np.asarray(points)
         return v / np.linalg.norm(v, axis=-1, keepdims=True)
+
+
+def _eye_rays(points: np.ndarray, camera: Camera) -> tuple[np.ndarray, np.ndarray]:
+    """Origins and directions of the rays from ``points`` (N, 3) towards the camera."""
+    if camera.view == "top":
+        d = np.zeros_like(points)
+        d[:, 2] = 1.0
+        return points, d
+    return points, np.asarray(camera.eye, dtype=np.float64) - points
+
+
+def hidden_by_substrate(substrate: Substrate, points, camera: Camera) -> np.ndarray:
+    """Which ``points`` (N, 3) the body of a bead or a fibre (cells outside a sphere or a
+    cylinder) hides from the camera: the ray from the point to the eye (top view: straight
+    up) meets the solid ``rho < Rs``.  Nothing is hidden on the plane or inside (the near
+    wall of a droplet or a tube is not drawn)."""
+    p = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+    if not substrate.curved or substrate.side == "inside" or not len(p):
+        return np.zeros(len(p), dtype=bool)
+    o, d = _eye_rays(p, camera)
+    o = o - substrate.centre
+    if substrate.kind == "cylinder":
+        o, d = o.copy(), d.copy()
+        o[:, 1] = d[:, 1] = 0.0
+    # |o + t d|^2 = Rs^2 for some t in (0, t_max): t_max 1 for the eye, inf from above
+    a = np.sum(d * d, axis=1)
+    b = 2.0 * np.sum(o * d, axis=1)
+    c = np.sum(o * o, axis=1) - substrate.radius ** 2
+    disc = b * b - 4.0 * a * c
+    ok = (disc > 0.0) & (a > 0.0)
+    root = np.sqrt(np.where(ok, disc, 0.0))
+    safe = np.where(a > 0.0, a, 1.0)
+    t1, t2 = (-b - root) / (2.0 * safe), (-b + root) / (2.0 * safe)
+    t_max = np.inf if camera.view == "top" else 1.0
+    eps = 1e-9
+    return ok & (t2 > eps) & (t1 < t_max) & ((t1 > eps) | (c < 0.0))
+
+
+def substrate_quads(scene: Scene, camera: Camera, reach: float = 3.0, n: int = 48
+                    ) -> tuple[np.ndarray, np.ndarray]:
+    """The curved substrate's surface as quads (Q, 4, 3) [µm] with their normals (Q, 3)
+    (towards the cells' side), the ones the camera sees from the cells' side: about
+    :meth:`Scene.surface_centre` out to ``reach`` times the camera's half width along the
+    surface (at most the whole sphere, or the whole circumference of a cylinder; inside,
+    half of it).  Empty on the plane."""
+    sub = scene.substrate
+    if not sub.curved:
+        return np.zeros((0, 4, 3)), np.zeros((0, 3))
+    span = reach * camera.half_width
+    if sub.side == "inside":
+        span = min(span, 0.5 * np.pi * sub.radius)
+    pts, _ = surface_patch(sub, scene.surface_centre(), span, n)
+    quads = np.stack([pts[:-1, :-1], pts[1:, :-1], pts[1:, 1:], pts[:-1, 1:]], axis=2)
+    quads = quads.reshape(-1, 4, 3)
+    mid = quads.mean(axis=1)
+    normal = sub.normal(mid)
+    facing = np.sum(normal * camera.towards_camera(mid), axis=1) > 1e-6
+    return quads[facing], normal[facing]
+
+
+def contact_shadows(scene: Scene, radius_factor: float = 1.05, k: int = 10,
+                    lift: float = 0.02) -> np.ndarray:
+    """Polygons (N, 2k+2, 3) [µm] on a curved substrate under each cell: the stadium of
+    radius ``radius_factor R`` around the feet of the cell's axis ends, drawn in surface
+    coordinates and raised ``lift R`` along the normal (a contact shadow: straight down to
+    the surface rather than along the light, which would need the ray's surface hit)."""
+    sub = scene.substrate
+    half = 0.5 * scene.length[:, None] * scene.director
+    feet = [sub.surface_xy(scene.position - half), sub.surface_xy(scene.position + half)]
+    poly = stadium(feet[0], feet[1], radius_factor * scene.radius, k=k)
+    foot = surface_point(sub, poly)
+    return foot + lift * scene.radius * sub.normal(foot)
 
 
 def _frames(director: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
