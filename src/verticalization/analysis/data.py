@@ -26,8 +26,9 @@ analysis written for the plane then measures along the surface:
 * the in-plane distance from a point ``x_0`` is ``|x_s - x_0|``: on the cylinder the
   geodesic distance (an isometry, for ``|Δx| < pi Rs``); on a sphere the geodesic distance
   when ``x_0`` is the origin, otherwise the map's Euclidean distance, which differs from
-  the geodesic one by at most ``|x_0| (r / Rs)² / 6`` to leading order (the map keeps radial
-  lengths and stretches the others by ``a / sin a``, ``a = r / Rs``); the colony centre
+  the geodesic one by less than ``|x_0| a² / 6`` with ``a = max(|x_s|, |x_s - x_0|) / Rs``
+  (the map keeps lengths along the radius from the origin and stretches the others by
+  ``a / sin a``; tests/test_substrate_analysis.py checks the bound); the colony centre
   (:meth:`RunData.centres`, the mean map position) stays near the origin, where the
   founder starts, so radii from it are geodesic up to that small term;
 * areas (basal area, annuli) are surface areas: the map's area element is weighted by
