@@ -296,3 +296,96 @@ def test_pyvista_without_a_display_prints_no_x_warning(mixed_run, tmp_path):
                           text=True, timeout=300)
     assert done.returncode == 0, done.stderr
     assert "bad X server" not in done.stderr and "WARN" not in done.stderr, done.stderr
+
+
+# --- curved substrates (planted colonies of tests/test_substrate_analysis.py) ---------------
+def _planted_trajectory(tmp_path, sub, name):
+    from test_substrate_analysis import planted_colony, write_planted
+
+    return write_planted(tmp_path / f"{name}.h5", sub, planted_colony(sub, r1=4, r2=9,
+                                                                       density=0.55))
+
+
+def test_curved_scene_is_vertical_relative_to_the_local_normal():
+    from test_substrate_analysis import R, ring
+
+    from verticalization.substrate import Substrate, from_local, lab_point
+
+    sub = Substrate("sphere", 10.0, "outside")
+    phi = np.linspace(0.0, 2 * np.pi, 8, endpoint=False)
+    pos = lab_point(sub, np.column_stack([8 * np.cos(phi), 8 * np.sin(phi), np.full(8, R)]))
+    radial = from_local(sub, pos, np.column_stack([np.cos(phi), np.sin(phi), np.zeros(8)]))
+    length = np.full(8, 2.0)
+    assert Scene(pos, radial, length, R).vertical.all()          # |n_z| = sin 0.8 in the lab
+    assert not Scene(pos, radial, length, R, substrate=sub).vertical.any()
+    core = ring(sub, 6, 6.0, 1.0)                                # along nu: vertical
+    assert Scene(core["position"], core["director"], core["length"], R,
+                 substrate=sub).vertical.all()
+    with pytest.raises(Exception, match="substrate="):
+        Scene(pos, radial, length, R, substrate="sphere")
+
+
+def test_the_body_of_a_bead_hides_the_cells_behind_it():
+    from verticalization.substrate import Substrate
+    from verticalization.viz.scene import hidden_by_substrate
+
+    bead = Substrate("sphere", 5.0, "outside")
+    top = Camera("top", (0.0, 0.0), 10.0)
+    pts = np.array([[0.0, 0.0, 1.0], [0.0, 0.0, -11.0], [6.0, 0.0, -5.0], [0.0, 0.0, -5.0]])
+    np.testing.assert_array_equal(hidden_by_substrate(bead, pts, top),
+                                  [False, True, False, True])
+    side = Camera("perspective", (0.0, 0.0), 10.0, eye=(100.0, 0.0, -5.0),
+                  target=(0.0, 0.0, -5.0))
+    behind = np.array([[0.0, 0.0, 1.0], [-6.0, 0.0, -5.0], [6.0, 0.0, -5.0], [0.0, 0.0, -11.0]])
+    np.testing.assert_array_equal(hidden_by_substrate(bead, behind, side),
+                                  [False, True, False, False])
+    assert not hidden_by_substrate(Substrate("sphere", 5.0, "inside"), pts, top).any()
+    assert not hidden_by_substrate(Substrate(), pts, top).any()
+
+
+@pytest.mark.parametrize("view", ["top", "perspective"])
+def test_a_planted_sphere_colony_renders_with_its_substrate(tmp_path, view):
+    from verticalization.substrate import Substrate
+
+    sphere = _planted_trajectory(tmp_path, Substrate("sphere", 12.0, "outside"), "sphere")
+    plane = _planted_trajectory(tmp_path, Substrate(), "plane")
+    out = tmp_path / f"sphere_{view}.png"
+    image = render_frame(sphere, view=view, size=(420, 340), legend=False, out=out)
+    with Image.open(out) as im:
+        assert im.size == (420, 340) and im.format == "PNG"
+    flat = render_frame(plane, view=view, size=(420, 340), legend=False)
+    frac, frac_flat = colour_fractions(image), colour_fractions(flat)
+    assert frac["red"] > 0.01 and frac["blue"] > 0.05, frac
+    # the plane fills the background with the surface; a bead leaves the dark background
+    # around it and draws its shaded surface (shades of brown darker than the plane's)
+    dark = np.all(np.abs(image.astype(int) - [28, 28, 31]) < 8, axis=-1).mean()
+    dark_flat = np.all(np.abs(flat.astype(int) - [28, 28, 31]) < 8, axis=-1).mean()
+    assert dark > dark_flat + 0.02, (dark, dark_flat)
+    assert np.abs(image.astype(int) - flat.astype(int)).mean() > 5
+    brownish = (image[..., 0] > image[..., 1]) & (image[..., 1] > image[..., 2]) & \
+        (image[..., 0] > 40)
+    assert brownish.mean() > 0.05
+
+
+@pytest.mark.parametrize("kind,side", [("sphere", "inside"), ("cylinder", "outside"),
+                                       ("cylinder", "inside")])
+def test_other_curved_substrates_render(tmp_path, kind, side):
+    from verticalization.substrate import Substrate
+
+    path = _planted_trajectory(tmp_path, Substrate(kind, 10.0, side), f"{kind}_{side}")
+    for view in ("top", "perspective"):
+        frac = colour_fractions(render_frame(path, view=view, size=(320, 260), legend=False))
+        assert frac["red"] > 0.01 and frac["blue"] > 0.05, (view, frac)
+
+
+def test_pyvista_draws_a_curved_substrate(tmp_path):
+    pytest.importorskip("pyvista")
+    from verticalization.substrate import Substrate
+
+    path = _planted_trajectory(tmp_path, Substrate("sphere", 12.0, "outside"), "sphere")
+    image = render_frame(path, view="perspective", backend="pyvista", size=(360, 300),
+                         legend=False)
+    frac = colour_fractions(image)
+    assert frac["red"] > 0.01 and frac["blue"] > 0.05, frac
+    dark = np.all(np.abs(image.astype(int) - [28, 28, 31]) < 8, axis=-1).mean()
+    assert dark > 0.05

@@ -21,6 +21,9 @@ __all__ = ["Annotations", "draw_annotations", "legend_entries"]
 #: The legend's text: |n_z| as the paper writes it.
 HORIZONTAL_LABEL = f"horizontal  |n$_z$| < {VERTICAL_NZ:g}"
 VERTICAL_LABEL = f"vertical  |n$_z$| > {VERTICAL_NZ:g}"
+#: On a curved substrate: relative to the local surface normal nu.
+HORIZONTAL_LABEL_CURVED = rf"horizontal  |n$\cdot\nu$| < {VERTICAL_NZ:g}"
+VERTICAL_LABEL_CURVED = rf"vertical  |n$\cdot\nu$| > {VERTICAL_NZ:g}"
 
 
 @dataclass
@@ -32,7 +35,8 @@ class Annotations:
     per pN in pixels (None without forces); ``force_ref`` [pN]: the key's force;
     ``force_label``: what the forces are (``contact force``, or for imported data
     ``model contact force, from overlaps``); ``adhesive``: some drawn forces are
-    attractive (cell-cell adhesion): the legend gets an entry in their colour.
+    attractive (cell-cell adhesion): the legend gets an entry in their colour; ``curved``:
+    the cells lie on a curved substrate (the legend names ``|n . nu|``).
     """
 
     width: int
@@ -46,6 +50,7 @@ class Annotations:
     force_ref: float = 0.0
     force_label: str = "contact force"
     adhesive: bool = False
+    curved: bool = False
 
     @property
     def font(self) -> float:
@@ -53,10 +58,14 @@ class Annotations:
         return max(8.0, 0.016 * self.height)
 
 
-def legend_entries(forces: bool, force_label: str = "contact force", adhesive: bool = False):
+def legend_entries(forces: bool, force_label: str = "contact force", adhesive: bool = False,
+                   curved: bool = False):
     """(label, colour) of the legend's entries; ``adhesive``: some drawn pair forces are
-    attractive (cell-cell adhesion), which get their own entry and colour."""
-    entries = [(HORIZONTAL_LABEL, COLORS["horizontal"]), (VERTICAL_LABEL, COLORS["vertical"])]
+    attractive (cell-cell adhesion), which get their own entry and colour; ``curved``:
+    verticality relative to the local normal of a curved substrate."""
+    labels = (HORIZONTAL_LABEL_CURVED, VERTICAL_LABEL_CURVED) if curved else \
+        (HORIZONTAL_LABEL, VERTICAL_LABEL)
+    entries = [(labels[0], COLORS["horizontal"]), (labels[1], COLORS["vertical"])]
     if forces:
         label = force_label
         if adhesive and force_label == "contact force":
@@ -91,7 +100,8 @@ def draw_annotations(fig, notes: Annotations) -> None:
     if notes.legend:
         forces = notes.force_px_per_pn is not None
         handles = [Patch(facecolor=c, edgecolor="none", label=t)
-                   for t, c in legend_entries(forces, notes.force_label, notes.adhesive)]
+                   for t, c in legend_entries(forces, notes.force_label, notes.adhesive,
+                                              notes.curved)]
         leg = ax.legend(handles=handles, loc="lower left", fontsize=0.85 * font, frameon=True,
                         framealpha=0.6, facecolor="black", edgecolor="none",
                         labelcolor=COLORS["text"], borderaxespad=0.6)

@@ -294,7 +294,7 @@ def render_matplotlib(scene: Scene, camera: Camera, size: tuple[int, int] = (100
         force_px_per_pn=(scale * px_per_um) if forces_drawn else None,
         force_ref=(force_ref if force_ref is not None else
                    force_reference(scene.force)) if forces_drawn else 0.0,
-        force_label=scene.force_label, adhesive=scene.has_adhesive_forces))
+        force_label=scene.force_label, adhesive=scene.has_adhesive_forces, curved=curved))
     canvas.draw()
     image = np.asarray(canvas.buffer_rgba())[..., :3].copy()
     return image

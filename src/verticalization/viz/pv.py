@@ -7,6 +7,11 @@ key light, as in the matplotlib renderer), and contact forces as yellow tubes wh
 diameter is proportional to the force.  Caption, legend, scale bar and force key are
 the 2D annotations of :mod:`.annotate`, drawn over the rendered image.
 
+On a curved substrate the plane is replaced by the sphere's or cylinder's visible surface
+(the quads of :func:`.scene.substrate_quads`, as the matplotlib renderer draws them) and
+the shadows are contact shadows on it (:func:`.scene.contact_shadows`); the depth buffer
+hides what the substrate's body hides.
+
 Rendering is offscreen with super-sampling anti-aliasing.  Without a display
 (``DISPLAY`` and ``WAYLAND_DISPLAY`` unset) VTK would first try X and print ``bad X
 server connection`` before falling back: :func:`offscreen_environment` asks for its EGL
@@ -24,7 +29,8 @@ import numpy as np
 from ..io.formats._optional import require
 from .annotate import Annotations, draw_annotations
 from .mpl import _light, force_reference
-from .scene import COLORS, Camera, Scene, capsule_mesh, stadium
+from .scene import (COLORS, Camera, Scene, capsule_mesh, contact_shadows, stadium,
+                    substrate_quads)
 
 __all__ = ["render_pyvista", "offscreen_environment"]
 
@@ -97,6 +103,30 @@ def _shadow_mesh(pv, scene: Scene, light: np.ndarray):
     return pv.PolyData(points.reshape(-1, 3), faces.ravel())
 
 
+def _substrate_mesh(pv, scene: Scene, camera: Camera):
+    """The curved substrate's visible surface as a quad mesh with per-point normals."""
+    quads, _ = substrate_quads(scene, camera, n=64)
+    points = quads.reshape(-1, 3)
+    faces = np.hstack([np.full((len(quads), 1), 4),
+                       np.arange(4 * len(quads)).reshape(-1, 4)]).ravel()
+    mesh = pv.PolyData(points, faces)
+    mesh.point_data["Normals"] = scene.substrate.normal(points)
+    return mesh
+
+
+def _contact_shadow_mesh(pv, scene: Scene):
+    """Contact shadows on a curved substrate as triangle fans (:func:`.scene.contact_shadows`)."""
+    poly = contact_shadows(scene, SHADOW_RADIUS, k=12, lift=SHADOW_LIFT)   # (N, K, 3)
+    n, k = poly.shape[:2]
+    centre = poly.mean(axis=1)
+    points = np.concatenate([centre[:, None, :], poly], axis=1)
+    base = (np.arange(n) * (k + 1))[:, None]
+    j = np.arange(k)[None, :]
+    faces = np.stack([np.full((n, k), 3), base + 0 * j, base + 1 + j, base + 1 + (j + 1) % k],
+                     axis=-1)
+    return pv.PolyData(points.reshape(-1, 3), faces.ravel())
+
+
 def _px_per_um(plotter, camera: Camera, width: int, height: int) -> float:
     """Image pixels per µm: exact in the top view; at the colony centre's depth (across
     the line of sight) in a perspective view."""
@@ -130,12 +160,19 @@ def render_pyvista(scene: Scene, camera: Camera, size: tuple[int, int] = (1280, 
         plotter.set_background(COLORS["background"])
         c = np.array([camera.centre[0], camera.centre[1], 0.0])
         r = camera.half_width
-        plane = pv.Plane(center=(c[0], c[1], 0.0), direction=(0, 0, 1), i_size=30 * r,
-                         j_size=30 * r, i_resolution=1, j_resolution=1)
-        plotter.add_mesh(plane, color=COLORS["surface"], ambient=0.35, diffuse=0.7,
-                         specular=0.0)
+        curved = scene.substrate.curved
+        if curved:
+            ground = _substrate_mesh(pv, scene, camera)
+        else:
+            ground = pv.Plane(center=(c[0], c[1], 0.0), direction=(0, 0, 1), i_size=30 * r,
+                              j_size=30 * r, i_resolution=1, j_resolution=1)
+        if ground.n_points:
+            plotter.add_mesh(ground, color=COLORS["surface"], ambient=0.35, diffuse=0.7,
+                             specular=0.0, smooth_shading=curved)
         if scene.n_cells:
-            plotter.add_mesh(_shadow_mesh(pv, scene, light_dir), color="black",
+            shadow = _contact_shadow_mesh(pv, scene) if curved else \
+                _shadow_mesh(pv, scene, light_dir)
+            plotter.add_mesh(shadow, color="black",
                              opacity=SHADOW_ALPHA, ambient=1.0, diffuse=0.0, specular=0.0,
                              lighting=False)
             plotter.add_mesh(_cells_mesh(pv, scene), scalars="rgb", rgb=True,
@@ -214,7 +251,8 @@ def render_pyvista(scene: Scene, camera: Camera, size: tuple[int, int] = (1280, 
         width, height, caption=scene.caption() if caption else "", legend=legend,
         scale_bar=scale_bar, px_per_um=px_per_um, perspective=camera.view != "top",
         force_px_per_pn=scale * px_per_um if drawn else None, force_ref=ref if drawn else 0.0,
-        force_label=scene.force_label, adhesive=scene.has_adhesive_forces))
+        force_label=scene.force_label, adhesive=scene.has_adhesive_forces,
+        curved=scene.substrate.curved))
 
 
 def _annotate(image: np.ndarray, notes: Annotations) -> np.ndarray:
@@ -244,7 +282,8 @@ def _aim(scene: Scene, camera: Camera, aspect: float) -> tuple[np.ndarray, float
     rim = np.column_stack([c[0] + r * np.cos(ang), c[1] + r * np.sin(ang), np.zeros_like(ang)])
     top = rim.copy()
     top[:, 2] = max(scene.height(), 2 * scene.radius)
-    screen, _ = camera.project(np.concatenate([rim, top]))
+    frame_pts = scene.rim_points(r) if scene.substrate.curved else np.concatenate([rim, top])
+    screen, _ = camera.project(frame_pts)
     lo, hi = screen.min(axis=0), screen.max(axis=0)
     mid = 0.5 * (lo + hi)
     right, up, f = camera.basis()
@@ -254,6 +293,6 @@ def _aim(scene: Scene, camera: Camera, aspect: float) -> tuple[np.ndarray, float
     focal = np.asarray(camera.eye) + dist * direction
     # Re-measure in the turned camera, so that the whole colony fits.
     turned = Camera("perspective", camera.centre, r, camera.eye, tuple(focal), camera.fov)
-    screen, _ = turned.project(np.concatenate([rim, top]))
+    screen, _ = turned.project(frame_pts)
     half_y = max(np.abs(screen[:, 1]).max(), np.abs(screen[:, 0]).max() / aspect) * 1.06
     return focal, float(np.degrees(2.0 * np.arctan(half_y)))
