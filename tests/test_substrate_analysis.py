@@ -272,12 +272,10 @@ def test_basal_radius_of_a_dense_disc_on_a_sphere_is_its_geodesic_radius(side):
     cells = dense_disc(sub, g0)
     run = RunData([0.0], [cells], R, substrate=sub)
     rb = basal_radius_series(run)[0]
-    # the footprints' radial extent is k R in the map (footprint.py): at most (k - 1) R more
-    k = float(map_stretch(sub, np.array([g0 + R, 0.0])))
-    assert g0 + R - 0.01 <= rb <= g0 + k * R + 0.01
+    assert abs(rb - (g0 + R)) < 0.005
     f = run.frame(0)
     area = footprint_area(f["position"], f["director"], f["length"], R, substrate=sub)
-    assert float(sub.cap_area(g0 + R - 0.01)) <= area <= float(sub.cap_area(g0 + k * R + 0.01))
+    assert abs(area / float(sub.cap_area(g0 + R)) - 1.0) < 1e-3
     # the map's own (flat) area pi g^2 is 4.7 % more than the cap at g = 8.8 on Rs = 12
     cap, flat = float(sub.cap_area(g0 + R)), np.pi * (g0 + R) ** 2
     assert abs(area - cap) < 0.5 * abs(flat - cap)
@@ -285,7 +283,8 @@ def test_basal_radius_of_a_dense_disc_on_a_sphere_is_its_geodesic_radius(side):
 
 def test_one_cell_on_a_sphere_has_its_surface_footprint():
     """A vertical cell's footprint is a geodesic disc of radius R: area 2 pi Rs^2 (1 - cos),
-    wherever it sits on the sphere (the map stretch and the area element compensate)."""
+    wherever it sits on the sphere (the map stretch and the area element compensate), even
+    beyond the equator (g = 12 µm on Rs = 6 µm, where the map stretches by k = 2.2)."""
     sub = Substrate("sphere", 6.0, "outside")
     expected = float(sub.cap_area(R))
     for g in (0.0, 3.0, 7.0, 12.0):
@@ -293,9 +292,23 @@ def test_one_cell_on_a_sphere_has_its_surface_footprint():
         conv = to_surface_frame(cell, sub)
         area = footprint_area(conv["position"], conv["director"], conv["length"], R,
                               resolution=R / 80, substrate=sub)
-        # R k in the map over-covers across the radius by about k (footprint.py)
-        k = float(map_stretch(sub, np.array([g, 0.0])))
-        assert expected * (1 - 3e-3) <= area <= expected * k * (1 + 3e-3), (g, area)
+        assert abs(area / expected - 1.0) < 4e-3, (g, area)
+
+
+def test_a_lying_cell_on_a_sphere_has_the_stadium_area():
+    """A horizontal cell (l = 3 µm) in any direction, anywhere on a 10-µm sphere: footprint
+    area 2 R l + pi R^2 up to its curvature (l^2 / Rs^2 ~ 1 %) and the pixels."""
+    sub = Substrate("sphere", 10.0, "outside")
+    expected = 2 * R * 3.0 + np.pi * R ** 2
+    for g in (0.0, 4.0, 9.0, 14.0):
+        for angle in (0.0, 0.7, np.pi / 2):
+            pos = lab_point(sub, np.array([[g, 0.0, R - DELTA]]))
+            local = np.array([[np.cos(angle), np.sin(angle), 0.0]])
+            cell = to_surface_frame({"position": pos, "director": from_local(sub, pos, local)},
+                                    sub)
+            area = footprint_area(cell["position"], cell["director"], [3.0], R,
+                                  resolution=R / 40, substrate=sub)
+            assert abs(area / expected - 1.0) < 0.01, (g, angle, area)
 
 
 def test_a_large_sphere_gives_the_plane_results():

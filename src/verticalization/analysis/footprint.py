@@ -30,19 +30,22 @@ cells then in the surface coordinates of :func:`~verticalization.substrate.to_su
   the coordinates ``(Rs phi, y)`` (exact up to the cells' own curvature, ``O(l / Rs)``);
 * sphere: the azimuthal equidistant map about the origin keeps lengths along the radius from
   the origin and stretches those across it by ``k = a / sin a`` (``a = |x_s| / Rs``).  Each
-  footprint is drawn in the map with its axis mapped through the map's Jacobian at the
-  cell's foot (the across-radius director component times ``k``) and the radius ``k R``: a
-  stadium that contains the map image of the cell's footprint to first order in ``R / Rs``
-  (the image of a disc of radius R is an ellipse of semi-axes R and k R), so that cells
-  touching on the surface touch in the map.  The pixels are weighted by the map's area
-  element ``sin a / a`` (:meth:`~verticalization.substrate.Substrate.area_factor`): a pixel
+  footprint is the stadium S of the plane in the tangent plane at the cell's foot, drawn in
+  the map as ``c + J S`` with ``J = r r^T + k t t^T`` the map's Jacobian there (r, t the
+  radial and across-radius unit vectors; the image of a disc of radius R is an ellipse of
+  semi-axes R and k R).  A pixel centre p is covered when ``J^-1 (p - c)`` lies in S: along
+  a pixel row that point moves on a line, which meets S in one interval, in closed form
+  (two quadratics, two slabs), so the sweep over rows is the plane's.  The pixels are
+  weighted by the map's area element ``sin a / a`` (:meth:`~verticalization.substrate.Substrate.area_factor`): a pixel
   row's covered intervals are integrated with 16-point Gauss–Legendre quadrature of that
   weight, so that the union's *surface* area is measured; a geodesic disc about the origin
   gives exactly its cap area ``2 pi Rs² (1 - cos(g / Rs))`` (up to the pixel error).  The
   basal radius is then the geodesic radius of a cap of that area,
   ``Rs arccos(1 - A / (2 pi Rs²))`` (:func:`~verticalization.substrate.cap_geodesic_radius`).
-  Approximate: the footprints' radial extent is overestimated by ``(k - 1) R`` (at a colony
-  edge of 0.75 Rs, 0.1 R); the map centred on the origin, not on the colony centre.
+  Approximate: J is taken at the cell's centre, so a footprint's map image is exact to
+  first order in its size over Rs (a vertical cell's area is the cap area of radius R to
+  ~0.1 % for R/Rs = 0.13, tests/test_substrate_analysis.py); the map is centred on the
+  origin, not on the colony centre.
 """
 
 from __future__ import annotations
@@ -151,20 +154,84 @@ def _resolution(radius: float, resolution: float | None) -> float:
     return float(h)
 
 
-def _map_footprints(centre, u, a, radius, substrate):
-    """Footprint axes and radii in a sphere's map (module docstring): the axis through
-    the map's Jacobian at the foot, the radius times the across-radius stretch k."""
+def _map_jacobians(centre, substrate):
+    """Per cell: radial unit vector (N, 2) of the map at its centre and the stretch k."""
     k = map_stretch(substrate, centre)
     g = np.hypot(centre[:, 0], centre[:, 1])
     far = g > 0.0
     rx = np.where(far, centre[:, 0] / np.where(far, g, 1.0), 1.0)
     ry = np.where(far, centre[:, 1] / np.where(far, g, 1.0), 0.0)
-    along = u[:, 0] * rx + u[:, 1] * ry          # radial component
-    across = -u[:, 0] * ry + u[:, 1] * rx        # across-radius component, stretched
-    m = np.column_stack([along * rx - k * across * ry, along * ry + k * across * rx])
-    stretch = np.hypot(m[:, 0], m[:, 1])
-    u = m / np.where(stretch > 0.0, stretch, 1.0)[:, None]
-    return u, a * stretch, radius * k
+    return np.column_stack([rx, ry]), k
+
+
+def _apply(rhat, k, v, inverse=False):
+    """``J v`` (or ``J^-1 v``) with ``J = r r^T + k t t^T`` (t = r rotated by +90°)."""
+    along = v[..., 0] * rhat[:, 0] + v[..., 1] * rhat[:, 1]
+    across = -v[..., 0] * rhat[:, 1] + v[..., 1] * rhat[:, 0]
+    across = across / k if inverse else across * k
+    return np.stack([along * rhat[:, 0] - across * rhat[:, 1],
+                     along * rhat[:, 1] + across * rhat[:, 0]], axis=-1)
+
+
+def _mapped_extents(centre, u, a, radius, substrate):
+    """Half extents in x and y of each footprint's map image ``c + J S`` (J symmetric:
+    the support of ``J (disc R)`` in direction e is ``R |J e|``)."""
+    rhat, k = _map_jacobians(centre, substrate)
+    ju = _apply(rhat, k, u)
+    ex = _apply(rhat, k, np.tile([1.0, 0.0], (len(k), 1)))
+    ey = _apply(rhat, k, np.tile([0.0, 1.0], (len(k), 1)))
+    return (a * np.abs(ju[:, 0]) + radius * np.hypot(ex[:, 0], ex[:, 1]),
+            a * np.abs(ju[:, 1]) + radius * np.hypot(ey[:, 0], ey[:, 1]))
+
+
+def _mapped_row_intervals(centre, u, a, radius, substrate, h, y0, x0):
+    """As :func:`_row_intervals` for the map images ``c + J S`` of the footprints S (the
+    stadium in the tangent plane, J the map's Jacobian at the cell's centre): a pixel
+    centre p is covered when ``J^-1 (p - c)`` lies in S; along a pixel row that point moves
+    on a straight line, which meets the stadium (convex) in one interval: the union of its
+    intersections with the two end discs (quadratics) and the rectangle (slabs)."""
+    _, ext_y = _mapped_extents(centre, u, a, radius, substrate)
+    cy = centre[:, 1]
+    r0 = np.ceil((cy - ext_y - y0) / h - 0.5).astype(np.int64)
+    r1 = np.floor((cy + ext_y - y0) / h - 0.5).astype(np.int64)
+    count = np.maximum(r1 - r0 + 1, 0)
+    total = int(count.sum())
+    cell = np.repeat(np.arange(centre.shape[0]), count)
+    first = np.cumsum(count) - count
+    row = r0[cell] + (np.arange(total) - first[cell])
+    rhat, k = _map_jacobians(centre[cell], substrate)
+    dy = y0 + (row + 0.5) * h - cy[cell]
+    # tangent-plane point of map offset (X, dy): q0 + X v
+    q0 = _apply(rhat, k, np.column_stack([np.zeros(total), dy]), inverse=True)
+    v = _apply(rhat, k, np.tile([1.0, 0.0], (total, 1)), inverse=True)
+    uu, aa = u[cell], a[cell]
+    lo = np.full(total, np.inf)
+    hi = np.full(total, -np.inf)
+    vv = np.sum(v * v, axis=1)
+    for sign in (-1.0, 1.0):
+        w = q0 - sign * aa[:, None] * uu
+        b = np.sum(v * w, axis=1)
+        disc = b * b - vv * (np.sum(w * w, axis=1) - radius ** 2)
+        hit = disc >= 0.0
+        root = np.sqrt(np.where(hit, disc, 0.0))
+        lo = np.where(hit, np.minimum(lo, (-b - root) / vv), lo)
+        hi = np.where(hit, np.maximum(hi, (-b + root) / vv), hi)
+    perp = np.column_stack([-uu[:, 1], uu[:, 0]])
+    q0s, vs = np.sum(q0 * uu, axis=1), np.sum(v * uu, axis=1)
+    q0t, vt = np.sum(q0 * perp, axis=1), np.sum(v * perp, axis=1)
+    s_lo, s_hi = _slab(vs, -aa - q0s, aa - q0s)
+    t_lo, t_hi = _slab(vt, -radius - q0t, radius - q0t)
+    rect_lo, rect_hi = np.maximum(s_lo, t_lo), np.minimum(s_hi, t_hi)
+    hit = rect_lo <= rect_hi
+    lo = np.where(hit, np.minimum(lo, rect_lo), lo)
+    hi = np.where(hit, np.maximum(hi, rect_hi), hi)
+    ok = lo <= hi
+    xc = centre[cell, 0]
+    with np.errstate(invalid="ignore"):
+        j0 = np.ceil((xc + lo - x0) / h - 0.5)
+        j1 = np.floor((xc + hi - x0) / h - 0.5)
+    ok &= j0 <= j1
+    return row[ok], j0[ok].astype(np.int64), j1[ok].astype(np.int64)
 
 
 #: Gauss–Legendre nodes and weights on [0, 1] for the area-element integrals.
@@ -206,15 +273,17 @@ def footprint_area(position, director, length, radius: float,
     radius = float(radius)
     sphere = substrate is not None and substrate.kind == "sphere"
     if sphere:
-        u, a, radius = _map_footprints(centre, u, a, radius, substrate)
-    extent_x = a * np.abs(u[:, 0]) + radius
-    extent_y = a * np.abs(u[:, 1]) + radius
+        extent_x, extent_y = _mapped_extents(centre, u, a, radius, substrate)
+    else:
+        extent_x = a * np.abs(u[:, 0]) + radius
+        extent_y = a * np.abs(u[:, 1]) + radius
     # The pixel lattice is anchored at the origin, so that a cell's sampled footprint
     # does not depend on the other cells: disjoint cells add exactly.
     x0 = (math.floor(float(np.min(centre[:, 0] - extent_x)) / h) - 1) * h
     y0 = (math.floor(float(np.min(centre[:, 1] - extent_y)) / h) - 1) * h
     width = int(math.ceil((float(np.max(centre[:, 0] + extent_x)) - x0) / h)) + 2
-    row, j0, j1 = _row_intervals(centre, u, a, radius, h, y0, x0)
+    row, j0, j1 = _mapped_row_intervals(centre, u, a, radius, substrate, h, y0, x0) \
+        if sphere else _row_intervals(centre, u, a, radius, h, y0, x0)
     if row.size == 0:
         return 0.0
     # Union of integer intervals per row: sort by start, sweep with a running max of
