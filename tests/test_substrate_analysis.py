@@ -27,7 +27,6 @@ from verticalization.substrate import (
     cap_geodesic_radius,
     from_local,
     lab_point,
-    map_stretch,
     surface_point,
     to_surface_frame,
 )
