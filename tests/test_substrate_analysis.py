@@ -331,3 +331,18 @@ def test_a_large_sphere_gives_the_plane_results():
     a_plane = basal_radius(disc_plane["position"], disc_plane["director"],
                            disc_plane["length"], R)
     assert abs(a_big - a_plane) < 1e-3
+
+
+def test_expansion_speed_is_measured_along_the_sphere():
+    """A dense disc whose geodesic radius grows at 3.6 µm/h on a 10-µm bead: R_B(t) is that
+    geodesic radius (plus R) and c* = 3.6 µm/h."""
+    from verticalization.analysis.expansion import ExpansionSpeed
+
+    sub = Substrate("sphere", 10.0, "outside")
+    speed = 1e-3                                          # µm/s
+    times = np.arange(0.0, 3001.0, 500.0)
+    frames = [dense_disc(sub, 4.0 + speed * t, spacing=0.5) for t in times]
+    run = RunData(times, frames, R, substrate=sub)
+    c = ExpansionSpeed(window=(0.0, 3000.0)).compute(run)
+    np.testing.assert_allclose(c.basal_radii[0], 4.0 + R + speed * times, atol=0.01)
+    assert abs(c.speeds[0] / speed - 1.0) < 0.005
