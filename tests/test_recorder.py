@@ -340,3 +340,21 @@ def test_kaplan_meier_median_of_censored_relaxation_times():
     assert np.median(t[seen]) < 0.8 * tau * math.log(2)
     assert km_median([10.0, 20.0, 30.0], [True, True, True]) == 20.0
     assert math.isnan(km_median([10.0, 20.0, 30.0, 40.0], [True, False, False, False]))
+
+
+def test_probe_uses_the_engines_pair_law_with_adhesion():
+    """A shallow, adhering contact (negative pair energy, adhesion_cc = 30 pN/µm): the
+    probe finds it and measures the force the engine applies (Hertz plus adhesion)."""
+    Pa = preset("paper", noise=0.0, adhesion_cc=30.0)
+    z = R - Pa.delta0
+    sim = Simulation.from_cells(Pa, [[0.0, 0.0, z], [0.0, 2 * R - 0.05, z]], [[1, 0, 0]] * 2,
+                                [1.5, 1.5], growth_rate=[1e-9] * 2)
+    ids, force, angle, where = contact_records(sim, 0)
+    engine = sim.cells()["force_inplane_sum"][0]
+    assert len(ids) == 1 and engine > 0
+    assert force[0] == pytest.approx(engine, rel=1e-12)
+    # without adhesion the same overlap pushes harder: the adhesive pull is in the number
+    plain = Simulation.from_cells(preset("paper", noise=0.0), [[0.0, 0.0, z],
+                                  [0.0, 2 * R - 0.05, z]], [[1, 0, 0]] * 2, [1.5, 1.5],
+                                  growth_rate=[1e-9] * 2)
+    assert contact_records(plain, 0)[1][0] != pytest.approx(force[0], rel=1e-3)

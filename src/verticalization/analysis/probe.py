@@ -177,11 +177,9 @@ class ProbeResult:
 def contact_records(sim, index: int, tree=None, cells=None):
     """In-plane contact forces on the cell in slot ``index`` of a :class:`Simulation`:
     ``(neighbour ids, force [pN], angle [rad], position [µm])`` (module docstring)."""
-    try:
-        from ..abm.contact import pair_contact
-        from ..abm.forces import LAW_CODES
-    except ImportError as exc:  # pragma: no cover - only while the engine is refactored
-        raise ConfigError(f"the probe needs the engine's pair contact kernel: {exc}") from exc
+    from ..abm.forces import pair_law
+    from ..abm.layout import P_LAW
+
     p = sim.params
     n = sim.n_cells
     pos, dirn, length = sim.pos[:n], sim.dirn[:n], sim.length[:n]
@@ -189,21 +187,31 @@ def contact_records(sim, index: int, tree=None, cells=None):
         tree = cKDTree(pos[:, :2])
     if cells is None:
         cells = sim.cells()
-    reach = 0.5 * length[index] + 0.5 * float(length.max()) + 2.0 * p.radius
-    out = np.zeros((4, 3))
-    law, phi_c = float(LAW_CODES[p.contact_law]), float(p.smooth_angle)
+    # the engine's own pair law and parameters: Hertz contact plus the cell-cell adhesion
+    # (adhesion_cc) and its range; a pair interacts where its energy is non-zero, as in the
+    # engine's assembly (an adhering pair has negative energy)
+    prm = sim.prm
+    law = int(prm[P_LAW])
+    reach = 0.5 * length[index] + 0.5 * float(length.max()) + 2.0 * p.radius \
+        + p.adhesion_cutoff * p.radius
+    out = np.zeros((2, 3))
     ids, forces, angles, where = [], [], [], []
     axis = dirn[index, :2]
     norm = float(np.hypot(*axis))
     axis = axis / norm if norm > 1e-12 else np.array([1.0, 0.0])
     perp = np.array([-axis[1], axis[0]])
+    ri, ni, hi = pos[index], dirn[index], 0.5 * float(length[index])
     for j in tree.query_ball_point(pos[index, :2], reach):
         if j == index:
             continue
-        e = pair_contact(pos[index], dirn[index], float(length[index]), pos[j], dirn[j],
-                         float(length[j]), p.radius, p.E0, law, phi_c, out)
-        if e <= 0.0:
+        w = ri - pos[j]
+        e, f, gri, gni, _ = pair_law(law, w[0], w[1], w[2], ni[0], ni[1], ni[2], hi,
+                                     dirn[j, 0], dirn[j, 1], dirn[j, 2], 0.5 * float(length[j]),
+                                     prm)
+        if e == 0.0:
             continue
+        out[0] = np.multiply(f, gri)
+        out[1] = np.multiply(f, gni)
         fr = out[0]
         fxy = fr[:2]
         mag = float(np.hypot(*fxy))
