@@ -59,7 +59,8 @@ def brute_energy(P, S, r, n, l):
 
 @pytest.mark.parametrize("kind,side", SHAPES)
 @pytest.mark.parametrize("depth,n", [(0.06, (1.0, 0.3, -0.4)), (0.02, (1.0, 0.0, 0.05)),
-                                     (-0.3, (0.3, 0.1, -1.0))])
+                                     (-0.3, (0.3, 0.1, -1.0)), (1e-4, (1.0, 0.0, 0.0)),
+                                     (-1e-4, (1.0, 0.0, 0.0))])
 def test_energy_matches_brute_force_quadrature(kind, side, depth, n):
     P = params(kind, side)
     S = Substrate.of(P)

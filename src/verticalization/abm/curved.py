@@ -70,7 +70,7 @@ _X, _W = np.polynomial.legendre.leggauss(N_NODES)
 GL_U = 0.5 * (_X + 1.0)  # nodes on [0, 1]
 GL_W = 0.5 * _W          # their weights
 SPHERE, CYLINDER = 1, 2
-_GRADE_MAX = 12  # levels of the geometric mesh about near-real branch points
+_GRADE_MAX = 30  # levels of the geometric mesh about near-real branch points (3^29 b > l)
 
 
 @kernel
