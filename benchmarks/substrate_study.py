@@ -93,7 +93,7 @@ def main() -> None:
     plane = groups.get(("plane", math.inf, "outside"), [])
     rb_flat = mean_sem([r["rb_onset_um_m3"] for r in plane])
     print("| substrate | seeds | onset [min] (m=3) | onset [min] (m=5) | R_B at onset [µm] (m=3) "
-          "| continuum R_B* [µm] | c* [µm/h] | vertical fraction at 6 h | cells at 6 h |")
+          "| continuum R_B* [µm] | c* [µm/h] | vertical fraction at the end | cells at the end |")
     print("|---|---|---|---|---|---|---|---|---|")
     for key in order:
         g = groups[key]

@@ -291,7 +291,14 @@ class Scene:
             nu = self.substrate.normal(pts)
         thick = top - (float(self.substrate.distance(self.position).min())
                        if self.n_cells else 0.0) + self.radius
-        return np.concatenate([pts, pts + max(thick, 2 * self.radius) * nu])
+        out = [pts, pts + max(thick, 2 * self.radius) * nu]
+        if self.n_cells:
+            # the cells themselves (a pile on a small bead rises above the raised rim):
+            # their end caps, widened by R along the local normal
+            h = 0.5 * self.length[:, None] * self.director
+            ends = np.concatenate([self.position + h, self.position - h])
+            out.append(ends + self.radius * self.substrate.normal(ends))
+        return np.concatenate(out)
 
 
 @dataclass(frozen=True)
