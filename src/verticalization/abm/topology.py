@@ -112,10 +112,12 @@ def _divide(st, i, t):
     alpha_b = draw_growth_rate(st.rng, prm[P_ALPHA], prm[P_ALPHA_SD])
     init_cell(st, i, a, mother, t, prm[P_L0], alpha_a)
     init_cell(st, n, b, mother, t, prm[P_L0], alpha_b)
-    if local_nz(pos[i, 0], pos[i, 1], pos[i, 2], dirn[i, 0], dirn[i, 1], dirn[i, 2],
-                prm) > TILT:
-        st.ci[i, I_REORIENTED] = BORN_TILTED
-        st.ci[n, I_REORIENTED] = BORN_TILTED
+    # a daughter born tilted relative to the local normal at its own centre (the plane:
+    # both daughters share the mother's |n_z|)
+    for k in (i, n):
+        if local_nz(pos[k, 0], pos[k, 1], pos[k, 2], dirn[k, 0], dirn[k, 1], dirn[k, 2],
+                    prm) > TILT:
+            st.ci[k, I_REORIENTED] = BORN_TILTED
     ist[S_N] = n + 1
 
 
