@@ -243,21 +243,15 @@ def _finish_cell(i, pos, dirn, length, prm, noise, v, buf):
             pos[i, 0], pos[i, 1], pos[i, 2], dirn[i, 0], dirn[i, 1], dirn[i, 2], length[i],
             prm, buf[i, 0] + noise[i, 0], buf[i, 1] + noise[i, 1], buf[i, 2] + noise[i, 2],
             buf[i, 3] + noise[i, 3], buf[i, 4] + noise[i, 4], buf[i, 5] + noise[i, 5])
-        buf[i, 6] = es
-        v[i, 0] = vr0
-        v[i, 1] = vr1
-        v[i, 2] = vr2
-        v[i, 3] = vn0
-        v[i, 4] = vn1
-        v[i, 5] = vn2
-        return
-    es, dz, dnz, A0, A1, A2 = surface_term(int(prm[P_SURFACE]), pos[i, 2], dirn[i, 2],
-                                           length[i], prm)
+    else:
+        es, dz, dnz, A0, A1, A2 = surface_term(int(prm[P_SURFACE]), pos[i, 2], dirn[i, 2],
+                                               length[i], prm)
+        vr0, vr1, vr2, vn0, vn1, vn2 = velocity(
+            dirn[i, 0], dirn[i, 1], dirn[i, 2], buf[i, 0] + noise[i, 0],
+            buf[i, 1] + noise[i, 1], (buf[i, 2] + noise[i, 2]) - dz, buf[i, 3] + noise[i, 3],
+            buf[i, 4] + noise[i, 4], (buf[i, 5] + noise[i, 5]) - dnz, length[i], prm[P_ETA0],
+            prm[P_ETA1R], A0, A1, A2)
     buf[i, 6] = es
-    vr0, vr1, vr2, vn0, vn1, vn2 = velocity(
-        dirn[i, 0], dirn[i, 1], dirn[i, 2], buf[i, 0] + noise[i, 0], buf[i, 1] + noise[i, 1],
-        (buf[i, 2] + noise[i, 2]) - dz, buf[i, 3] + noise[i, 3], buf[i, 4] + noise[i, 4],
-        (buf[i, 5] + noise[i, 5]) - dnz, length[i], prm[P_ETA0], prm[P_ETA1R], A0, A1, A2)
     v[i, 0] = vr0
     v[i, 1] = vr1
     v[i, 2] = vr2

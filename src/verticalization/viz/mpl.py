@@ -34,6 +34,19 @@ FACET_PX = 2.5
 MAX_QUADS = 150_000
 
 
+def _fit_view(ax, screen: np.ndarray, aspect: float) -> None:
+    """Axis limits holding the projected points ``screen`` (K, 2) with a 4 % margin, widened
+    to the image's ``aspect`` (width / height)."""
+    lo, hi = screen.min(axis=0), screen.max(axis=0)
+    mid, half = 0.5 * (lo + hi), 0.5 * (hi - lo) * 1.04
+    if half[0] / half[1] < aspect:
+        half[0] = half[1] * aspect
+    else:
+        half[1] = half[0] / aspect
+    ax.set_xlim(mid[0] - half[0], mid[0] + half[0])
+    ax.set_ylim(mid[1] - half[1], mid[1] + half[1])
+
+
 def _light(camera: Camera) -> np.ndarray:
     if camera.view == "top":
         light = np.array([-0.45, 0.45, 1.0])
@@ -168,15 +181,7 @@ def render_matplotlib(scene: Scene, camera: Camera, size: tuple[int, int] = (100
     elif curved:
         fig.set_facecolor(COLORS["background"])
         ax.set_facecolor(COLORS["background"])
-        screen, _ = camera.project(scene.rim_points(camera.half_width))
-        lo, hi = screen.min(axis=0), screen.max(axis=0)
-        mid, half = 0.5 * (lo + hi), 0.5 * (hi - lo) * 1.04
-        if half[0] / half[1] < aspect:
-            half[0] = half[1] * aspect
-        else:
-            half[1] = half[0] / aspect
-        ax.set_xlim(mid[0] - half[0], mid[0] + half[0])
-        ax.set_ylim(mid[1] - half[1], mid[1] + half[1])
+        _fit_view(ax, camera.project(scene.rim_points(camera.half_width))[0], aspect)
         _draw_substrate(ax, scene, camera, light, surface_rgb)
     else:
         fig.set_facecolor(COLORS["background"])
@@ -188,15 +193,7 @@ def render_matplotlib(scene: Scene, camera: Camera, size: tuple[int, int] = (100
                                np.zeros_like(ang)])
         top_rim = rim.copy()
         top_rim[:, 2] = max(scene.height(), 2 * R)
-        screen, _ = camera.project(np.concatenate([rim, top_rim]))
-        lo, hi = screen.min(axis=0), screen.max(axis=0)
-        mid, half = 0.5 * (lo + hi), 0.5 * (hi - lo) * 1.04
-        if half[0] / half[1] < aspect:
-            half[0] = half[1] * aspect
-        else:
-            half[1] = half[0] / aspect
-        ax.set_xlim(mid[0] - half[0], mid[0] + half[0])
-        ax.set_ylim(mid[1] - half[1], mid[1] + half[1])
+        _fit_view(ax, camera.project(np.concatenate([rim, top_rim]))[0], aspect)
         dist = float(np.linalg.norm(np.subtract(camera.eye, camera.target)))
         ang = np.linspace(0.0, 2.0 * np.pi, 160, endpoint=False)
         disk = np.column_stack([c[0] + 10.0 * r * np.cos(ang), c[1] + 10.0 * r * np.sin(ang),
