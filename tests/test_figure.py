@@ -19,8 +19,9 @@ from verticalization.figures.base import Statement, markdown_table
 
 pytest.importorskip("distributed")
 
-# A tiny ensemble for the default test run: two l0, two seeds, 4 h.
-TINY = {"l0": [1.0, 2.0], "seeds": [1, 2], "t_end": "4h"}
+# A tiny ensemble for the default test run: two l0, two seeds, 4 h (Supplementary Fig. 2's
+# full-3D runs to 30 min).
+TINY = {"l0": [1.0, 2.0], "seeds": [1, 2], "t_end": "4h", "s2_t_end": "30min"}
 
 
 def invoke(args, code=0):
@@ -29,9 +30,15 @@ def invoke(args, code=0):
     return result
 
 
-def test_unavailable_figures_say_why_and_never_draw(tmp_path):
+def test_unavailable_figures_say_why_and_never_draw(tmp_path, monkeypatch):
+    from verticalization.figures.base import Figure
+
+    # every figure of the paper is available now: plant one that is not
+    monkeypatch.setitem(FIGURES, "s99", Figure("s99", "A planted figure", unavailable=(
+        "waits for a capability (issue 11)")))
     out = invoke(["figure", "--list"]).output
-    for name in ("s2",):
+    assert re.search(r"^\s*s2  .*\(available\)", out, re.M), out
+    for name in ("s99",):
         assert not FIGURES[name].available
         assert re.search(rf"^\s*{name}  .*not available: .*issue 1[01]", out, re.M), out
         result = invoke(["figure", name, "--runs", str(tmp_path / "r"), "--out",
@@ -112,8 +119,8 @@ def test_reproduce_makes_every_available_figure_with_its_table(tiny_reproduction
     out, result, _ = tiny_reproduction
     assert result.exit_code == 0, (result.output, result.exception)
     names = figure_names(available_only=True)
-    assert {"1c", "2a", "2b", "2c", "2d", "4b", "s3", "s4", "s5", "s6", "s8", "s9", "s10",
-            "s11", "s12", "s13", "s14", "3"} <= set(names)
+    assert {"1c", "2a", "2b", "2c", "2d", "4b", "s2", "s3", "s4", "s5", "s6", "s8", "s9",
+            "s10", "s11", "s12", "s13", "s14", "3"} <= set(names)
     for name in names:
         for ext in ("pdf", "png", "csv", "md"):
             assert (out / "figures" / f"{name}.{ext}").stat().st_size > 0, (name, ext)
@@ -136,8 +143,9 @@ def test_reproduce_makes_every_available_figure_with_its_table(tiny_reproduction
     report = (out / "report.md").read_text()
     for name in names:
         assert f"### Figure {name}:" in report and f"figures/{name}.png" in report
-    for name in ("s2",):
-        assert f"- **{name}**" in report
+    assert "## Figures not available yet" not in report
+    # Supplementary Fig. 2's own sweep, in runs/s2, is in the provenance
+    assert "figure s2's own sweep (s2/): preset `paper-3d`" in report
     assert "## Provenance" in report and "seeds [1, 2]" in report and "commit" in report
     assert re.search(r"\d+ statements agree, \d+ disagree, \d+ are unresolved", report)
     page = (out / "report.html").read_text()
@@ -146,6 +154,8 @@ def test_reproduce_makes_every_available_figure_with_its_table(tiny_reproduction
     prov = json.loads((out / "provenance.json").read_text())
     assert prov["size"] == "tiny" and prov["counts"]["done"] == 4
     assert set(prov["run_wall_time_s"]["per_point"]) == {p["name"] for p in status["points"]}
+    assert prov["extra_sweeps"]["s2"]["n_runs"] == 10
+    assert prov["extra_sweeps"]["s2"]["counts"]["done"] == 10
 
 
 def test_rerun_reuses_the_runs(tiny_reproduction, tmp_path):

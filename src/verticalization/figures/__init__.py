@@ -27,6 +27,7 @@ def _registry() -> dict[str, Figure]:
     from . import curvature as c
     from . import events as ev
     from . import panels as p
+    from . import quasi3d as q
 
     figs = [
         Figure("1c", "Verticality kymograph with onset and edge; P(n_z)", p.fig_1c),
@@ -44,9 +45,8 @@ def _registry() -> dict[str, Figure]:
         Figure("s11", "Phase diagram of the continuum model with the fitted biofilms",
                p.fig_s11),
         Figure("s13", "Continuum-parameter fit p_int against phi_int", p.fig_s13),
-        Figure("s2", "Full 3D against quasi-3D", unavailable=(
-            "needs full-3D runs at the paper's size (hours of growth with detached cells "
-            "kept): waits for the stiff integrator (issue 10)")),
+        # Supplementary Fig. 2: full-3D runs of its own (RUNS/s2) and the size's l0 = 1 µm
+        Figure("s2", "Full 3D against quasi-3D", q.fig_s2, main_l0=(q.L0,)),
         # Supplementary Figs. 5 and 6: from the engine's recorded traces (figures/events.py).
         Figure("s5", "Per-event traces of force and n_z", ev.fig_s5),
         Figure("s6", "Reorientation pressure with the contact-force distribution", ev.fig_s6),
@@ -103,7 +103,7 @@ def make_figure(name: str, runs: str | os.PathLike, out: str | os.PathLike,
     if ctx is None:
         ctx = Context(runs, size, scheduler=scheduler, workers=workers, progress=progress,
                       checkpoint_wall=checkpoint_wall)
-    if fig.needs_runs:
+    if fig.needs_runs and fig.main_l0 is None:
         ctx.ensure()
     files, statements = fig.draw(ctx, out_dir)
     table = f"# Figure {fig.name}: {fig.title}\n\n" + markdown_table(statements)

@@ -4,7 +4,11 @@ A figure is a function of (a sweep directory, a size).  :func:`sweep_spec` is th
 sweep every agent-based figure of a size asks for (a grid of ``l0`` x ``seed`` x
 ``t_end``, so that several figures and both sizes share one directory without a clash);
 :class:`Context` runs what is missing through :mod:`verticalization.sweeps`, reads the
-finished runs and computes the analyses once per group of replicates (equal l0);
+finished runs and computes the analyses once per group of replicates (equal l0).  A
+figure whose runs differ from that ensemble (another preset or other parameters: the
+full-3D runs of Supplementary Fig. 2) asks for an extra sweep of its own
+(:meth:`Context.extra`), run through the same sweep layer into a sub-directory
+``RUNS/NAME`` of the sweep directory, so that ``figure`` and ``reproduce`` share it too;
 :func:`save` writes a figure as PDF and PNG, :func:`write_csv` the numbers behind it and
 :class:`Statement` one row of the comparison with the paper.
 """
@@ -85,6 +89,10 @@ class Figure:
     draw: Callable[["Context", Path], tuple[list[str], list[Statement]]] | None = None
     needs_runs: bool = True
     unavailable: str | None = None
+    #: the l0 values of the size's sweep that the figure reads (None: all of them): a figure
+    #: that needs only some (Supplementary Fig. 2: l0 = 1 µm) runs only those
+    #: (:meth:`Context.runs_at`) when it is made alone
+    main_l0: tuple[float, ...] | None = None
 
     @property
     def available(self) -> bool:
@@ -104,10 +112,14 @@ class Context:
                  checkpoint_wall: str | None = None, seed: int = 0) -> None:
         self.runs_dir = Path(runs_dir)
         self.size = size
+        self.checkpoint_wall = checkpoint_wall
         self.spec = sweep_spec(size, checkpoint_wall)
         self.scheduler, self.workers, self.progress = scheduler, workers, progress
         self.seed = seed
         self._groups = None
+        self._subsets: dict[tuple[float, ...], dict[str, Any]] = {}
+        #: the extra sweeps asked for: name -> {"spec", "directory", "status"}
+        self.extras: dict[str, dict[str, Any]] = {}
         self._per_run: dict[int, list[dict[str, Any]]] = {}
         self._fit: Any = False
         self.status: dict[str, Any] | None = None
@@ -120,6 +132,74 @@ class Context:
                                     workers=self.workers, progress=self.progress)
         return self.status
 
+    def _finished(self, status: dict[str, Any], directory: Path, what: str) -> list[str]:
+        """The trajectories of a sweep status whose points are all done (ConfigError if
+        another sweep still runs some, or none is finished)."""
+        busy = [p for p in status["points"] if p["status"] in ("running", "pending")]
+        if busy:
+            # another sweep of the directory has them in hand (their locks or live
+            # workers): a figure of the finished ones alone would be of a smaller
+            # ensemble than the size says
+            who = next((p["locked_by"] for p in busy if p.get("locked_by")), None)
+            raise ConfigError(
+                f"{len(busy)} of the {len(status['points'])} runs of {what} "
+                f"in {directory} are not finished: another sweep of that directory is "
+                f"running them ({busy[0]['name']}"
+                f"{', locked by ' + who if who else ''}); make the figure when it is "
+                f"done (see `verticalization sweep status {directory}`)")
+        paths = [p["path"] for p in status["points"] if p["status"] == "done"]
+        if not paths:
+            raise ConfigError(f"no finished runs in {directory} for {what}")
+        return paths
+
+    def runs_at(self, l0: float) -> list[Any]:
+        """The finished runs (:class:`~verticalization.analysis.data.RunData`) of the
+        size's sweep at ``l0``, running only the missing ones of that l0 (unless the whole
+        sweep was run already: then its runs).  ``l0`` must be one of the size's."""
+        from ..analysis.data import RunData
+        from ..sweeps import run_sweep
+
+        values = self.spec["grid"]["l0"]
+        match = [v for v in values if math.isclose(v, l0, rel_tol=1e-9)]
+        if not match:
+            raise ConfigError(f"l0={l0!r} is not in --size {self.size}'s sweep: it has l0 = "
+                              f"{', '.join(f'{v:g}' for v in values)} µm")
+        key = (match[0],)
+        if self.status is not None:
+            status = {"points": [p for p in self.status["points"]
+                                 if math.isclose(float(p["params"]["l0"]), match[0])]}
+        else:
+            if key not in self._subsets:
+                spec = {**self.spec, "grid": {**self.spec["grid"], "l0": [match[0]]}}
+                self._subsets[key] = run_sweep(spec, self.runs_dir, scheduler=self.scheduler,
+                                               workers=self.workers, progress=self.progress)
+            status = self._subsets[key]
+        paths = self._finished(status, self.runs_dir, f"--size {self.size} at l0 = {l0:g} µm")
+        return [RunData.from_trajectory(p) for p in paths]
+
+    def extra(self, name: str, spec: dict[str, Any]) -> list[tuple[dict[str, Any], Any]]:
+        """Run the missing points of a figure's own sweep ``spec`` (a mapping for
+        :func:`~verticalization.sweeps.run_sweep`; this Context's ``checkpoint_wall`` is
+        added to its ``[run]``) in ``RUNS/name`` and return its finished runs as
+        ``[(point values, RunData)]`` in the sweep's order (once per Context: the status
+        is kept in :attr:`extras`).  Finished runs are kept, partial ones resumed, as for
+        the size's sweep."""
+        from ..analysis.data import RunData
+        from ..sweeps import run_sweep
+
+        if name not in self.extras:
+            spec = {**spec, "run": {**spec.get("run", {}), **(
+                {"checkpoint_wall": self.checkpoint_wall} if self.checkpoint_wall else {})}}
+            directory = self.runs_dir / name
+            self.runs_dir.mkdir(exist_ok=True)
+            status = run_sweep(spec, directory, scheduler=self.scheduler,
+                               workers=self.workers, progress=self.progress)
+            self.extras[name] = {"spec": spec, "directory": str(directory), "status": status}
+        info = self.extras[name]
+        self._finished(info["status"], Path(info["directory"]), f"figure {name}'s sweep")
+        return [(p["params"], RunData.from_trajectory(p["path"]))
+                for p in info["status"]["points"] if p["status"] == "done"]
+
     @property
     def groups(self):
         if self._groups is None:
@@ -127,21 +207,7 @@ class Context:
             from ..analysis.report import analyze_group
 
             status = self.ensure()
-            busy = [p for p in status["points"] if p["status"] in ("running", "pending")]
-            if busy:
-                # another sweep of the directory has them in hand (their locks or live
-                # workers): a figure of the finished ones alone would be of a smaller
-                # ensemble than the size says
-                who = next((p["locked_by"] for p in busy if p.get("locked_by")), None)
-                raise ConfigError(
-                    f"{len(busy)} of the {len(status['points'])} runs of --size {self.size} "
-                    f"in {self.runs_dir} are not finished: another sweep of that directory is "
-                    f"running them ({busy[0]['name']}"
-                    f"{', locked by ' + who if who else ''}); make the figure when it is "
-                    f"done (see `verticalization sweep status {self.runs_dir}`)")
-            paths = [p["path"] for p in status["points"] if p["status"] == "done"]
-            if not paths:
-                raise ConfigError(f"no finished runs in {self.runs_dir} for --size {self.size}")
+            paths = self._finished(status, self.runs_dir, f"--size {self.size}")
             runs = [RunData.from_trajectory(p) for p in paths]
             self.runs = runs
             self._groups = []

@@ -63,11 +63,23 @@ def provenance(ctx: Context, wall: float) -> dict[str, Any]:
         "run_wall_time_s": {"sum": sum(walls), "max": max(walls, default=None),
                             "per_point": {p["name"]: p["wall_time"] for p in status["points"]}},
         "reproduce_wall_time_s": wall,
+        # the figures' own sweeps (Supplementary Fig. 2: RUNS/s2)
+        "extra_sweeps": {name: _extra(info) for name, info in ctx.extras.items()},
         "machine": {"host": socket.gethostname(), "platform": platform.platform(),
                     "python": sys.version.split()[0], "cpus": os.cpu_count(),
                     "load_average": load},
         "date": time.strftime("%Y-%m-%d %H:%M:%S UTC", time.gmtime()),
     }
+
+
+def _extra(info: dict[str, Any]) -> dict[str, Any]:
+    points = info["status"]["points"]
+    walls = [p["wall_time"] for p in points if p["wall_time"] is not None]
+    return {"directory": info["directory"], "sweep": info["spec"], "n_runs": len(points),
+            "counts": info["status"]["counts"],
+            "seeds": sorted({p["params"]["seed"] for p in points}),
+            "run_wall_time_s": {"sum": sum(walls), "max": max(walls, default=None),
+                                "per_point": {p["name"]: p["wall_time"] for p in points}}}
 
 
 def _summary(results: list[dict[str, Any]]) -> str:
@@ -99,7 +111,17 @@ def _markdown(prov: dict[str, Any], results, skipped, rel) -> str:
            f"{prov['run_wall_time_s']['max'] or 0:.0f} s, of the sessions that finished "
            f"them); this reproduction {prov['reproduce_wall_time_s']:.0f} s",
            "- parameters (preset `paper`, l0 from the grid): " + ", ".join(
-               f"{k} = {v}" for k, v in prov["parameters"].items() if v is not None), ""]
+               f"{k} = {v}" for k, v in prov["parameters"].items() if v is not None)]
+    for name, ex in prov.get("extra_sweeps", {}).items():
+        grid = ex["sweep"].get("grid", {})
+        out.append(f"- figure {name}'s own sweep ({os.path.basename(ex['directory'])}/): "
+                   f"preset `{ex['sweep'].get('preset', 'paper')}`, "
+                   + ", ".join(f"{k} = {v}" for k, v in grid.items())
+                   + (f", and {len(ex['sweep'].get('points', []))} explicit points"
+                      if ex["sweep"].get("points") else "")
+                   + f"; {ex['n_runs']} runs ({ex['counts']}), {ex['run_wall_time_s']['sum']:.0f}"
+                   f" s of run time summed")
+    out.append("")
     if skipped:
         out += ["## Figures not available yet", ""]
         out += [f"- **{n}** ({FIGURES[n].title}): {FIGURES[n].unavailable}" for n in skipped]
