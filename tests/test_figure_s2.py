@@ -29,7 +29,7 @@ def test_s2_sweep_has_the_supplements_parameters_per_ratio(size, seeds, tmp_path
         p = cfg.params
         assert p.l0 == 1.0 and cfg.t_end == 250 * 60.0 and cfg.frame_interval == 600.0
         if values.get("preset") == "paper":            # quasi-3D at the full-3D viscosities
-            assert p.quasi_3d and p.eta0 == 20.0 and p.eta1 == 2.0e5
+            assert p.quasi_3d and p.eta0 == 20.0 and p.eta1 == 2.0e5 and p.integrator == "rkc"
             removal.append(cfg.seed)
             continue
         assert cfg.preset == "paper-3d" and not p.quasi_3d and p.integrator == "rkc"

@@ -16,8 +16,9 @@ Runs.  The full-3D biofilms are the figure's own sweep (:func:`s2_spec`, in
 ``eta1 = eta0 / ratio`` for the four ratios, ``l0 = 1 µm`` (the main text's), to
 ``t_end = 250 min`` with a frame every 10 min; the same sweep holds the quasi-3D model
 at the full-3D viscosities (preset ``paper`` with ``eta0 = 20 Pa s``, ``eta1 = 2e5 Pa
-s``: removal alone, the Supplement's "removing the detached cells results in a slightly
-narrower peak").  The main text's quasi-3D biofilms are the size's own runs at
+s``, with the RKC stepper of ``paper-3d``: at this small ``eta0`` RKF45 needs about 5x
+the wall time; removal alone, the Supplement's "removing the detached cells results in a
+slightly narrower peak").  The main text's quasi-3D biofilms are the size's own runs at
 ``l0 = 1 µm`` (:meth:`~verticalization.figures.base.Context.runs_at`), read at their frame
 nearest 250 min.  Seeds: ``quick`` 1, 2; ``paper`` 1..5 (the quasi-3D curve: every seed of
 the size, 2 or 10).
@@ -90,8 +91,9 @@ def s2_spec(size: str) -> dict[str, Any]:
     return {"preset": "paper-3d", "run": {"frame_interval": "10min"},
             "grid": {"eta1": [eta1_of(r) for r in RATIOS], "l0": [L0], "seed": seeds,
                      "t_end": [t_end]},
-            "points": [{"preset": "paper", "eta0": full.eta0, "eta1": full.eta1, "l0": L0,
-                        "seed": s, "t_end": t_end} for s in seeds]}
+            "points": [{"preset": "paper", "eta0": full.eta0, "eta1": full.eta1,
+                        "integrator": full.integrator, "l0": L0, "seed": s, "t_end": t_end}
+                       for s in seeds]}
 
 
 def welch(a: tuple[float, float, int], b: tuple[float, float, int]
@@ -181,6 +183,15 @@ def _render(ax, run, time_s: float, legend: bool) -> str:
     return "perspective render"
 
 
+def _stairs(ax, s: dict[str, Any], colour: str, label: str) -> None:
+    """The mean over runs of P(|n_z|) as a histogram line, its SEM as a band."""
+    edges, m = s["edges"], s["mean_density"]
+    e = np.nan_to_num(s["sem_density"])
+    ax.stairs(m + e, edges, baseline=np.maximum(m - e, 1e-12), fill=True, color=colour,
+              alpha=0.25, lw=0)
+    ax.stairs(m, edges, color=colour, lw=1.3, label=label)
+
+
 def _ratio_label(r: float) -> str:
     return f"$10^{{{int(round(math.log10(r)))}}}$"
 
@@ -226,6 +237,9 @@ def fig_s2(ctx: Context, out: Path):
     letters = "abcdefgh"
     ymax = max(float(np.nanmax(s["mean_density"] + np.nan_to_num(s["sem_density"])))
                for s in [*full.values(), q])
+    # log axis: the smallest non-zero density of one run (one cell in a bin) sets the floor
+    ylow = 0.5 * min(float(np.min(s["mean_density"][s["mean_density"] > 0]))
+                     for s in [*full.values(), q])
     for i, r in enumerate(RATIOS):
         ax = fig.add_subplot(grid[0, i])
         how = _render(ax, by_ratio[r][0], time_s, legend=(i == 0))
@@ -234,29 +248,20 @@ def fig_s2(ctx: Context, out: Path):
                      fontsize=8, loc="left")
         s = full[r]
         ax = fig.add_subplot(grid[1, i])
-        c = 0.5 * (s["edges"][1:] + s["edges"][:-1])
-        ax.fill_between(c, s["mean_density"] - np.nan_to_num(s["sem_density"]),
-                        s["mean_density"] + np.nan_to_num(s["sem_density"]), color="0.8",
-                        step="mid", lw=0)
-        ax.step(c, s["mean_density"], where="mid", color="black",
-                label=f"full 3D ({s['n_runs']} runs, {sum(s['n_surface'])} cells)")
+        _stairs(ax, s, "black", f"full 3D ({s['n_runs']} runs, {sum(s['n_surface'])} cells)")
         if math.isclose(r, QUASI_RATIO):
-            ax.fill_between(c, q["mean_density"] - np.nan_to_num(q["sem_density"]),
-                            q["mean_density"] + np.nan_to_num(q["sem_density"]),
-                            color="#2ca02c", alpha=0.25, step="mid", lw=0)
-            ax.step(c, q["mean_density"], where="mid", color="#2ca02c",
-                    label=f"quasi-3D, $\\eta_0$ = {qp.eta0:g} Pa s ({q['n_runs']} runs, "
-                          f"{sum(q['n_surface'])} cells)")
-            inset = ax.inset_axes([0.22, 0.40, 0.46, 0.58])
+            _stairs(ax, q, "#2ca02c", f"quasi-3D, $\\eta_0$ = {qp.eta0:g} Pa s "
+                                     f"({q['n_runs']} runs, {sum(q['n_surface'])} cells)")
+            inset = ax.inset_axes([0.2, 0.42, 0.6, 0.56])
             _render(inset, quasi[0], time_s, legend=False)
             inset.set_title(f"quasi-3D, seed {quasi[0].seed}", fontsize=6, pad=1)
         ax.set_xlim(0.0, 1.0)
-        ax.set_ylim(0.0, 1.08 * ymax)
+        ax.set_yscale("log")
+        ax.set_ylim(ylow, 2.0 * ymax)
         ax.set_xlabel(r"verticality $|n_z|$")
         if i == 0:
-            ax.set_ylabel(r"$P(|n_z|)$, surface-adhered cells")
-        ax.legend(fontsize=6, loc="upper left" if not math.isclose(r, QUASI_RATIO)
-                  else "lower left", frameon=False)
+            ax.set_ylabel(r"$P(|n_z|)$ of the surface-adhered cells")
+        ax.legend(fontsize=6, loc="lower center", frameon=False)
         ax.set_title(f"{letters[4 + i]}  t = {time_min:g} min, vertical fraction "
                      f"{fmt(s['fv_stat'][0], s['fv_stat'][1], '.2f')}", fontsize=8,
                      loc="left")
