@@ -165,7 +165,7 @@ def _render(ax, run, time_s: float, legend: bool) -> str:
         from ..viz import render_frame
 
         image = render_frame(run.name, frame=k, view="perspective", size=(960, 720),
-                             legend=legend, caption=True, scale_bar=True)
+                             legend=legend, caption=False, scale_bar=True)
     except ImportError:
         from ..analysis.cells import VERTICAL_NZ, verticality
 
@@ -177,10 +177,10 @@ def _render(ax, run, time_s: float, legend: bool) -> str:
         ax.set_aspect("equal")
         ax.set_xlabel("x [µm]")
         ax.set_ylabel("z [µm]")
-        return "side view of the cell centres (renderer unavailable)"
+        return "side views of the cell centres (renderer unavailable)"
     ax.imshow(image)
     ax.set_axis_off()
-    return "perspective render"
+    return "perspective renders"
 
 
 def _stairs(ax, s: dict[str, Any], colour: str, label: str) -> None:
@@ -192,8 +192,23 @@ def _stairs(ax, s: dict[str, Any], colour: str, label: str) -> None:
     ax.stairs(m, edges, color=colour, lw=1.3, label=label)
 
 
-def _ratio_label(r: float) -> str:
-    return f"$10^{{{int(round(math.log10(r)))}}}$"
+def _sci(x: float) -> str:
+    """``x`` as mathtext ``a·10^k`` (``10^k`` when a = 1)."""
+    k = int(math.floor(math.log10(abs(x)) + 1e-9))
+    a = x / 10.0 ** k
+    head = "" if math.isclose(a, 1.0) else f"{a:.3g}\\cdot"
+    return f"${head}10^{{{k}}}$"
+
+
+def _counts(run, time_s: float) -> str:
+    """"N cells, S on the surface, V vertical" of a run's frame nearest ``time_s``."""
+    from ..analysis.cells import VERTICAL_NZ, on_surface, verticality
+
+    cells = run.frame(run.nearest_frame(time_s))
+    surf = on_surface(cells, run.radius)
+    vert = verticality(cells["director"]) > VERTICAL_NZ
+    return (f"{surf.size} cells, {int(surf.sum())} on the surface "
+            f"({int((surf & vert).sum())} vertical)")
 
 
 def fig_s2(ctx: Context, out: Path):
@@ -242,9 +257,10 @@ def fig_s2(ctx: Context, out: Path):
                      for s in [*full.values(), q])
     for i, r in enumerate(RATIOS):
         ax = fig.add_subplot(grid[0, i])
-        how = _render(ax, by_ratio[r][0], time_s, legend=(i == 0))
-        ax.set_title(f"{letters[i]}  full 3D, $\\eta_0/\\eta_1$ = {_ratio_label(r)} "
-                     f"($\\eta_1$ = {eta1_of(r):.0e} Pa s), seed {by_ratio[r][0].seed}",
+        run = by_ratio[r][0]
+        how = _render(ax, run, time_s, legend=False)
+        ax.set_title(f"{letters[i]}  $\\eta_0/\\eta_1$ = {_sci(r)}, $\\eta_1$ = "
+                     f"{_sci(eta1_of(r))} Pa s\nseed {run.seed}: {_counts(run, time_s)}",
                      fontsize=8, loc="left")
         s = full[r]
         ax = fig.add_subplot(grid[1, i])
@@ -254,20 +270,26 @@ def fig_s2(ctx: Context, out: Path):
                                      f"({q['n_runs']} runs, {sum(q['n_surface'])} cells)")
             inset = ax.inset_axes([0.2, 0.42, 0.6, 0.56])
             _render(inset, quasi[0], time_s, legend=False)
-            inset.set_title(f"quasi-3D, seed {quasi[0].seed}", fontsize=6, pad=1)
+            inset.set_title(f"quasi-3D, seed {quasi[0].seed}: {_counts(quasi[0], time_s)}",
+                            fontsize=6, pad=1)
         ax.set_xlim(0.0, 1.0)
         ax.set_yscale("log")
         ax.set_ylim(ylow, 2.0 * ymax)
         ax.set_xlabel(r"verticality $|n_z|$")
         if i == 0:
             ax.set_ylabel(r"$P(|n_z|)$ of the surface-adhered cells")
-        ax.legend(fontsize=6, loc="lower center", frameon=False)
+        if math.isclose(r, QUASI_RATIO):  # below the inset, above the histogram's tails
+            ax.legend(fontsize=6, loc="center", bbox_to_anchor=(0.5, 0.31), frameon=False)
+        else:
+            ax.legend(fontsize=6, loc="lower center", frameon=False)
         ax.set_title(f"{letters[4 + i]}  t = {time_min:g} min, vertical fraction "
                      f"{fmt(s['fv_stat'][0], s['fv_stat'][1], '.2f')}", fontsize=8,
                      loc="left")
     fig.suptitle(f"Suppl. Fig. 2: full 3D ($\\eta_0$ = {eta0_3d:g} Pa s, detached cells kept) "
                  f"against quasi-3D (detached cells removed), l0 = {L0:g} µm; "
-                 f"mean over runs ± SEM (band); top row: {how}", fontsize=9)
+                 f"\ntop: {how} at t = {time_min:g} min (blue: horizontal, red: vertical, "
+                 f"$|n_z|$ > 0.5; brown: the surface); bottom: $P(|n_z|)$ of the surface-adhered "
+                 f"cells, mean over runs, band ± SEM", fontsize=9)
     files = save(fig, out, "s2")
 
     header = ["series", "preset", "eta0_Pa_s", "eta1_Pa_s", "eta0_over_eta1", "time_min",
