@@ -301,3 +301,23 @@ def test_a_finished_point_of_other_parameters_is_reported_failed(tmp_path):
                     code=1)
     assert "another parameter set" in result.output
     assert (run.stat().st_mtime_ns, run.read_bytes()) == before
+
+
+def test_a_finished_point_stays_done_when_the_package_grows_a_parameter(tmp_path):
+    """A record written by a version without a parameter that has since been added (with a
+    default that keeps the old model) still matches its point; a real change does not."""
+    spec = {"run": {"t_end": "20min"}, "grid": {"l0": [2.0]}}
+    verticalization.sweep(spec, tmp_path, progress=False)
+    d = tmp_path / "l0=2"
+    rec = read_point(d)
+    for key in ("substrate", "substrate_radius", "substrate_side"):
+        rec["resolved"]["params"].pop(key)
+    (d / "point.json").write_text(json.dumps(rec))
+    mtime = (d / "run.h5").stat().st_mtime_ns
+    table = verticalization.sweep(spec, tmp_path, progress=False)
+    assert list(table["status"]) == ["done"]
+    assert (d / "run.h5").stat().st_mtime_ns == mtime
+    rec["resolved"]["params"]["eta1"] = 1e5
+    (d / "point.json").write_text(json.dumps(rec))
+    table = verticalization.sweep(spec, tmp_path, progress=False)
+    assert list(table["status"]) == ["failed"] and "other parameters" in table["error"][0]

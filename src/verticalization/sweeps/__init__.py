@@ -148,13 +148,29 @@ def _check_points(spec, directory, points, configs, retry_failed, token, session
         jobs.append((folder, cfg))
 
 
+def _effective(params: Any) -> Any:
+    """A point record's resolved parameters as this version reads them: parameters added
+    since the record was written take their defaults (which keep the old physics: a new
+    parameter's default is what the model did before it existed), so a finished run is not
+    taken for another because the package grew a parameter.  Records this version cannot
+    read are returned as they are (and so differ)."""
+    if not isinstance(params, dict):
+        return params
+    from ..params import ModelParams
+
+    try:
+        return ModelParams.from_dict(params).to_dict()
+    except ConfigError:
+        return params
+
+
 def _other_run(rec: dict[str, Any], cfg, d: Path, folder: str) -> str | None:
     """Why the finished run in ``d`` is not the point's (None if it is)."""
     from ..config import config_dict
 
     old = rec.get("resolved") or {}
     new = config_dict(cfg)
-    if (old.get("params"), (old.get("run") or {}).get("seed")) != \
+    if (_effective(old.get("params")), (old.get("run") or {}).get("seed")) != \
             (new["params"], new["run"]["seed"]):
         return (f"{d} holds a finished run of other parameters than this sweep file "
                 f"gives the point {folder} (was the sweep file changed?): move it away "
