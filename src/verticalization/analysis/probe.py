@@ -178,7 +178,7 @@ def contact_records(sim, index: int, tree=None, cells=None):
     """In-plane contact forces on the cell in slot ``index`` of a :class:`Simulation`:
     ``(neighbour ids, force [pN], angle [rad], position [µm])`` (module docstring)."""
     from ..abm.forces import pair_law
-    from ..abm.layout import P_LAW
+    from ..abm.layout import P_LAW, pack_params
 
     p = sim.params
     n = sim.n_cells
@@ -187,10 +187,10 @@ def contact_records(sim, index: int, tree=None, cells=None):
         tree = cKDTree(pos[:, :2])
     if cells is None:
         cells = sim.cells()
-    # the engine's own pair law and parameters: Hertz contact plus the cell-cell adhesion
+    # the engine's own pair law and parameter vector: Hertz contact plus the cell-cell adhesion
     # (adhesion_cc) and its range; a pair interacts where its energy is non-zero, as in the
     # engine's assembly (an adhering pair has negative energy)
-    prm = sim.prm
+    prm = pack_params(p)
     law = int(prm[P_LAW])
     reach = 0.5 * length[index] + 0.5 * float(length.max()) + 2.0 * p.radius \
         + p.adhesion_cutoff * p.radius
