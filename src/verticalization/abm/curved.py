@@ -385,29 +385,29 @@ def surface_grad(rx, ry, rz, nx, ny, nz, l, prm):
 def surface_drag(rx, ry, rz, nx, ny, nz, l, prm):
     """The 6x6 friction matrix Z of one cell on a curved substrate (module docstring)."""
     _, _, _, A, M = _integrate(rx, ry, rz, nx, ny, nz, l, prm, True)
-    Z = np.zeros((6, 6))
-    _fill_friction(Z, A, M, l, prm[P_ETA0], prm[P_ETA1R])
-    return Z
+    return _friction(A, M, l, prm[P_ETA0], prm[P_ETA1R])
 
 
 @kernel
-def _fill_friction(Z, A, M, l, eta0, e1R):
-    diag = (eta0 * l, eta0 * l * l * l / 12.0)
-    for blk in range(3):  # rr, rn, nn
-        p = 0 if blk == 0 else (1 if blk == 1 else 2)
-        r0 = 0 if blk < 2 else 3
-        c0 = 0 if blk == 0 else 3
-        mm = M[p]
+def _friction(A, M, l, eta0, e1R):
+    """``Z`` from the moments: blocks rr, rn, nn are ``ambient + (eta1/R)(A_k I - M_k)``
+    with k = 0, 1, 2 and the ambient drag ``eta0 l I``, 0, ``eta0 l^3/12 I``."""
+    Z = np.zeros((6, 6))
+    ambient = (eta0 * l, 0.0, eta0 * l * l * l / 12.0)
+    for k in range(3):  # rr, rn, nn
+        r0 = 3 if k == 2 else 0
+        c0 = 0 if k == 0 else 3
+        mm = M[k]
         sym = ((mm[0], mm[3], mm[4]), (mm[3], mm[1], mm[5]), (mm[4], mm[5], mm[2]))
         for a in range(3):
             for b in range(3):
                 v = -e1R * sym[a][b]
                 if a == b:
-                    v += e1R * A[p]
-                    if blk != 1:
-                        v += diag[0 if blk == 0 else 1]
+                    v += e1R * A[k]
+                    v += ambient[k]
                 Z[r0 + a, c0 + b] = v
                 Z[c0 + b, r0 + a] = v
+    return Z
 
 
 @kernel
@@ -416,8 +416,7 @@ def finish(rx, ry, rz, nx, ny, nz, l, prm, f0, f1, f2, f3, f4, f5):
     generalized forces (pairs, noise, loads) ``f`` = (F_r, F_n): returns
     ``(E, ṙ (3), ṅ (3))``."""
     E, gr, gn, A, M = _integrate(rx, ry, rz, nx, ny, nz, l, prm, True)
-    Z = np.zeros((6, 6))
-    _fill_friction(Z, A, M, l, prm[P_ETA0], prm[P_ETA1R])
+    Z = _friction(A, M, l, prm[P_ETA0], prm[P_ETA1R])
     F = np.empty(6)
     F[0] = f0 - gr[0]
     F[1] = f1 - gr[1]
