@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import sys
 import time
 
 import numpy as np
@@ -41,7 +42,8 @@ def surface_cells(sim: Simulation) -> np.ndarray:
     return low < R
 
 
-def one_run(case: str, stepper: str, seed: int, atol: float | None, frame: float) -> dict:
+def one_run(case: str, stepper: str, seed: int, atol: float | None, frame: float,
+            verbose: bool = False) -> dict:
     name, t_end, max_cells = CASES[case]
     changes = {"integrator": stepper}
     if atol is not None:
@@ -49,6 +51,7 @@ def one_run(case: str, stepper: str, seed: int, atol: float | None, frame: float
     params = preset(name, **changes)
     sim = Simulation(params, seed=seed)
     t0 = time.perf_counter()
+    c0 = time.process_time()
     first_vertical = None
     t = 0.0
     while True:
@@ -59,16 +62,20 @@ def one_run(case: str, stepper: str, seed: int, atol: float | None, frame: float
         nz = np.abs(sim.dirn[:sim.n_cells, 2])
         if first_vertical is None and np.any(nz > VERTICAL_NZ):
             first_vertical = t
+        if verbose:
+            print(f"  {case} {stepper} seed {seed}: t = {t / 60:.0f} min, {sim.n_cells} cells, "
+                  f"{time.perf_counter() - t0:.0f} s", file=sys.stderr, flush=True)
         if (t_end is not None and t >= t_end) or (max_cells and sim.n_cells >= max_cells):
             break
     wall = time.perf_counter() - t0
+    cpu = time.process_time() - c0
     adhered = surface_cells(sim)
     nz = np.abs(sim.dirn[:sim.n_cells, 2])[adhered]
     vertical = nz[nz > VERTICAL_NZ]
     st = sim.stats
     return {"case": case, "stepper": stepper, "seed": seed, "atol": params.atol,
             "steps": st["steps"], "evaluations": st["force_evaluations"],
-            "wall_s": wall, "t_end_min": sim.time / 60.0, "cells": sim.n_cells,
+            "wall_s": wall, "cpu_s": cpu, "t_end_min": sim.time / 60.0, "cells": sim.n_cells,
             "first_vertical_min": None if first_vertical is None else first_vertical / 60.0,
             "vertical_fraction": float(vertical.size / max(nz.size, 1)),
             "peak_width": float(vertical.std()) if vertical.size > 1 else None}
@@ -91,7 +98,8 @@ def _mean_sem(values) -> str:
     return f"{v.mean():.4g} ± {v.std(ddof=1) / np.sqrt(v.size):.2g}"
 
 
-COLUMNS = ["case", "stepper", "seed", "atol", "steps", "evaluations", "wall_s", "t_end_min",
+COLUMNS = ["case", "stepper", "seed", "atol", "steps", "evaluations", "wall_s", "cpu_s",
+           "t_end_min",
            "cells", "first_vertical_min", "vertical_fraction", "peak_width"]
 
 
@@ -103,6 +111,7 @@ def main(argv=None) -> int:
     ap.add_argument("--atol", nargs="*", default=[], metavar="STEPPER=ATOL",
                     help="tolerance [µm] of a stepper (default: the preset's)")
     ap.add_argument("--frame", type=float, default=600.0, help="stop interval [s]")
+    ap.add_argument("--progress", action="store_true", help="a line per stop on stderr")
     args = ap.parse_args(argv)
     atol = {}
     for item in args.atol:
@@ -116,11 +125,11 @@ def main(argv=None) -> int:
     for case in args.cases:
         for stepper in args.steppers:
             for seed in args.seeds:
-                row = one_run(case, stepper, seed, atol.get(stepper), args.frame)
+                row = one_run(case, stepper, seed, atol.get(stepper), args.frame, args.progress)
                 rows.append(row)
                 print("| " + " | ".join(_fmt(row[c]) for c in COLUMNS) + " |", flush=True)
     print("\nMean ± SEM over seeds:\n")
-    stats = ["evaluations", "wall_s", "cells", "first_vertical_min", "vertical_fraction",
+    stats = ["evaluations", "wall_s", "cpu_s", "cells", "first_vertical_min", "vertical_fraction",
              "peak_width"]
     print("| case | stepper | " + " | ".join(stats) + " |")
     print("| --- | --- | " + " | ".join("---" for _ in stats) + " |")

@@ -33,6 +33,7 @@ from .orientation import OrientationDistribution, Verticalization
 from .pressure import PressureField, PressureVsLength
 from .profiles import RadialProfiles
 from .reorientation import ReorientationEvents
+from .structure import ColonyStructure, OrientationProfile
 
 __all__ = ["analyze", "analyze_group", "write_plots", "GROUP_KEYS", "json_safe"]
 
@@ -63,6 +64,8 @@ _TITLES = {
     "avalanche_sizes": "avalanche sizes (Suppl. Fig. 9)",
     "avalanche_events": "events coloured by avalanche (Fig. 2d inset)",
     "avalanche_vs_tf": "avalanche sizes against the facilitation time t_f (Fig. 2d, Suppl. Fig. 9)",
+    "aspect_ratio": "aspect ratio against volume (Fig. 4c; full 3D)",
+    "orientation_height": "P(|n_z|) against height, last frame (full 3D)",
 }
 
 
@@ -147,6 +150,8 @@ def analyze_group(runs: list[RunData], window: float = 30.0 * 60.0,
         "expansion_fit_window_kinds": exp.window_kinds,
         "final_basal_radius_um": [float(rb[-1]) for rb in exp.basal_radii],
     })
+    if _three_dimensional(runs):
+        rep["structure"] = _structure_report(runs, objs)
     prof = RadialProfiles(duration=window).compute(runs)
     objs["profiles"] = prof
     rep["xi"] = prof.xi
@@ -375,7 +380,8 @@ def _slug(label: str) -> str:
 GROUP_PANELS = ("kymograph", "orientation", "vertical_fraction", "expansion", "profiles",
                 "pressure_radius", "reorientation_pressure", "reorientation_torque",
                 "reorientation_lengths", "reorientation_division", "avalanche_sizes",
-                "avalanche_events", "avalanche_vs_tf", "pressure_length", "event_correlation")
+                "avalanche_events", "avalanche_vs_tf", "pressure_length", "event_correlation",
+                "aspect_ratio", "orientation_height")
 ACROSS_PANELS = ("continuum_fit", "speed_vs_l0", "lengths_vs_l0", "avalanche_vs_l0",
                  "reorientation_pressure_all", "reorientation_torque_all")
 
@@ -391,6 +397,41 @@ def group_prefixes(labels: list[str]) -> list[str]:
             p = f"{p}_{k}"
         seen.add(p)
         out.append(p + "_")
+    return out
+
+
+def _three_dimensional(runs: list[RunData]) -> bool:
+    """Runs of the full-3D model (or imaged ones) on a plane: the structure analyses apply."""
+    for r in runs:
+        if r.substrate is not None and r.substrate.kind != "plane":
+            return False
+        if r.params is not None and r.params.quasi_3d:
+            return False
+    return True
+
+
+def _structure_report(runs: list[RunData], objs: dict[str, Any]) -> dict[str, Any]:
+    """Height, volume, layers and aspect ratio at each run's last frame (Fig. 4c)."""
+    st = ColonyStructure().compute(runs)
+    objs["structure"] = st
+    objs["orientation_height"] = OrientationProfile(axis="height").compute(runs)
+
+    def last(values):
+        return [float(v[-1]) if v.size else None for v in values]
+
+    out = {"definition": "top height = highest point of any cell; V = volume of the union "
+                         "of the cells (columns of spacing R/4); fit height = 3V/(2 R_B^2) "
+                         "(Fig. 4c as printed); layers = cells a vertical line passes "
+                         "through (max and mean over covered columns)",
+           "t_min": [float(t[-1]) / 60.0 if t.size else None for t in st.times],
+           "top_height_um": last(st.top_height), "union_volume_um3": last(st.union_volume),
+           "cell_volume_sum_um3": last(st.cell_volume_sum),
+           "basal_radius_um": last(st.basal_radius), "fit_height_um": last(st.fit_height),
+           "aspect_ratio": last(st.aspect_ratio), "fit_aspect_ratio": last(st.fit_aspect_ratio),
+           "layers_max": last(st.layers_max), "layers_mean": last(st.layers_mean)}
+    for key in ("aspect_ratio", "fit_aspect_ratio", "layers_mean", "top_height_um"):
+        m, e, _ = mean_sem([v for v in out[key] if v is not None])
+        out[f"{key}_mean"], out[f"{key}_sem"] = m, e
     return out
 
 
@@ -454,6 +495,10 @@ def write_plots(objects: list[dict[str, Any]], reports: list[dict[str, Any]],
         }
         if "pressure_field" in objs:
             simple["pressure_radius"] = lambda ax: objs["pressure_field"].plot(ax)
+        if "structure" in objs:
+            simple["aspect_ratio"] = lambda ax: objs["structure"].plot(
+                ax, labels=[f"seed {r}" for r in rep["seeds"]])
+            simple["orientation_height"] = lambda ax: objs["orientation_height"].plot(ax)
         if "events" in objs:
             ev = objs["events"]
             simple["reorientation_pressure"] = lambda ax: ev.plot(ax, "pressure")
