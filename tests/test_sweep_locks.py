@@ -136,6 +136,7 @@ def test_another_hosts_lock_is_respected_unless_stolen(tmp_path):
     assert "node-elsewhere.example:4242" in notes[0][1] and "--steal-locks" in notes[0][1]
     st = sweep_status(tmp_path)["points"][0]
     assert st["status"] == "running" and st["locked_by"].startswith("node-elsewhere.example")
+    assert st["queued"]  # a lock but no worker: shown as queued by `sweep status`
     jobs, counts, notes, locks, _ = prepare(tmp_path, steal=True)
     try:
         assert [n for n, _ in jobs] == ["l0=2"]
@@ -176,6 +177,7 @@ def test_a_running_mark_is_judged_by_pid_start_time_and_heartbeat(tmp_path, slee
     jobs, counts, notes, _, _ = prepare(tmp_path)
     assert jobs == [] and "node7:99" in notes[0][1] and "--steal-locks" in notes[0][1]
     assert sweep_status(tmp_path)["points"][0]["status"] == "running"
+    assert not sweep_status(tmp_path)["points"][0]["queued"]  # a live worker has it
     jobs, _, notes, locks, _ = prepare(tmp_path, steal=True)
     for lock in locks.values():
         lock.release()

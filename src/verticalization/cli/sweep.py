@@ -113,7 +113,10 @@ def status_command(directory, as_json):
         click.echo(json.dumps(status, indent=2, allow_nan=False))
         return
     c = status["counts"]
-    click.echo(f"{directory}: " + ", ".join(f"{c[k]} {k}" for k in c))
+    queued = sum(1 for p in status["points"] if p.get("queued"))
+    click.echo(f"{directory}: " + ", ".join(f"{c[k]} {k}" for k in c)
+               + (f" ({queued} of the running queued: locked by a sweep, no worker yet)"
+                  if queued else ""))
     width = max((len(p["name"]) for p in status["points"]), default=4)
     for p in status["points"]:
         wall = "" if p["wall_time"] is None else f"{p['wall_time']:8.1f} s"
@@ -121,4 +124,5 @@ def status_command(directory, as_json):
         if p.get("locked_by"):
             note += f" (locked by {p['locked_by']})"
         err = f"  {p['error']}" if p["error"] else ""
-        click.echo(f"{p['name']:<{width}}  {p['status']:<8}{wall}{note}{err}")
+        shown = "queued" if p.get("queued") else p["status"]
+        click.echo(f"{p['name']:<{width}}  {shown:<8}{wall}{note}{err}")

@@ -225,7 +225,8 @@ def sweep_status(directory: str | os.PathLike, names: list[str] | None = None
     from its checkpoint.  ``locked_by`` names the sweep holding the point's lock
     (``host:pid (started ..., last heartbeat ...)``), None when there is none; a point
     not yet running whose lock is held (a live sweep of this host, or any of another
-    host) is reported as running: another sweep has it in hand.
+    host) is reported as running, with ``queued: true``: a sweep has it in hand but no
+    worker has started it.
     """
     d = Path(directory)
     data = read_manifest(d)
@@ -241,14 +242,15 @@ def sweep_status(directory: str | os.PathLike, names: list[str] | None = None
         interrupted = status == "running" and not worker_alive(rec, d / entry["name"])
         if interrupted:
             status = "pending"
-        if status == "pending" and held:  # queued or being resumed by another sweep
+        queued = status == "pending" and held
+        if queued:  # queued or being resumed by another sweep
             status, interrupted = "running", False
         traj = d / entry["name"] / TRAJECTORY
         counts[status] = counts.get(status, 0) + 1
         out.append({"name": entry["name"], "params": entry["params"], "status": status,
                     "path": str(traj) if traj.exists() else None,
                     "error": rec.get("error"), "wall_time": rec.get("wall_time"),
-                    "interrupted": interrupted,
+                    "interrupted": interrupted, "queued": queued,
                     "locked_by": describe(lock) if lock is not None else None})
     return {"directory": str(d), "counts": counts, "points": out}
 
