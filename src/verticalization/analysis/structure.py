@@ -467,13 +467,24 @@ class OrientationProfile(Analysis):
     def mean_nz(self) -> np.ndarray:
         return self._mean
 
-    def plot(self, ax=None):
-        """P(|n_z|) as a colour map against the radius or the height."""
-        ax = new_axes(ax, figsize=(4.6, 3.6))
-        dens = np.ma.masked_invalid(self.density)
-        mesh = ax.pcolormesh(self._nz_edges, self._edges, dens, cmap="viridis",
-                             shading="flat")
-        ax.figure.colorbar(mesh, ax=ax, label="P(|n_z|)")
+    def plot(self, ax=None, min_count: int = 5):
+        """P(|n_z|) as a colour map against the radius or the height; rows with fewer
+        than ``min_count`` cells are grey, and each row's cell count is written at its
+        right."""
+        ax = new_axes(ax, figsize=(4.8, 3.6))
+        dens = np.array(self.density, dtype=np.float64)
+        dens[self._n < min_count] = np.nan
+        import matplotlib as mpl
+
+        cmap = mpl.colormaps["viridis"].copy()
+        cmap.set_bad("0.85")
+        mesh = ax.pcolormesh(self._nz_edges, self._edges, np.ma.masked_invalid(dens),
+                             cmap=cmap, shading="flat")
+        ax.figure.colorbar(mesh, ax=ax, label="P(|n_z|)", pad=0.12)
+        for k in range(self._n.size):
+            ax.text(1.01, 0.5 * (self._edges[k] + self._edges[k + 1]), f"{int(self._n[k])}",
+                    transform=ax.get_yaxis_transform(), fontsize=6, va="center")
+        ax.set_title(f"grey: fewer than {min_count} cells; right: cells per row", fontsize=7)
         ax.set_xlabel("|n_z|")
         ax.set_ylabel("distance from the centre [µm] (surface cells)" if self.axis == "radius"
                       else "height of the cell centre z [µm]")

@@ -1,0 +1,73 @@
+"""Cost per simulated hour against the cell count N, quasi-3D and full 3D.
+
+    python benchmarks/scaling.py --grow paper:4.5h paper-3d:4h \\
+        --from runs/l0=1_seed=1_t_end=8h/run.h5 s3d/l0=1_seed=1/run.h5 --length 2min
+
+Each case is a state of a growing colony: ``--grow PRESET:T`` grows one from a founder
+to time T (seed ``--seed``, untimed), ``--from FILE`` takes the checkpoint of a
+trajectory.  From that state the run continues for ``--length`` of simulated time
+(growth, divisions and noise as in any run), and the table gives N at the start and the
+end, accepted and rejected steps, force evaluations, the mean step, and the process CPU
+time per simulated hour, per force evaluation and per cell and evaluation (one thread;
+CPU time, which is less disturbed by other work on a shared machine than wall time).
+The step and its stage count depend on the state, so the cost per simulated hour is a
+property of the colony at that N, not a constant per cell.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+
+from verticalization import preset
+from verticalization.abm.simulation import Simulation
+from verticalization.units import parse_duration
+
+
+def _state(case: str, seed: int):
+    if case.endswith(".h5"):
+        from verticalization.runs import read_checkpoint
+
+        ck = read_checkpoint(case)
+        return ck.simulation(), f"{ck.params.quasi_3d and 'quasi-3D' or 'full 3D'}, " \
+                                f"{ck.params.integrator}, checkpoint of {case}"
+    name, _, t = case.partition(":")
+    sim = Simulation(preset(name), seed=seed)
+    sim.advance_to(parse_duration(t, "--grow"))
+    return sim, f"{name} ({sim.params.integrator}) grown to {t}, seed {seed}"
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--grow", nargs="*", default=[], metavar="PRESET:T")
+    ap.add_argument("--from", dest="files", nargs="*", default=[], metavar="FILE")
+    ap.add_argument("--length", default="2min")
+    ap.add_argument("--seed", type=int, default=1)
+    args = ap.parse_args(argv)
+    length = parse_duration(args.length, "--length")
+    print(f"load average {' '.join(f'{x:.2f}' for x in os.getloadavg())}; segments of "
+          f"{args.length}\n")
+    cols = ["case", "N start", "N end", "steps", "rejected", "evaluations", "mean step [s]",
+            "CPU s per simulated h", "CPU µs per evaluation", "CPU µs per cell-evaluation"]
+    print("| " + " | ".join(cols) + " |")
+    print("|" + " --- |" * len(cols))
+    for case in list(args.grow) + list(args.files):
+        sim, what = _state(case, args.seed)
+        n0, s0 = sim.n_cells, dict(sim.stats)
+        c0 = time.process_time()
+        sim.advance_to(sim.time + length)
+        cpu = time.process_time() - c0
+        s1 = sim.stats
+        steps = s1["steps"] - s0["steps"]
+        evals = s1["force_evaluations"] - s0["force_evaluations"]
+        n_mean = 0.5 * (n0 + sim.n_cells)
+        print(f"| {what} | {n0} | {sim.n_cells} | {steps} | {s1['rejected'] - s0['rejected']} "
+              f"| {evals} | {length / max(steps, 1):.3g} | {cpu * 3600.0 / length:.4g} | "
+              f"{1e6 * cpu / max(evals, 1):.4g} | {1e6 * cpu / max(evals, 1) / n_mean:.3g} |",
+              flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
