@@ -14,7 +14,8 @@ engine's default law ``smooth 0.1``): the difference in units of the combined SE
 
 ``--until T`` truncates every run to its frames and events at or before T (so that runs
 that stopped early, like the exact law's, are compared at equal times); only seeds that
-every group of an l0 reaches are kept then.
+every group of an l0 reaches are kept then.  Without it, runs that stopped before the
+longest run of their l0 are left out (and named on stderr).
 """
 
 from __future__ import annotations
@@ -117,7 +118,18 @@ def main(argv=None) -> int:
             if run.n_frames < 2:
                 continue
             runs[(run.l0, label(run.params))][run.seed] = run
-    if t_max is not None:
+    if t_max is None:  # whole runs: only those that reached the longest run of their l0
+        for l0 in {k[0] for k in runs}:
+            keys = [k for k in runs if k[0] == l0]
+            end = max(r.times[-1] for k in keys for r in runs[k].values())
+            for k in keys:
+                short = [s for s, r in runs[k].items() if r.times[-1] < end - 1e-6]
+                for s in short:
+                    print(f"left out (stopped at {runs[k][s].times[-1] / 60:.0f} of "
+                          f"{end / 60:.0f} min): l0 = {l0:g}, {k[1]}, seed {s}",
+                          file=sys.stderr)
+                    del runs[k][s]
+    else:
         for l0 in {k[0] for k in runs}:
             keys = [k for k in runs if k[0] == l0]
             common = set.intersection(*[{s for s, r in runs[k].items()

@@ -21,7 +21,8 @@ pytest.importorskip("distributed")
 
 # A tiny ensemble for the default test run: two l0, two seeds, 4 h (Supplementary Fig. 2's
 # full-3D runs to 30 min).
-TINY = {"l0": [1.0, 2.0], "seeds": [1, 2], "t_end": "4h", "s2_t_end": "30min"}
+TINY = {"l0": [1.0, 2.0], "seeds": [1, 2], "t_end": "4h", "s2_t_end": "30min",
+        "c4_t_end": "4h"}
 
 
 def invoke(args, code=0):
@@ -119,7 +120,7 @@ def test_reproduce_makes_every_available_figure_with_its_table(tiny_reproduction
     out, result, _ = tiny_reproduction
     assert result.exit_code == 0, (result.output, result.exception)
     names = figure_names(available_only=True)
-    assert {"1c", "2a", "2b", "2c", "2d", "4b", "s2", "s3", "s4", "s5", "s6", "s8", "s9",
+    assert {"1c", "2a", "2b", "2c", "2d", "4b", "4c", "s2", "s3", "s4", "s5", "s6", "s8", "s9",
             "s10", "s11", "s12", "s13", "s14", "3"} <= set(names)
     for name in names:
         for ext in ("pdf", "png", "csv", "md"):
@@ -156,6 +157,7 @@ def test_reproduce_makes_every_available_figure_with_its_table(tiny_reproduction
     assert set(prov["run_wall_time_s"]["per_point"]) == {p["name"] for p in status["points"]}
     assert prov["extra_sweeps"]["s2"]["n_runs"] == 10
     assert prov["extra_sweeps"]["s2"]["counts"]["done"] == 10
+    assert prov["extra_sweeps"]["4c"]["n_runs"] == 4
 
 
 def test_rerun_reuses_the_runs(tiny_reproduction, tmp_path):

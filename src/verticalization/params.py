@@ -164,7 +164,9 @@ class ModelParams:
     contact_law: str = _doc("cell-cell contact: 'smooth' (default) or 'exact' (paper)", "smooth")
     surface_law: str = _doc("cell-surface law: 'paper' (elasticity and adhesion)", "paper")
     smooth_angle: float = _doc(
-        "smooth contact: relative angle [rad] below which near-parallel pairs are blended", 0.1
+        "smooth contact: relative angle [rad] below which near-parallel pairs are blended "
+        "(0.05: the largest at which the paper's observables do not move beyond the seed "
+        "spread when it is halved, docs/contact.md)", 0.05
     )
     adhesion_cutoff: float = _doc(
         "adhesion regularisation depth eps / R below which the delta^(1/2) law is "

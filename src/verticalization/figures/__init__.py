@@ -28,6 +28,7 @@ def _registry() -> dict[str, Figure]:
     from . import events as ev
     from . import panels as p
     from . import quasi3d as q
+    from . import shape as sh
 
     figs = [
         Figure("1c", "Verticality kymograph with onset and edge; P(n_z)", p.fig_1c),
@@ -36,6 +37,9 @@ def _registry() -> dict[str, Figure]:
         Figure("2c", "Mean reorientation length and mean length against l0", p.fig_2c),
         Figure("2d", "Mean avalanche size against l0, with the null model", p.fig_2d),
         Figure("4b", "Expansion speed against l0, agent-based and continuum", p.fig_4b),
+        # Fig. 4c predicted by the full-3D model: runs of its own (RUNS/4c)
+        Figure("4c", "Aspect ratio H/R_B against volume by l0 (full-3D model)", sh.fig_4c,
+               main_l0=()),
         Figure("s3", "Critical loads of a compressed line of cells against mode (theory)",
                p.fig_s3, needs_runs=False),
         Figure("s4", "Compression and peeling thresholds of a single cell (theory)", p.fig_s4,
