@@ -8,8 +8,9 @@ mean ± SEM over seeds of: the onset of verticalization, the number of reorienta
 events, ⟨p_r⟩ and ⟨log10 τ_r⟩ (all events, and per cell-length bin: p_r(ℓ), τ_r(ℓ)),
 the vertical fraction and the width of the vertical peak of P(|n_z|) at the last frame,
 the mean avalanche size at t_f = 1 min and the expansion speed c*.  Each group is then
-compared with the reference group of the same l0 (``--reference``, default the
-engine's default law ``smooth 0.1``): the difference in units of the combined SEM
+compared with the reference group of the same l0 (``--reference``, default ``smooth
+0.1``, the engine's default before this comparison moved it to 0.05): the difference in
+units of the combined SEM
 ``z = (m - m_ref) / sqrt(sem² + sem_ref²)``.
 
 ``--until T`` truncates every run to its frames and events at or before T (so that runs
@@ -55,7 +56,7 @@ def truncate(run: RunData, t_max: float) -> RunData:
         keep = np.asarray(table["time"]) <= t_max + 1e-6
         events[kind] = {c: np.asarray(v)[keep] for c, v in table.items()}
     return RunData(run.times[:k], [run.frame(i) for i in range(k)], run.radius, events=events,
-                   params=run.params, seed=run.seed, name=run.name)
+                   params=run.params, seed=run.seed, name=run.name, substrate=run.substrate)
 
 
 def measure(run: RunData) -> dict:

@@ -37,23 +37,27 @@ from .data import RunData, as_runs
 from .footprint import basal_radius
 from .orientation import Verticalization
 
-__all__ = ["basal_radius_series", "ExpansionSpeed", "AspectRatio", "aspect_ratio"]
+__all__ = ["basal_radius_series", "frame_basal_radius", "ExpansionSpeed", "AspectRatio", "aspect_ratio"]
 
 
 def basal_radius_series(run: RunData, surface_tolerance: float | None = 0.25,
                         resolution: float | None = None) -> np.ndarray:
     """R_B [µm] of every frame of ``run`` from the surface cells' footprints (on a sphere
     the geodesic radius of the cap with the footprints' surface area, :mod:`.footprint`)."""
-    out = np.zeros(run.n_frames)
-    for k in range(run.n_frames):
-        cells = run.frame(k)
-        keep = np.ones(cells["position"].shape[0], dtype=bool) if surface_tolerance is None \
-            else on_surface(cells, run.radius, surface_tolerance)
-        if keep.any():
-            out[k] = basal_radius(cells["position"][keep], cells["director"][keep],
-                                  cells["length"][keep], run.radius, resolution,
-                                  run.substrate)
-    return out
+    return np.array([frame_basal_radius(run.frame(k), run.radius, surface_tolerance,
+                                        resolution, run.substrate)
+                     for k in range(run.n_frames)], dtype=np.float64)
+
+
+def frame_basal_radius(cells: dict, radius: float, surface_tolerance: float | None = 0.25,
+                       resolution: float | None = None, substrate=None) -> float:
+    """R_B [µm] of one frame from its surface cells' footprints (0 without any)."""
+    keep = np.ones(cells["position"].shape[0], dtype=bool) if surface_tolerance is None \
+        else on_surface(cells, radius, surface_tolerance)
+    if not keep.any():
+        return 0.0
+    return float(basal_radius(cells["position"][keep], cells["director"][keep],
+                              cells["length"][keep], radius, resolution, substrate))
 
 
 def aspect_ratio(volume, basal_radius_um) -> np.ndarray:

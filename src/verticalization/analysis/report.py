@@ -497,7 +497,8 @@ def write_plots(objects: list[dict[str, Any]], reports: list[dict[str, Any]],
             simple["pressure_radius"] = lambda ax: objs["pressure_field"].plot(ax)
         if "structure" in objs:
             simple["aspect_ratio"] = lambda ax: objs["structure"].plot(
-                ax, labels=[f"seed {r}" for r in rep["seeds"]])
+                ax, labels=[f"seed {s}" if s is not None else os.path.basename(str(p))
+                            for s, p in zip(rep["seeds"], rep["paths"])])
             simple["orientation_height"] = lambda ax: objs["orientation_height"].plot(ax)
         if "events" in objs:
             ev = objs["events"]

@@ -12,10 +12,11 @@ in one interval ``[z_lo, z_hi]`` (or not at all), which has a closed form
   the cells (overlaps counted once), a midpoint rule in x and y that is exact in
   z.  It converges to the true union volume as ``h → 0``
   (the tests check a capsule, two overlapping spheres and Monte Carlo
-  sampling).  The error of one cell is a lattice error, as likely positive as
-  negative, of 1-2 % rms at the default ``h = R/4`` (0.2-0.7 % at R/8, 0.1-0.2 % at
-  R/16, over random positions and orientations); cells at independent positions
-  average it out, so a colony of N cells is within about ``2 %/sqrt(N)``.
+  sampling of a random pile).  The error of one cell is a lattice error, as likely
+  positive as negative: rms over random positions, for a 2-µm cell at the default
+  ``h = R/4``, 1 % lying along a grid axis, 2 % upright and about 0.3 % at random
+  orientations (0.3-0.7 % and 0.1-0.2 % at R/8 and R/16).  Over a colony the
+  errors of cells at unrelated positions partly cancel.
 * ``layers``: the number of cells a column passes through.  ``layers_max`` is
   its maximum over the columns, ``layers_mean`` its mean over the covered
   columns (area-weighted).  Both are counts of cells, not of arbitrary slabs of
@@ -29,7 +30,7 @@ exceed the union volume by the cells' overlaps.  The paper's height of Fig. 4c i
 height of "a semi-ellipsoid with a circular base of radius R_B and volume V";
 ``fit_height`` uses the union volume for V.  ``top_height / R_B`` is the
 directly measured aspect ratio.  R_B is the basal radius of the surface-adhered
-cells' footprints (:func:`.expansion.basal_radius_series`).
+cells' footprints (:func:`.expansion.frame_basal_radius`).
 
 :class:`OrientationProfile` gives P(|n_z|) against the distance from the
 colony's centre (surface-adhered cells) or against the height of the cell
@@ -49,7 +50,7 @@ from ..errors import ConfigError
 from .base import Analysis, check_positive, new_axes, result
 from .cells import cell_volume, on_surface, verticality
 from .data import as_runs
-from .expansion import aspect_ratio, basal_radius_series
+from .expansion import aspect_ratio, frame_basal_radius
 
 __all__ = ["column_intervals", "columns", "union_volume", "ColonyStructure",
            "OrientationProfile"]
@@ -254,12 +255,12 @@ class ColonyStructure(Analysis):
             _check_plane(run)
             h = self.spacing if self.spacing is not None else 0.25 * run.radius
             ks = range(run.n_frames) if self.frames == "all" else [run.n_frames - 1]
-            rb_all = basal_radius_series(run, self.surface_tolerance, self.resolution)
             rows = {k: [] for k in self._FIELDS}
             for k in ks:
                 cells = run.frame(k)
                 rows["times"].append(run.times[k])
-                rows["basal_radius"].append(rb_all[k])
+                rows["basal_radius"].append(frame_basal_radius(
+                    cells, run.radius, self.surface_tolerance, self.resolution, run.substrate))
                 for key, val in zip(("top_height", "union_volume", "cell_volume_sum",
                                      "layers_max", "layers_mean", "n_cells"),
                                     frame_structure(cells, run.radius, h)):
@@ -327,20 +328,22 @@ class ColonyStructure(Analysis):
                 out.append(np.where(rb > 0, ht / rb, np.nan))
         return out
 
-    def plot(self, ax=None, labels: Sequence[str] | None = None):
+    def plot(self, ax=None, labels: Sequence[str] | None = None, min_cells: int = 8):
         """Aspect ratio against the union volume (Fig. 4c's axes): measured ``H_top/R_B``
-        (solid) and the semi-ellipsoid reading ``3V/(2R_B³)`` (dashed), one colour a run."""
+        (solid) and the semi-ellipsoid reading ``3V/(2R_B³)`` (dashed), one colour a run,
+        from ``min_cells`` cells on (a few cells have no basal disc to speak of)."""
         ax = new_axes(ax, figsize=(4.6, 3.6))
-        for j, (v, a, f) in enumerate(zip(self.union_volume, self.aspect_ratio,
-                                          self.fit_aspect_ratio)):
-            ok = v > 0
+        for j, (v, a, f, n) in enumerate(zip(self.union_volume, self.aspect_ratio,
+                                             self.fit_aspect_ratio, self.n_cells)):
+            ok = (v > 0) & (n >= min_cells)
             label = labels[j] if labels is not None else f"run {j + 1}"
             line, = ax.plot(v[ok], a[ok], "-", lw=1.4, label=label)
             ax.plot(v[ok], f[ok], "--", lw=1.0, color=line.get_color())
         ax.set_xscale("log")
         ax.set_xlabel("biofilm volume V [µm³] (union of cells)")
         ax.set_ylabel("aspect ratio H / R_B")
-        ax.set_title("solid: H = top height; dashed: H = 3V/(2R_B²)", fontsize=8)
+        ax.set_title(f"solid: H = top height; dashed: H = 3V/(2R_B²); from {min_cells} cells",
+                     fontsize=8)
         ax.legend(fontsize=7, frameon=False)
         return ax
 

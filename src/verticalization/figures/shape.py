@@ -19,10 +19,11 @@ Measures (:class:`~verticalization.analysis.structure.ColonyStructure`, every fr
 run): the union volume V of the cells, the basal radius R_B of the surface-adhered cells'
 footprints, the top height H_top; the aspect ratio in the paper's reading
 ``3V/(2 R_B^3)`` (as printed, V the union volume) and measured directly, ``H_top/R_B``.
-Each run's series is interpolated in log V at the volumes :data:`VOLUMES` it spans (the
-runs are the independent samples); at each volume the slope of the aspect ratio against
-l0 over runs (least squares, Student's t at 97.5 % for n - 2 degrees of freedom) decides
-the statements.  The expansion speed c* of the same runs (as ``analyze``) tests
+Each run's series is interpolated in log V at the volumes :data:`VOLUMES` (from 8 cells
+on; the runs are the independent samples); at each volume that every run spans, the slope
+of the aspect ratio against l0 over runs (least squares, Student's t at 97.5 % for n - 2
+degrees of freedom) gives a verdict, and a statement is "yes" or "no" when at least two
+volumes give it and none differs.  The expansion speed c* of the same runs (as ``analyze``) tests
 "more rapidly expanding".
 """
 
@@ -42,7 +43,7 @@ __all__ = ["C4_SETTINGS", "VOLUMES", "c4_spec", "c4_settings", "fig_4c"]
 #: l0 values [µm], seeds and t_end of the figure's runs per size.
 C4_SETTINGS = {"quick": {"l0": [1.0, 2.0], "seeds": [1, 2], "t_end": "5h"},
                "paper": {"l0": [1.0, 1.5, 2.0, 2.5], "seeds": [1, 2, 3], "t_end": "6h"}}
-#: Volumes [µm³] at which the aspect ratios are compared (those every run spans).
+#: Volumes [µm³] at which the aspect ratios are compared (each only if every run spans it).
 VOLUMES = (100.0, 200.0, 500.0, 1000.0, 2000.0)
 
 
@@ -104,13 +105,17 @@ def _measure(runs) -> list[dict[str, Any]]:
 
 
 def _slope_at(per: list[dict[str, Any]], key: str, k: int) -> tuple[float, float, int, int]:
+    """Slope of ``key`` at volume ``k`` against l0 over the runs, its error, degrees of
+    freedom and the number of runs; NaN unless every run spans the volume (a subset of
+    the runs, those that grew largest, would bias the comparison)."""
     from .panels import _slope
 
     x = np.array([p["l0"] for p in per], float)
     y = np.array([p[key][k] for p in per], float)
-    ok = np.isfinite(y)
-    s, se, dof = _slope(x[ok], y[ok])
-    return s, se, dof, int(ok.sum())
+    if not np.all(np.isfinite(y)):
+        return math.nan, math.nan, 0, int(np.isfinite(y).sum())
+    s, se, dof = _slope(x, y)
+    return s, se, dof, int(y.size)
 
 
 def fig_4c(ctx: Context, out: Path):
@@ -123,6 +128,8 @@ def fig_4c(ctx: Context, out: Path):
 
     runs = [run for _, run in ctx.extra("4c", c4_spec(ctx.size))]
     per = _measure(runs)
+    if not per:
+        raise ConfigError("figure 4c: its sweep has no finished run")
     l0s = sorted({p["l0"] for p in per})
     cmap = plt.get_cmap("viridis")
     colour = {l0: cmap(i / max(len(l0s) - 1, 1) * 0.85) for i, l0 in enumerate(l0s)}
@@ -179,16 +186,19 @@ def fig_4c(ctx: Context, out: Path):
             v = "yes" if s > t * se else "no" if s < -t * se else "unresolved"
             verdicts.append(v)
             parts.append(f"V = {vs:g} µm³: {fmt(s, se, '.3f')} per µm ({n} runs, {v})")
-        agree = ("yes" if verdicts and all(v == "yes" for v in verdicts) else
-                 "no" if verdicts and all(v == "no" for v in verdicts) else "unresolved")
+        # "over a wide range of volumes": at least two volumes, all with the same verdict
+        agree = ("yes" if len(verdicts) >= 2 and all(v == "yes" for v in verdicts) else
+                 "no" if len(verdicts) >= 2 and all(v == "no" for v in verdicts) else
+                 "unresolved")
         st.append(Statement(
             f"The aspect ratio H/R_B increases with cell length over a wide range of volumes "
             f"(here {name}, the full-3D model)", src + " (Fig. 4c: experiments)",
             "increases with cell length (experiments; the heading says 'flatter')",
             "slope d(H/R_B)/d l0 by volume: " + ("; ".join(parts) or "no volume spanned by "
                                                  "every run"), agree,
-            "at every volume: slope > t SE: yes; < -t SE: no; mixed or within: unresolved "
-            "(least squares over runs, Student's t at 97.5 %)",
+            "at every volume that every run spans (at least two): slope > t SE: yes; "
+            "< -t SE: no; mixed or within: unresolved (least squares over runs, Student's t "
+            "at 97.5 %)",
             note="the paper's heading ('flatter biofilms' for longer cells) and this sentence "
                  "disagree; 'no' here means flatter"))
     from .panels import _slope
@@ -208,7 +218,8 @@ def fig_4c(ctx: Context, out: Path):
         "yes" if s > t * se else "no" if s < -t * se else "unresolved",
         "slope > t SE: yes; < -t SE: no (least squares over runs)"))
     layers = "; ".join(
-        f"{l0:g} µm: {fmt(*mean_sem([p['layers_mean'] for p in per if p['l0'] == l0]), '.2f')}"
+        f"{l0:g} µm (t = {max(p['t_min'][-1] for p in per if p['l0'] == l0):g} min): "
+        f"{fmt(*mean_sem([p['layers_mean'] for p in per if p['l0'] == l0]), '.2f')}"
         f" (max {max(p['layers_max'] for p in per if p['l0'] == l0):g}; "
         f"{fmt(*mean_sem([p['cells'] for p in per if p['l0'] == l0]), '.0f')} cells, "
         f"V = {fmt(*mean_sem([p['V_end'] for p in per if p['l0'] == l0]), '.0f')} µm³)"
@@ -216,6 +227,6 @@ def fig_4c(ctx: Context, out: Path):
     st.append(Statement(
         "Layers of cells at the end of the runs (mean over covered columns of the number "
         "of cells a vertical line meets)", "not in the paper (a model prediction)",
-        "no number stated", f"at t = {per[0]['t_min'][-1]:g} min: {layers}", "unresolved",
+        "no number stated", f"at the end of the runs: {layers}", "unresolved",
         "nothing to compare with"))
     return files, st
