@@ -19,6 +19,14 @@ def _unit(v):
     return v / np.linalg.norm(v)
 
 
+def _pile(rng, m, half_width, z_top):
+    """m random cells: centres in a box, random directions, cylinder lengths 0.5-2.5 µm."""
+    pos = np.column_stack([rng.uniform(-half_width, half_width, m),
+                           rng.uniform(-half_width, half_width, m), rng.uniform(0.8, z_top, m)])
+    dirn = np.array([_unit(v) for v in rng.normal(size=(m, 3))])
+    return pos, dirn, rng.uniform(0.5, 2.5, m)
+
+
 def _inside(points, c, n, l):
     """Brute force: distance of each point to the segment is at most R."""
     a = c - 0.5 * l * n
@@ -81,9 +89,7 @@ def test_union_counts_an_overlap_once_two_spheres_lens():
 def test_union_volume_agrees_with_monte_carlo_for_a_random_pile():
     rng = np.random.default_rng(11)
     m = 12
-    pos = np.column_stack([rng.uniform(-2, 2, m), rng.uniform(-2, 2, m), rng.uniform(0.8, 3, m)])
-    dirn = np.array([_unit(v) for v in rng.normal(size=(m, 3))])
-    ln = rng.uniform(0.5, 2.5, m)
+    pos, dirn, ln = _pile(rng, m, 2.0, 3.0)
     v = union_volume(pos, dirn, ln, R, 0.05)
     lo = np.array([-4.5, -4.5, -1.5])
     hi = np.array([4.5, 4.5, 5.5])
@@ -122,11 +128,7 @@ def test_layers_heights_and_counts_of_a_planted_stack():
 
 
 def test_grid_does_not_depend_on_where_the_colony_sits():
-    rng = np.random.default_rng(5)
-    m = 8
-    pos = np.column_stack([rng.uniform(-3, 3, m), rng.uniform(-3, 3, m), rng.uniform(0.8, 2, m)])
-    dirn = np.array([_unit(v) for v in rng.normal(size=(m, 3))])
-    ln = rng.uniform(0.5, 2.5, m)
+    pos, dirn, ln = _pile(np.random.default_rng(5), 8, 3.0, 2.0)
     h = 0.1
     v0 = union_volume(pos, dirn, ln, R, h)
     # a shift by whole columns gives the same sum; any shift changes it only at O(h²)
