@@ -159,8 +159,9 @@ def fig_4c(ctx: Context, out: Path):
                         capsize=2, color=plt.get_cmap("plasma")(k / len(VOLUMES)),
                         label=f"V = {vs:g} µm³" if key == "fit" else None)
     ax.set_xlabel("l0 [µm]")
-    ax.set_ylabel("aspect ratio (circles: 3V/2R_B³; squares: H_top/R_B)")
-    ax.set_title("c  at fixed volume: mean ± SEM over runs", fontsize=9, loc="left")
+    ax.set_ylabel("aspect ratio")
+    ax.set_title("c  at fixed volume, mean ± SEM over runs\n(circles, solid: 3V/(2R_B³); "
+                 "squares, dashed: H_top/R_B)", fontsize=8, loc="left")
     ax.legend(fontsize=7, frameon=False)
     seeds = sorted({p["seed"] for p in per})
     fig.suptitle("Fig. 4c predicted by the full-3D model (preset paper-3d, every cell kept): "
