@@ -127,7 +127,8 @@ def fig_4c(ctx: Context, out: Path):
     from .panels import _t95
 
     runs = [run for _, run in ctx.extra("4c", c4_spec(ctx.size))]
-    per = _measure(runs)
+    per = sorted(_measure(runs), key=lambda p: (p["l0"], p["seed"] if p["seed"] is not None
+                                               else 0))
     if not per:
         raise ConfigError("figure 4c: its sweep has no finished run")
     l0s = sorted({p["l0"] for p in per})
