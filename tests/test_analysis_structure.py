@@ -111,7 +111,9 @@ def test_layers_heights_and_counts_of_a_planted_stack():
     ln = [2.0, 2.0, 2.0, 2.0]
     cells = {"position": np.array(pos, float), "director": np.array(dirn, float),
              "length": np.array(ln)}
-    top, vu, vs, lmax, lmean, n = frame_structure(cells, R, 0.05)
+    f = frame_structure(cells, R, 0.05)
+    top, vu, vs = f["top_height"], f["union_volume"], f["cell_volume_sum"]
+    lmax, lmean, n = f["layers_max"], f["layers_mean"], f["n_cells"]
     assert top == pytest.approx(6 * R)
     assert lmax == 3
     assert 1.0 < lmean < 3.0

@@ -37,7 +37,8 @@ from .data import RunData, as_runs
 from .footprint import basal_radius
 from .orientation import Verticalization
 
-__all__ = ["basal_radius_series", "frame_basal_radius", "ExpansionSpeed", "AspectRatio", "aspect_ratio"]
+__all__ = ["basal_radius_series", "frame_basal_radius", "ExpansionSpeed", "AspectRatio",
+           "aspect_ratio"]
 
 
 def basal_radius_series(run: RunData, surface_tolerance: float | None = 0.25,

@@ -151,7 +151,7 @@ def analyze_group(runs: list[RunData], window: float = 30.0 * 60.0,
         "final_basal_radius_um": [float(rb[-1]) for rb in exp.basal_radii],
     })
     if _three_dimensional(runs):
-        rep["structure"] = _structure_report(runs, objs)
+        rep["structure"] = _structure_report(runs, objs, exp.basal_radii)
     prof = RadialProfiles(duration=window).compute(runs)
     objs["profiles"] = prof
     rep["xi"] = prof.xi
@@ -402,17 +402,15 @@ def group_prefixes(labels: list[str]) -> list[str]:
 
 def _three_dimensional(runs: list[RunData]) -> bool:
     """Runs of the full-3D model (or imaged ones) on a plane: the structure analyses apply."""
-    for r in runs:
-        if r.substrate is not None and r.substrate.kind != "plane":
-            return False
-        if r.params is not None and r.params.quasi_3d:
-            return False
-    return True
+    return all(r.substrate.kind == "plane" and not (r.params is not None and r.params.quasi_3d)
+               for r in runs)
 
 
-def _structure_report(runs: list[RunData], objs: dict[str, Any]) -> dict[str, Any]:
-    """Height, volume, layers and aspect ratio at each run's last frame (Fig. 4c)."""
-    st = ColonyStructure().compute(runs)
+def _structure_report(runs: list[RunData], objs: dict[str, Any], basal_radii
+                      ) -> dict[str, Any]:
+    """Height, volume, layers and aspect ratio at each run's last frame (Fig. 4c);
+    ``basal_radii``: those of the group's expansion analysis (the same surface cells)."""
+    st = ColonyStructure().compute(runs, basal_radii=basal_radii)
     objs["structure"] = st
     objs["orientation_height"] = OrientationProfile(axis="height").compute(runs)
 

@@ -48,7 +48,7 @@ import numpy as np
 
 from ..errors import ConfigError
 from .base import Analysis, check_positive, new_axes, result
-from .cells import cell_volume, on_surface, verticality
+from .cells import VERTICAL_NZ, cell_volume, in_plane_radius, on_surface, verticality
 from .data import as_runs
 from .expansion import aspect_ratio, frame_basal_radius
 
@@ -185,12 +185,13 @@ def _column_keys(col: dict) -> tuple[np.ndarray, np.ndarray]:
     return starts, np.diff(np.append(starts, col["ix"].size))
 
 
-def _union_lengths(col: dict, starts: np.ndarray) -> np.ndarray:
-    """Length of the union of each column's intervals (sorted by ``lo`` within a column)."""
+def _union_lengths(col: dict, starts: np.ndarray, counts: np.ndarray) -> np.ndarray:
+    """Length of the union of each column's intervals (sorted by ``lo`` within a column;
+    ``starts``, ``counts`` from :func:`_column_keys`)."""
     lo, hi = col["lo"], col["hi"]
     if lo.size == 0:
         return np.zeros(0)
-    group = np.cumsum(np.isin(np.arange(lo.size), starts)) - 1
+    group = np.repeat(np.arange(starts.size), counts)
     # shift each column by a multiple of a span larger than any interval, so that one
     # running maximum over all columns restarts at every column
     span = 4.0 * (max(np.abs(lo).max(), np.abs(hi).max()) + 1.0)
@@ -206,15 +207,24 @@ def _union_lengths(col: dict, starts: np.ndarray) -> np.ndarray:
 def union_volume(position, director, length, radius: float, spacing: float) -> float:
     """Volume of the union of the cells [µm³] on columns of spacing ``spacing``."""
     col = columns(position, director, length, radius, spacing)
-    starts, _ = _column_keys(col)
-    return float(_union_lengths(col, starts).sum() * spacing * spacing)
+    return float(_union_lengths(col, *_column_keys(col)).sum() * spacing * spacing)
 
 
 def _check_plane(run) -> None:
-    sub = getattr(run, "substrate", None)
-    if sub is not None and getattr(sub, "kind", "plane") != "plane":
-        raise ConfigError(f"substrate: {sub.kind!r}; the structure analyses need the plane "
-                          "substrate")
+    if run.substrate.kind != "plane":
+        raise ConfigError(f"substrate={run.substrate.kind!r}: the structure analyses need "
+                          "the plane substrate")
+
+
+def _check_frames(frames: str) -> str:
+    if frames not in ("all", "last"):
+        raise ConfigError(f"frames={frames!r}: allowed 'all', 'last'")
+    return frames
+
+
+def _frame_indices(run, frames: str):
+    """The frames of ``run`` an analysis reads: every one, or the last."""
+    return range(run.n_frames) if frames == "all" else [run.n_frames - 1]
 
 
 class ColonyStructure(Analysis):
@@ -241,29 +251,33 @@ class ColonyStructure(Analysis):
                  resolution: float | None = None, frames: str = "all") -> None:
         if spacing is not None:
             check_positive("spacing", spacing)
-        if frames not in ("all", "last"):
-            raise ConfigError(f"frames: {frames!r}; use 'all' or 'last'")
         self.spacing = spacing
         self.surface_tolerance = surface_tolerance
         self.resolution = resolution
-        self.frames = frames
+        self.frames = _check_frames(frames)
 
-    def compute(self, data) -> "ColonyStructure":
+    def compute(self, data, basal_radii: Sequence | None = None) -> "ColonyStructure":
+        """``basal_radii``: R_B [µm] of every frame of each run, already measured with this
+        analysis' ``surface_tolerance`` and ``resolution`` (the ``basal_radii`` of an
+        :class:`~verticalization.analysis.expansion.ExpansionSpeed` of the same runs);
+        None measures them here."""
         runs = as_runs(data)
+        if basal_radii is not None and len(basal_radii) != len(runs):
+            raise ConfigError(f"basal_radii: {len(basal_radii)} arrays given for {len(runs)} "
+                              "runs")
         self._out = {k: [] for k in self._FIELDS}
-        for run in runs:
+        for j, run in enumerate(runs):
             _check_plane(run)
             h = self.spacing if self.spacing is not None else 0.25 * run.radius
-            ks = range(run.n_frames) if self.frames == "all" else [run.n_frames - 1]
             rows = {k: [] for k in self._FIELDS}
-            for k in ks:
+            for k in _frame_indices(run, self.frames):
                 cells = run.frame(k)
                 rows["times"].append(run.times[k])
-                rows["basal_radius"].append(frame_basal_radius(
-                    cells, run.radius, self.surface_tolerance, self.resolution, run.substrate))
-                for key, val in zip(("top_height", "union_volume", "cell_volume_sum",
-                                     "layers_max", "layers_mean", "n_cells"),
-                                    frame_structure(cells, run.radius, h)):
+                rows["basal_radius"].append(
+                    basal_radii[j][k] if basal_radii is not None else frame_basal_radius(
+                        cells, run.radius, self.surface_tolerance, self.resolution,
+                        run.substrate))
+                for key, val in frame_structure(cells, run.radius, h).items():
                     rows[key].append(val)
             for key in self._FIELDS:
                 self._out[key].append(np.asarray(rows[key], dtype=np.float64))
@@ -348,22 +362,26 @@ class ColonyStructure(Analysis):
         return ax
 
 
-def frame_structure(cells: dict, radius: float, spacing: float):
-    """``(top_height, union_volume, cell_volume_sum, layers_max, layers_mean, n_cells)``
-    of one frame (see the module docstring)."""
+def frame_structure(cells: dict, radius: float, spacing: float) -> dict[str, float]:
+    """``top_height``, ``union_volume``, ``cell_volume_sum``, ``layers_max``,
+    ``layers_mean`` and ``n_cells`` of one frame (see the module docstring)."""
     pos = np.asarray(cells["position"], dtype=np.float64).reshape(-1, 3)
     n = pos.shape[0]
     if n == 0:
-        return 0.0, 0.0, 0.0, 0.0, 0.0, 0
+        return {"top_height": 0.0, "union_volume": 0.0, "cell_volume_sum": 0.0,
+                "layers_max": 0.0, "layers_mean": 0.0, "n_cells": 0}
     ln = np.asarray(cells["length"], dtype=np.float64)
-    top = float(np.max(pos[:, 2] + 0.5 * ln * verticality(cells["director"]) + radius))
     col = columns(pos, cells["director"], ln, radius, spacing)
     starts, counts = _column_keys(col)
-    lengths = _union_lengths(col, starts)
-    area = spacing * spacing
-    return (top, float(lengths.sum() * area), float(cell_volume(ln, radius).sum()),
-            float(counts.max()) if counts.size else 0.0,
-            float(counts.mean()) if counts.size else 0.0, n)
+    return {"top_height": float(np.max(pos[:, 2] + 0.5 * ln * verticality(cells["director"])
+                                       + radius)),
+            "union_volume": float(_union_lengths(col, starts, counts).sum()
+                                  * spacing * spacing),
+            "cell_volume_sum": float(cell_volume(ln, radius).sum()),
+            # (a spacing much wider than the cells can leave every column empty)
+            "layers_max": float(counts.max()) if counts.size else 0.0,
+            "layers_mean": float(counts.mean()) if counts.size else 0.0,
+            "n_cells": n}
 
 
 class OrientationProfile(Analysis):
@@ -388,39 +406,32 @@ class OrientationProfile(Analysis):
                  nz_bins: int = 20, frames: str = "last",
                  surface_tolerance: float = 0.25) -> None:
         if axis not in ("radius", "height"):
-            raise ConfigError(f"axis: {axis!r}; use 'radius' or 'height'")
+            raise ConfigError(f"axis={axis!r}: allowed 'radius', 'height'")
         if bin_width is not None:
             check_positive("bin_width", bin_width)
         if int(nz_bins) < 2:
-            raise ConfigError(f"nz_bins: {nz_bins}; need at least 2")
-        if frames not in ("all", "last"):
-            raise ConfigError(f"frames: {frames!r}; use 'all' or 'last'")
+            raise ConfigError(f"nz_bins={nz_bins!r}: allowed an integer >= 2")
         self.axis = axis
         self.bin_width = bin_width
         self.nz_bins = int(nz_bins)
-        self.frames = frames
+        self.frames = _check_frames(frames)
         self.surface_tolerance = surface_tolerance
 
     def compute(self, data) -> "OrientationProfile":
-        from ..params import VERTICAL_NZ
-
         runs = as_runs(data)
         xs, nzs = [], []
         radius = runs[0].radius
         for run in runs:
             _check_plane(run)
-            ks = range(run.n_frames) if self.frames == "all" else [run.n_frames - 1]
-            for k in ks:
+            for k in _frame_indices(run, self.frames):
                 cells = run.frame(k)
                 nz = verticality(cells["director"])
-                pos = np.asarray(cells["position"], dtype=np.float64).reshape(-1, 3)
                 if self.axis == "height":
-                    xs.append(pos[:, 2])
+                    xs.append(np.asarray(cells["position"], dtype=np.float64)[:, 2])
                     nzs.append(nz)
                 else:
                     keep = on_surface(cells, run.radius, self.surface_tolerance)
-                    c = run.centre(k)
-                    xs.append(np.hypot(pos[keep, 0] - c[0], pos[keep, 1] - c[1]))
+                    xs.append(in_plane_radius(cells["position"][keep], run.centre(k)))
                     nzs.append(nz[keep])
         x = np.concatenate(xs) if xs else np.zeros(0)
         nz = np.concatenate(nzs) if nzs else np.zeros(0)

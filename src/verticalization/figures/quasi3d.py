@@ -318,13 +318,6 @@ def fig_s2(ctx: Context, out: Path):
     return files, _statements(full, q, rem, qp, eta0_3d, time_min)
 
 
-def _two_sided(d: float, e: float, t: float) -> str:
-    """"yes" if ``d > t e``, "no" if ``d < -t e``, else (or without an error) unresolved."""
-    if not (math.isfinite(d) and math.isfinite(e) and math.isfinite(t)):
-        return "unresolved"
-    return "yes" if d > t * e else "no" if d < -t * e else "unresolved"
-
-
 def _same(d: float, e: float, t: float, tol: float) -> str:
     """Equivalence within ``tol``: "yes" if ``|d| + t e < tol``, "no" if ``|d| - t e > tol``."""
     if not (math.isfinite(d) and math.isfinite(e) and math.isfinite(t)):
@@ -338,6 +331,8 @@ def _stat(s: dict[str, Any], key: str, spec: str = ".3f") -> str:
 
 
 def _statements(full, q, rem, qp, eta0_3d: float, time_min: float) -> list[Statement]:
+    from .panels import _sign, _slope, _t95
+
     ref = full[QUASI_RATIO]
     src = "Supplement, 'Validation of quasi-3D approximation' (Suppl. Fig. 2f)"
     at = f"t = {time_min:g} min, l0 = {L0:g} µm"
@@ -349,7 +344,7 @@ def _statements(full, q, rem, qp, eta0_3d: float, time_min: float) -> list[State
         "eta0/eta1 = 1e-4", src, "narrower with removal (no number)",
         f"peak width w = std(|n_z| > 0.5): full 3D {_stat(ref, 'w_stat')}, quasi-3D "
         f"(eta0 = {qp.eta0:g} Pa s) {_stat(q, 'w_stat')}; w_3D - w_q3D = "
-        f"{fmt(d, e, '.3f')} (t = {t:.3g}); {at}", _two_sided(d, e, t),
+        f"{fmt(d, e, '.3f')} (t = {t:.3g}); {at}", _sign(d, e, t),
         "w_3D - w_q3D > t x error: yes; < -t x error: no (Welch, Student's t at 97.5 %)",
         note="the main-text quasi-3D model has the larger eta0 = 1e-2 eta1 that the "
              "Supplement chose to match the full-3D distribution"))
@@ -362,7 +357,7 @@ def _statements(full, q, rem, qp, eta0_3d: float, time_min: float) -> list[State
             "approximation'", "narrower with removal (no number)",
             f"w: full 3D {_stat(ref, 'w_stat')}, quasi-3D at eta0 = {eta0_3d:g} Pa s "
             f"{_stat(rem, 'w_stat')}; w_3D - w_q3D = {fmt(d, e, '.3f')} (t = {t:.3g}); {at}",
-            _two_sided(d, e, t), "as above", note="not in the figure: our own control"))
+            _sign(d, e, t), "as above", note="not in the figure: our own control"))
     for key, name, tol in (("fv_stat", "vertical fraction of the surface cells", SAME_FRACTION),
                            ("nz_stat", "mean |n_z| of the vertical surface cells", SAME_NZ)):
         d, e, t = welch(q[key], ref[key])
@@ -377,8 +372,6 @@ def _statements(full, q, rem, qp, eta0_3d: float, time_min: float) -> list[State
     ratios = np.array([r for r in RATIOS for _ in full[r]["fv"]], float)
     fv = np.array([v for r in RATIOS for v in full[r]["fv"]], float)
     ok = np.isfinite(fv)
-    from .panels import _slope, _t95
-
     s, se, dof = _slope(np.log10(ratios[ok]), fv[ok]) if ok.sum() > 2 else \
         (math.nan, math.nan, 0)
     per = "; ".join(f"{r:g}: {fmt(full[r]['fv_stat'][0], full[r]['fv_stat'][1], '.3f')} "

@@ -49,7 +49,6 @@ def provenance(ctx: Context, wall: float) -> dict[str, Any]:
     from ..params import preset
 
     status = ctx.ensure()
-    walls = [p["wall_time"] for p in status["points"] if p["wall_time"] is not None]
     try:
         load = os.getloadavg()
     except OSError:  # pragma: no cover - not on every platform
@@ -57,13 +56,9 @@ def provenance(ctx: Context, wall: float) -> dict[str, Any]:
     return {
         "package_version": __version__, "commit": _commit(),
         "size": ctx.size, "sweep": sweep_spec(ctx.size),
-        "parameters": preset("paper").to_dict(),
-        "seeds": sorted({p["params"]["seed"] for p in status["points"]}),
-        "n_runs": len(status["points"]), "counts": status["counts"],
-        "run_wall_time_s": {"sum": sum(walls), "max": max(walls, default=None),
-                            "per_point": {p["name"]: p["wall_time"] for p in status["points"]}},
+        "parameters": preset("paper").to_dict(), **_runs_summary(status),
         "reproduce_wall_time_s": wall,
-        # the figures' own sweeps (Supplementary Fig. 2: RUNS/s2)
+        # the figures' own sweeps (Supplementary Fig. 2: RUNS/s2; Fig. 4c: RUNS/4c)
         "extra_sweeps": {name: _extra(info) for name, info in ctx.extras.items()},
         "machine": {"host": socket.gethostname(), "platform": platform.platform(),
                     "python": sys.version.split()[0], "cpus": os.cpu_count(),
@@ -72,14 +67,19 @@ def provenance(ctx: Context, wall: float) -> dict[str, Any]:
     }
 
 
-def _extra(info: dict[str, Any]) -> dict[str, Any]:
-    points = info["status"]["points"]
+def _runs_summary(status: dict[str, Any]) -> dict[str, Any]:
+    """Seeds, run count, status counts and run wall times of a sweep status."""
+    points = status["points"]
     walls = [p["wall_time"] for p in points if p["wall_time"] is not None]
-    return {"directory": info["directory"], "sweep": info["spec"], "n_runs": len(points),
-            "counts": info["status"]["counts"],
-            "seeds": sorted({p["params"]["seed"] for p in points}),
+    return {"seeds": sorted({p["params"]["seed"] for p in points}), "n_runs": len(points),
+            "counts": status["counts"],
             "run_wall_time_s": {"sum": sum(walls), "max": max(walls, default=None),
                                 "per_point": {p["name"]: p["wall_time"] for p in points}}}
+
+
+def _extra(info: dict[str, Any]) -> dict[str, Any]:
+    return {"directory": info["directory"], "sweep": info["spec"],
+            **_runs_summary(info["status"])}
 
 
 def _summary(results: list[dict[str, Any]]) -> str:

@@ -85,15 +85,17 @@ def _measure(runs) -> list[dict[str, Any]]:
 
     out = []
     for r in runs:
-        st = ColonyStructure().compute(r)
+        try:
+            exp = ExpansionSpeed().compute(r)
+            c = float(exp.mean_speed * 3600.0)
+            rb = exp.basal_radii
+        except ConfigError:
+            c, rb = math.nan, None
+        st = ColonyStructure().compute(r, basal_radii=rb)
         v = st.union_volume[0]
         fit, top = st.fit_aspect_ratio[0], st.aspect_ratio[0]
         # the first frames (a few cells) have no meaningful basal disc: from 8 cells on
         keep = st.n_cells[0] >= 8
-        try:
-            c = float(ExpansionSpeed().compute(r).mean_speed * 3600.0)
-        except ConfigError:
-            c = math.nan
         out.append({"l0": float(r.l0), "seed": r.seed, "t_min": st.times[0] / 60.0,
                     "V": v, "fit": fit, "top": top, "keep": keep,
                     "fit_at": _at_volumes(v[keep], fit[keep]),
@@ -124,7 +126,7 @@ def fig_4c(ctx: Context, out: Path):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from .panels import _t95
+    from .panels import _sign, _slope, _slope_criterion, _t95
 
     runs = [run for _, run in ctx.extra("4c", c4_spec(ctx.size))]
     per = sorted(_measure(runs), key=lambda p: (p["l0"], p["seed"] if p["seed"] is not None
@@ -184,8 +186,7 @@ def fig_4c(ctx: Context, out: Path):
             s, se, dof, n = _slope_at(per, key, k)
             if not math.isfinite(s):
                 continue
-            t = _t95(dof)
-            v = "yes" if s > t * se else "no" if s < -t * se else "unresolved"
+            v = _sign(s, se, _t95(dof))
             verdicts.append(v)
             parts.append(f"V = {vs:g} µm³: {fmt(s, se, '.3f')} per µm ({n} runs, {v})")
         # "over a wide range of volumes": at least two volumes, all with the same verdict
@@ -203,22 +204,17 @@ def fig_4c(ctx: Context, out: Path):
             "at 97.5 %)",
             note="the paper's heading ('flatter biofilms' for longer cells) and this sentence "
                  "disagree; 'no' here means flatter"))
-    from .panels import _slope
-
     x = np.array([p["l0"] for p in per], float)
     c = np.array([p["c_star"] for p in per], float)
     ok = np.isfinite(c)
     s, se, dof = _slope(x[ok], c[ok])
-    t = _t95(dof)
     by = "; ".join(f"{l0:g} µm: {fmt(*mean_sem([p['c_star'] for p in per if p['l0'] == l0]), '.2f')}"
                    for l0 in l0s)
     st.append(Statement(
         "Increasing cell length yields more rapidly expanding biofilms (full-3D model)", src,
         "c* increases with l0 (Fig. 4b, quasi-3D model and experiments)",
         f"c* [µm/h] by l0: {by}; slope {fmt(s, se, '.3f')} µm/h per µm",
-        "unresolved" if not math.isfinite(s) else
-        "yes" if s > t * se else "no" if s < -t * se else "unresolved",
-        "slope > t SE: yes; < -t SE: no (least squares over runs)"))
+        _sign(s, se, _t95(dof)), _slope_criterion("c* against l0 over runs", dof)))
     layers = "; ".join(
         f"{l0:g} µm (t = {max(p['t_min'][-1] for p in per if p['l0'] == l0):g} min): "
         f"{fmt(*mean_sem([p['layers_mean'] for p in per if p['l0'] == l0]), '.2f')}"
