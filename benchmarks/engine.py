@@ -75,7 +75,7 @@ def time_forces(n: int, law: str, threads: int, repeats: int | None = None) -> d
     start = np.zeros(n + 1, dtype=np.int64)
     entry = np.zeros(2 * npairs, dtype=np.int64)
     pair_index(pairs, npairs, n, start, entry)
-    pout = np.zeros((npairs, 5, 3))   # pair rows of the parallel path (10 doubles used)
+    pout = np.zeros((npairs, 5, 3))   # pair rows of the parallel path (PAIR_ROW doubles used)
     buf = np.zeros((n, 8))
     noise = np.zeros((n, 6))
     v = np.zeros((n, 6))

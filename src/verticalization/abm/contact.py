@@ -138,7 +138,7 @@ LAW_EXACT = 0
 LAW_SMOOTH = 1
 
 
-@kernel
+@kernel(inline="always")
 def _unit_or_normal(vx, vy, vz, norm, nix, niy, niz, njx, njy, njz):
     """``v / norm``, or a fixed unit normal of the pair when ``norm == 0``."""
     if norm > 0.0:
@@ -177,7 +177,7 @@ def _distance_and_gradient(ri, ni, hi, rj, nj, hj, law, phi_c, cutoff):
                              hi, nj[0], nj[1], nj[2], hj, law, phi_c, cutoff)
 
 
-@kernel
+@kernel(inline="always")
 def distance_gradient(w0x, w0y, w0z, nix, niy, niz, hi, njx, njy, njz, hj, law, phi_c,
                       cutoff):
     """:func:`_distance_and_gradient` on scalars (the engine's form: no array views):
@@ -310,8 +310,8 @@ def hertz(w0x, w0y, w0z, nix, niy, niz, hi, njx, njy, njz, hj, R, E0, law, phi_c
     ``(f, E, gri, gni, gnj)`` with ``f = -dE/dd`` [pN] and the distance gradients of
     :func:`distance_gradient`; ``f = E = 0`` (and zero gradients) when not touching.
     It is :func:`hertz_adhesive` without adhesion (``gamma = 0`` adds exact zeros)."""
-    return hertz_adhesive(w0x, w0y, w0z, nix, niy, niz, hi, njx, njy, njz, hj, R, E0, law,
-                          phi_c, 0.0, 0.0)
+    return hertz_adhesive(w0x, w0y, w0z, nix, niy, niz, hi, njx, njy, njz, hj, R,
+                          E0 * math.sqrt(R), law, phi_c, 0.0, 0.0)
 
 
 @kernel
@@ -326,7 +326,7 @@ def write_pair_forces(f, gri, gni, gnj, out):
         out[3, k] = f * gnj[k]
 
 
-@kernel
+@kernel(inline="always")
 def adhesion_area(delta, R, eps):
     """Hertz contact area [µm^2] of the pair law's point contact and its derivative.
 
@@ -349,13 +349,14 @@ def adhesion_area(delta, R, eps):
     return c * eps * x2 * x * (1.0 - 0.5 * x), c * x2 * (3.0 - 2.0 * x)
 
 
-@kernel
-def hertz_adhesive(w0x, w0y, w0z, nix, niy, niz, hi, njx, njy, njz, hj, R, E0, law, phi_c,
+@kernel(inline="always")
+def hertz_adhesive(w0x, w0y, w0z, nix, niy, niz, hi, njx, njy, njz, hj, R, c, law, phi_c,
                    gamma, eps):
     """:func:`hertz` plus the cell-cell adhesion ``-gamma A(delta)`` (scalars, as
-    :func:`hertz`): ``(f, E, gri, gni, gnj)`` with ``E = E0 R^(1/2) delta^(5/2) - gamma
-    A(delta)`` [pN µm] and ``f = -dE/dd`` [pN] (> 0 repulsive, < 0 adhesive).
-    ``gamma = 0`` gives :func:`hertz`'s values bit for bit."""
+    :func:`hertz`, but with the prefactor ``c = E0 R^(1/2)`` [pN/µm^(3/2)] in place of
+    ``E0``, computed once by the caller): ``(f, E, gri, gni, gnj)`` with
+    ``E = c delta^(5/2) - gamma A(delta)`` [pN µm] and ``f = -dE/dd`` [pN] (> 0 repulsive,
+    < 0 adhesive).  ``gamma = 0`` gives :func:`hertz`'s values bit for bit."""
     two_r = 2.0 * R
     d, gri, gni, gnj = distance_gradient(w0x, w0y, w0z, nix, niy, niz, hi, njx, njy, njz, hj,
                                          law, phi_c, two_r)
@@ -363,11 +364,13 @@ def hertz_adhesive(w0x, w0y, w0z, nix, niy, niz, hi, njx, njy, njz, hj, R, E0, l
         zero = (0.0, 0.0, 0.0)
         return 0.0, 0.0, zero, zero, zero
     delta = two_r - d
-    c = E0 * math.sqrt(R)
     sd = math.sqrt(delta)
-    area, darea = adhesion_area(delta, R, eps)
-    energy = c * delta * delta * sd - gamma * area
-    f = 2.5 * c * delta * sd - gamma * darea
+    energy = c * delta * delta * sd
+    f = 2.5 * c * delta * sd
+    if gamma != 0.0:
+        area, darea = adhesion_area(delta, R, eps)
+        energy -= gamma * area
+        f -= gamma * darea
     return f, energy, gri, gni, gnj
 
 
@@ -384,6 +387,7 @@ def pair_contact_adhesive(ri, ni, li, rj, nj, lj, R, E0, law, phi_c, gamma, eps,
     """
     f, energy, gri, gni, gnj = hertz_adhesive(ri[0] - rj[0], ri[1] - rj[1], ri[2] - rj[2],
                                               ni[0], ni[1], ni[2], 0.5 * li, nj[0], nj[1],
-                                              nj[2], 0.5 * lj, R, E0, law, phi_c, gamma, eps)
+                                              nj[2], 0.5 * lj, R, E0 * math.sqrt(R), law,
+                                              phi_c, gamma, eps)
     write_pair_forces(f, gri, gni, gnj, out)
     return energy

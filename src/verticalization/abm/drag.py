@@ -56,7 +56,7 @@ def constrained_velocity(n, F_r, F_n, l, eta0, eta1_over_R, A0, A1, A2, v_r, v_n
     v_n[2] = vn2
 
 
-@kernel
+@kernel(inline="always")
 def velocity(n0, n1, n2, fr0, fr1, fr2, fn0, fn1, fn2, l, eta0, eta1_over_R, A0, A1, A2):
     """:func:`constrained_velocity` on scalars: ``(ṙ_x, ṙ_y, ṙ_z, ṅ_x, ṅ_y, ṅ_z)``."""
     a = eta0 * l + eta1_over_R * A0

@@ -26,7 +26,8 @@ scalar form of :func:`.drag.constrained_velocity`) turns the forces into velocit
 Assembly, deterministic on any number of threads (numba ``prange``):
 
 1. per pair p (parallel): energy and the generalized forces into row p of a flat view of
-   ``pair_out`` (:data:`PAIR_ROW` = 10 doubles: E, F_ri, F_ni, F_nj; F_rj = -F_ri exactly);
+   ``pair_out`` (:data:`PAIR_ROW` = 11 doubles: E, F_ri, F_ni, F_nj (F_rj = -F_ri exactly)
+   and the in-plane magnitude of F_ri);
 2. per cell i (parallel): the cell's pair rows are gathered in ascending pair order through
    the list's index (``pair_start``, ``pair_entry``, built with the list), then its surface
    term and mobility solve.  Every sum has a fixed order, so the result does not depend on
@@ -62,7 +63,7 @@ from .._jit import kernel
 from .contact import distance_gradient, hertz_adhesive, write_pair_forces
 from .drag import velocity
 from .layout import (D_FN, D_FORCE, D_FSUM, D_NCONTACT, LAW_CODES, N_DIAG, N_PRM, P_ADH_CC,
-                     P_E0, P_ECYL, P_EPS, P_ESPH, P_ETA0, P_ETA1R, P_LAW, P_PARMIN, P_PHIC, P_R,
+                     P_ECYL, P_EPS, P_ESPH, P_ETA0, P_ETA1R, P_HERTZ_C, P_LAW, P_PARMIN, P_PHIC, P_R,
                      P_SCYL, P_SSPH, P_SUBSTRATE, P_SURFACE, P_WELL_DEPTH, P_WELL_WIDTH,
                      pack_params)
 from .curved import finish as curved_finish
@@ -99,7 +100,7 @@ def pair_law(law, w0x, w0y, w0z, nix, niy, niz, hi, njx, njy, njz, hj, prm):
         # Hertz contact plus the cell-cell adhesion of slot adhesion_cc (0: none, exact
         # zeros added; contact.hertz_adhesive)
         f, energy, gri, gni, gnj = hertz_adhesive(w0x, w0y, w0z, nix, niy, niz, hi, njx, njy,
-                                                  njz, hj, R, prm[P_E0], law, prm[P_PHIC],
+                                                  njz, hj, R, prm[P_HERTZ_C], law, prm[P_PHIC],
                                                   prm[P_ADH_CC], prm[P_EPS])
         return energy, f, gri, gni, gnj
     w = prm[P_WELL_WIDTH]
@@ -110,7 +111,7 @@ def pair_law(law, w0x, w0y, w0z, nix, niy, niz, hi, njx, njy, njz, hj, prm):
     f = 0.0  # -dE/dd [pN]
     if d < two_r:
         delta = two_r - d
-        c = prm[P_E0] * math.sqrt(R)
+        c = prm[P_HERTZ_C]
         sd = math.sqrt(delta)
         energy += c * delta * delta * sd
         f += 2.5 * c * delta * sd
@@ -133,7 +134,7 @@ def pair_term(law, ri, ni, li, rj, nj, lj, prm, out):
     return energy
 
 
-@kernel
+@kernel(inline="always")
 def _pair_of(p, pos, dirn, length, pairs, law, prm):
     """:func:`pair_law` of listed pair ``p`` (read straight from the state arrays)."""
     i = pairs[p, 0]
@@ -143,7 +144,7 @@ def _pair_of(p, pos, dirn, length, pairs, law, prm):
                     dirn[j, 0], dirn[j, 1], dirn[j, 2], 0.5 * length[j], prm)
 
 
-@kernel
+@kernel(inline="always")
 def surface_term(law, z, nz, l, prm):
     """``(E, dE/dz, dE/dnz, A0, A1, A2)`` of one cell under surface law ``law``."""
     # law 0, the only one so far: the paper's elasticity and adhesion (Supplementary
@@ -176,11 +177,11 @@ def pair_index(pairs, npairs, n, start, entry):
 
 
 #: Doubles per pair row of the parallel assembly: E, F_ri (3), F_ni (3), F_nj (3)
-#: (F_rj = -F_ri exactly).
-PAIR_ROW = 10
+#: (F_rj = -F_ri exactly), and the in-plane magnitude of F_ri on the plane substrate.
+PAIR_ROW = 11
 
 
-@kernel
+@kernel(inline="always")
 def _pair_row(p, pos, dirn, length, pairs, law, prm, rows):
     energy, f, gri, gni, gnj = _pair_of(p, pos, dirn, length, pairs, law, prm)
     o = PAIR_ROW * p
@@ -189,6 +190,7 @@ def _pair_row(p, pos, dirn, length, pairs, law, prm, rows):
         rows[o + 1 + k] = f * gri[k]
         rows[o + 4 + k] = f * gni[k]
         rows[o + 7 + k] = f * gnj[k]
+    rows[o + 10] = _in_plane(rows[o + 1], rows[o + 2])
 
 
 @kernel(parallel=True)
@@ -198,33 +200,45 @@ def _pair_pass_par(pos, dirn, length, pairs, npairs, prm, rows):
         _pair_row(p, pos, dirn, length, pairs, law, prm, rows)
 
 
-@kernel
-def _add_contact(i, fr0, fr1, fr2, fn0, fn1, fn2, F, diag, pos, prm):
+@kernel(inline="always")
+def _in_plane(fr0, fr1):
+    """In-plane magnitude of a pair force on the plane substrate (the same bits for
+    ``-F_r``: the one value both cells of the pair add)."""
+    return np.sqrt(fr0 ** 2 + fr1 ** 2)
+
+
+@kernel(inline="always")
+def _add_contact(i, fr0, fr1, fr2, fn0, fn1, fn2, F, diag, pos, prm, curved, fplane):
     """Add one pair's generalized forces on cell i to its sums and diagnostics (the one
     order of operations both assembly paths use).  The in-plane force is the part in the
-    substrate's tangent plane at the cell centre (the plane: x and y)."""
+    substrate's tangent plane at the cell centre (the plane: x and y, ``fplane`` =
+    :func:`_in_plane`, computed once per pair; ``curved``: slot ``substrate`` > 0, read
+    once by the caller).  The net pair force and pair F_n of the
+    diagnostics are the sums ``F[i, :6]`` themselves (:func:`_copy_sums`)."""
     F[i, 0] += fr0
     F[i, 1] += fr1
     F[i, 2] += fr2
     F[i, 3] += fn0
     F[i, 4] += fn1
     F[i, 5] += fn2
-    diag[i, D_FORCE] += fr0
-    diag[i, D_FORCE + 1] += fr1
-    diag[i, D_FORCE + 2] += fr2
-    diag[i, D_FN] += fn0
-    diag[i, D_FN + 1] += fn1
-    diag[i, D_FN + 2] += fn2
-    if prm[P_SUBSTRATE] > 0.5:
+    if curved:
         ux, uy, uz = normal_at(pos[i, 0], pos[i, 1], pos[i, 2], prm)
         fu = fr0 * ux + fr1 * uy + fr2 * uz
         diag[i, D_FSUM] += np.sqrt(max(fr0 ** 2 + fr1 ** 2 + fr2 ** 2 - fu * fu, 0.0))
     else:
-        diag[i, D_FSUM] += np.sqrt(fr0 ** 2 + fr1 ** 2)
+        diag[i, D_FSUM] += fplane
     diag[i, D_NCONTACT] += 1.0
 
 
-@kernel
+@kernel(inline="always")
+def _copy_sums(i, F, diag):
+    """Cell i's pair sums into its diagnostics (net pair force D_FORCE, pair F_n D_FN)."""
+    for k in range(3):
+        diag[i, D_FORCE + k] = F[i, k]
+        diag[i, D_FN + k] = F[i, 3 + k]
+
+
+@kernel(inline="always")
 def _clear_cell(i, F, diag):
     for k in range(N_DIAG):
         diag[i, k] = 0.0
@@ -233,24 +247,28 @@ def _clear_cell(i, F, diag):
 
 
 @kernel
-def _finish_cell(i, pos, dirn, length, prm, noise, v, buf):
-    """Cell i's surface term and mobility solve, with its pair sums in ``buf[i, :6]``;
-    its surface energy into ``buf[i, 6]``.  On a curved substrate (slot ``substrate``
-    > 0): :func:`.curved.finish`, the surface law along the local normal and the drag in
-    the local tangent plane."""
+def cell_velocity(rx, ry, rz, nx, ny, nz, l, f0, f1, f2, f3, f4, f5, prm):
+    """Surface term and mobility solve of one cell, given its other generalized forces
+    ``f`` = (F_r, F_n) (pairs, noise, loads): ``(E_surface, ṙ (3), ṅ (3))``.  On a curved
+    substrate (slot ``substrate`` > 0): :func:`.curved.finish`, the surface law along the
+    local normal and the drag in the local tangent plane.  Scalars in and out: the one
+    compiled copy every assembly path calls per cell."""
     if prm[P_SUBSTRATE] > 0.5:
-        es, vr0, vr1, vr2, vn0, vn1, vn2 = curved_finish(
-            pos[i, 0], pos[i, 1], pos[i, 2], dirn[i, 0], dirn[i, 1], dirn[i, 2], length[i],
-            prm, buf[i, 0] + noise[i, 0], buf[i, 1] + noise[i, 1], buf[i, 2] + noise[i, 2],
-            buf[i, 3] + noise[i, 3], buf[i, 4] + noise[i, 4], buf[i, 5] + noise[i, 5])
-    else:
-        es, dz, dnz, A0, A1, A2 = surface_term(int(prm[P_SURFACE]), pos[i, 2], dirn[i, 2],
-                                               length[i], prm)
-        vr0, vr1, vr2, vn0, vn1, vn2 = velocity(
-            dirn[i, 0], dirn[i, 1], dirn[i, 2], buf[i, 0] + noise[i, 0],
-            buf[i, 1] + noise[i, 1], (buf[i, 2] + noise[i, 2]) - dz, buf[i, 3] + noise[i, 3],
-            buf[i, 4] + noise[i, 4], (buf[i, 5] + noise[i, 5]) - dnz, length[i], prm[P_ETA0],
-            prm[P_ETA1R], A0, A1, A2)
+        return curved_finish(rx, ry, rz, nx, ny, nz, l, prm, f0, f1, f2, f3, f4, f5)
+    es, dz, dnz, A0, A1, A2 = surface_term(int(prm[P_SURFACE]), rz, nz, l, prm)
+    vr0, vr1, vr2, vn0, vn1, vn2 = velocity(nx, ny, nz, f0, f1, f2 - dz, f3, f4, f5 - dnz, l,
+                                            prm[P_ETA0], prm[P_ETA1R], A0, A1, A2)
+    return es, vr0, vr1, vr2, vn0, vn1, vn2
+
+
+@kernel(inline="always")
+def _finish_cell(i, pos, dirn, length, prm, noise, v, buf):
+    """:func:`cell_velocity` of cell i with its pair sums in ``buf[i, :6]`` plus its
+    noise; velocities into ``v[i]``, its surface energy into ``buf[i, 6]``."""
+    es, vr0, vr1, vr2, vn0, vn1, vn2 = cell_velocity(
+        pos[i, 0], pos[i, 1], pos[i, 2], dirn[i, 0], dirn[i, 1], dirn[i, 2], length[i],
+        buf[i, 0] + noise[i, 0], buf[i, 1] + noise[i, 1], buf[i, 2] + noise[i, 2],
+        buf[i, 3] + noise[i, 3], buf[i, 4] + noise[i, 4], buf[i, 5] + noise[i, 5], prm)
     buf[i, 6] = es
     v[i, 0] = vr0
     v[i, 1] = vr1
@@ -260,10 +278,11 @@ def _finish_cell(i, pos, dirn, length, prm, noise, v, buf):
     v[i, 5] = vn2
 
 
-@kernel
+@kernel(inline="always")
 def _cell(i, pos, dirn, length, start, entry, rows, prm, noise, v, diag, buf):
     """Gather cell i's pair forces in list order, add its surface term, solve its mobility."""
     _clear_cell(i, buf, diag)
+    curved = prm[P_SUBSTRATE] > 0.5
     for q in range(start[i], start[i + 1]):
         e = entry[q]
         o = PAIR_ROW * (e >> 1)
@@ -271,10 +290,11 @@ def _cell(i, pos, dirn, length, start, entry, rows, prm, noise, v, diag, buf):
             continue  # not interacting
         if e & 1 == 0:
             _add_contact(i, rows[o + 1], rows[o + 2], rows[o + 3], rows[o + 4], rows[o + 5],
-                         rows[o + 6], buf, diag, pos, prm)
+                         rows[o + 6], buf, diag, pos, prm, curved, rows[o + 10])
         else:
             _add_contact(i, -rows[o + 1], -rows[o + 2], -rows[o + 3], rows[o + 7],
-                         rows[o + 8], rows[o + 9], buf, diag, pos, prm)
+                         rows[o + 8], rows[o + 9], buf, diag, pos, prm, curved, rows[o + 10])
+    _copy_sums(i, buf, diag)
     _finish_cell(i, pos, dirn, length, prm, noise, v, buf)
 
 
@@ -291,6 +311,7 @@ def _assemble_ser(pos, dirn, length, n, pairs, npairs, prm, noise, v, diag, buf)
     ascending pair order, exactly as the parallel gather adds them, so both paths give
     the same bits.  Returns the pair energy."""
     law = int(prm[P_LAW])
+    curved = prm[P_SUBSTRATE] > 0.5
     for i in range(n):
         _clear_cell(i, buf, diag)
     energy = 0.0
@@ -302,11 +323,13 @@ def _assemble_ser(pos, dirn, length, n, pairs, npairs, prm, noise, v, diag, buf)
         fr0 = f * gri[0]
         fr1 = f * gri[1]
         fr2 = f * gri[2]
+        fp = 0.0 if curved else _in_plane(fr0, fr1)
         _add_contact(pairs[p, 0], fr0, fr1, fr2, f * gni[0], f * gni[1], f * gni[2], buf,
-                     diag, pos, prm)
+                     diag, pos, prm, curved, fp)
         _add_contact(pairs[p, 1], -fr0, -fr1, -fr2, f * gnj[0], f * gnj[1], f * gnj[2], buf,
-                     diag, pos, prm)
+                     diag, pos, prm, curved, fp)
     for i in range(n):
+        _copy_sums(i, buf, diag)
         _finish_cell(i, pos, dirn, length, prm, noise, v, buf)
     return energy
 

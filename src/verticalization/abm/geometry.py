@@ -18,9 +18,13 @@ is a convex quadratic on the rectangle ``[-h1, h1] x [-h2, h2]``.  Its minimum i
 
 1. the stationary point of the two infinite lines, if that point lies in the
    rectangle (it exists when ``det = a g - b^2 = |d1 x d2|^2 > 0``);
-2. otherwise on the boundary, i.e. the least of the four edge minima; on an edge
+2. otherwise on the boundary, i.e. the least of the edge minima; on an edge
    ``s = +-h1`` the one-dimensional minimum is ``t = clamp((e + b s) / g)``, on
-   ``t = +-h2`` it is ``s = clamp((b t - c) / a)``.
+   ``t = +-h2`` it is ``s = clamp((b t - c) / a)``.  When ``det > 0`` only the
+   edges whose bound the stationary point violates can hold the minimum (one or
+   two of them): ``f`` is strictly convex, so from any other boundary point the
+   segment towards the stationary point enters the rectangle and descends.
+   When ``det = 0`` all four edges are searched.
 
 This is exact for every configuration (parallel, antiparallel, collinear,
 crossing, zero length): a minimiser in the interior of the rectangle would be a
@@ -52,7 +56,7 @@ from verticalization._jit import kernel
 __all__ = ["segment_closest", "closest_params", "segment_distance", "point_segment_closest"]
 
 
-@kernel
+@kernel(inline="always")
 def _clamp(x, lo, hi):
     if x < lo:
         return lo
@@ -99,7 +103,7 @@ def segment_closest(p1, d1, h1, p2, d2, h2):
                           h1, d2[0], d2[1], d2[2], h2)
 
 
-@kernel
+@kernel(inline="always")
 def closest_params(wx, wy, wz, ax, ay, az, h1, bx, by, bz, h2):
     """:func:`segment_closest` on scalars: ``w0 = p1 - p2`` = (wx, wy, wz),
     ``d1`` = (ax, ay, az), ``d2`` = (bx, by, bz) (the kernels' form: no array views)."""
@@ -118,6 +122,9 @@ def closest_params(wx, wy, wz, ax, ay, az, h1, bx, by, bz, h2):
     my = az * bx - ax * bz
     mz = ax * by - ay * bx
     det = mx * mx + my * my + mz * mz
+    # edges to search: all four, or (strictly convex f) only those whose bound the
+    # stationary point violates
+    sp = sn = tp = tn = True
     if det > 0.0:
         # (d1 x d2).(d2 x w0) and (d1 x d2).(d1 x w0)
         ns = mx * (by * wz - bz * wy) + my * (bz * wx - bx * wz) + mz * (bx * wy - by * wx)
@@ -127,19 +134,37 @@ def closest_params(wx, wy, wz, ax, ay, az, h1, bx, by, bz, h2):
         t = nt * inv
         if abs(s) <= h1 and abs(t) <= h2:
             return s, t
+        sp = s > h1
+        sn = s < -h1
+        tp = t > h2
+        tn = t < -h2
 
-    # 2. the least of the four edge minima
+    # 2. the least of the (violated) edge minima
     inv_g = 1.0 / g if g > 0.0 else 0.0
     inv_a = 1.0 / a if a > 0.0 else 0.0
     best = math.inf
     bs = 0.0
     bt = 0.0
     for k in range(4):
-        if k < 2:
-            s = h1 if k == 0 else -h1
+        if k == 0:
+            if not sp:
+                continue
+            s = h1
             t = _clamp((e + b * s) * inv_g, -h2, h2)
+        elif k == 1:
+            if not sn:
+                continue
+            s = -h1
+            t = _clamp((e + b * s) * inv_g, -h2, h2)
+        elif k == 2:
+            if not tp:
+                continue
+            t = h2
+            s = _clamp((b * t - c) * inv_a, -h1, h1)
         else:
-            t = h2 if k == 2 else -h2
+            if not tn:
+                continue
+            t = -h2
             s = _clamp((b * t - c) * inv_a, -h1, h1)
         vx = wx + s * ax - t * bx
         vy = wy + s * ay - t * by

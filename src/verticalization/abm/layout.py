@@ -35,6 +35,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import math
 from typing import Any, Callable, NamedTuple
 
 import numpy as np
@@ -245,6 +246,8 @@ PARAMETERS = (
        "radius of a curved substrate"),
     _p("substrate_side", "-", lambda p: 1.0 if p.substrate_side == "outside" else -1.0,
        "+1: cells outside the curved substrate (bead, fibre), -1: inside (droplet, tube)"),
+    _p("hertz_c", "pN/µm^(3/2)", lambda p: p.E0 * math.sqrt(p.radius),
+       "E0 R^(1/2), the prefactor of the Hertz pair law (derived, computed once)"),
 )
 
 
@@ -355,7 +358,7 @@ N_RSTATE = ENGINE.width("real_state")
  P_ATOL, P_RTOL, P_DTMIN, P_DTMAX, P_QUASI3D, P_L0, P_LDIV, P_ALPHA, P_ALPHA_SD, P_NOISE_F,
  P_NOISE_T, P_SURFACE, P_INTEGRATOR, P_CHECK, P_GUARD, P_PARMIN, P_WELL_DEPTH,
  P_WELL_WIDTH, P_ADH_CC, P_RECORD, P_REC_CADENCE, P_REC_AFTER, P_SUBSTRATE, P_SUB_R,
- P_SUB_SIDE) = (
+ P_SUB_SIDE, P_HERTZ_C) = (
     _o("parameters", c.name) for c, _ in PARAMETERS)
 N_PRM = ENGINE.width("parameters")
 D_FSUM, D_FORCE, D_FN, D_NCONTACT = (_o("diagnostics", c.name) for c in DIAGNOSTICS)
@@ -409,6 +412,9 @@ class State(NamedTuple):
     #                       (10) doubles per pair: E, F_ri, F_ni, F_nj
     cell_buf: np.ndarray  # (C, 4) per-cell scratch (energies, errors, displacements)
     work: np.ndarray      # (10, C, 8) stages and scratch of the stepper
+    stage_pos: np.ndarray  # (C, 3) the state a stepper evaluates at (contiguous, so one
+    stage_dir: np.ndarray  # (C, 3)   compiled evaluation serves every stage)
+    stage_len: np.ndarray  # (C,)
     ev_div: np.ndarray    # (E, EV_DIV) pending event rows
     ev_rem: np.ndarray    # (E, EV_REM)
     ev_reo: np.ndarray    # (E, EV_REO)

@@ -258,9 +258,9 @@ def spectral_radius(st):
     v = work[4]
     fv = work[5]
     yp = work[3]
-    pos_s = work[6, :, 0:3]
-    dir_s = work[6, :, 3:6]
-    len_s = work[7, :, 0]
+    pos_s = st.stage_pos
+    dir_s = st.stage_dir
+    len_s = st.stage_len
     ynorm = 0.0
     for i in range(n):
         for k in range(3):
@@ -324,9 +324,9 @@ def rkc_step(st, h):
     f0 = work[0]
     fj = work[4]
     fs = work[5]
-    pos_s = work[6, :, 0:3]
-    dir_s = work[6, :, 3:6]
-    len_s = work[7, :, 0]
+    pos_s = st.stage_pos
+    dir_s = st.stage_dir
+    len_s = st.stage_len
     y0 = work[8]
     coef = np.empty((s + 1, 5))
     rkc_coefficients(s, coef)

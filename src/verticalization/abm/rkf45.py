@@ -226,9 +226,9 @@ def rkf45_step(st, h):
     k4 = work[3]
     k5 = work[4]
     k6 = work[5]
-    pos_s = work[6, :, 0:3]
-    dir_s = work[6, :, 3:6]
-    len_s = work[7, :, 0]
+    pos_s = st.stage_pos
+    dir_s = st.stage_dir
+    len_s = st.stage_len
     y_new = work[8]
     diag_s = work[9]
     pos, dirn, length, cf = st.pos, st.dirn, st.length, st.cf

@@ -212,6 +212,8 @@ class Simulation:
             setattr(self, name, arr)
         self.cell_buf = np.zeros((cap, 8))
         self.work = np.zeros((10, cap, 8))
+        self.stage_pos, self.stage_dir = np.zeros((cap, 3)), np.zeros((cap, 3))
+        self.stage_len = np.zeros(cap)
         ev = 2 * cap + 64
         self.ev_div = np.zeros((ev, lay.EV_DIV))
         self.ev_rem = np.zeros((ev, lay.EV_REM))

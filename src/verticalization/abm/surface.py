@@ -132,17 +132,21 @@ def _khalf(rho):
         k4 = 0.0
         r = 1.0  # (-rho)^n
         tol = _SERIES_TOL * rho
-        for n in range(_SERIES_MAX):
-            if n % 2 == 0:
-                k0 += _SERIES_COEF[n, 0] * r
-                k2 += _SERIES_COEF[n, 1] * r
-                k4 += _SERIES_COEF[n, 2] * r
-            else:
-                k1 += _SERIES_COEF[n, 0] * r
-                k3 += _SERIES_COEF[n, 1] * r
-            r = -r * rho
-            # the next term, relative to the odd K ~ rho (the even ones are ~ 1)
-            if _SERIES_ABSC[n + 1] * abs(r) <= tol:
+        # two terms an iteration (even n, then odd n), with the even and odd powers of
+        # -rho in two chains; stop when the next term is below tol relative to the odd
+        # K ~ rho (the even ones are ~ 1)
+        r2 = rho * rho
+        for n in range(0, _SERIES_MAX, 2):
+            ro = -r * rho
+            k0 += _SERIES_COEF[n, 0] * r
+            k2 += _SERIES_COEF[n, 1] * r
+            k4 += _SERIES_COEF[n, 2] * r
+            if _SERIES_ABSC[n + 1] * abs(ro) <= tol:
+                break
+            k1 += _SERIES_COEF[n + 1, 0] * ro
+            k3 += _SERIES_COEF[n + 1, 1] * ro
+            r = r * r2
+            if _SERIES_ABSC[n + 2] * r <= tol:
                 break
         m0 = k0 - rho * k1
         m1 = k1 - rho * k2
@@ -173,7 +177,7 @@ def _khalf(rho):
             f5 * r1, (f5 - f7) * r2, (f5 - 2.0 * f7 + f9) * r3)
 
 
-@kernel
+@kernel(inline="always")
 def _kint(j, rho):
     """``(K_0, K_1, K_2)`` for the integer powers p = j = 0..3 (finite sums, all one sign)."""
     r2 = rho * rho
@@ -186,7 +190,7 @@ def _kint(j, rho):
     return 2.0 + 2.0 * r2, -2.0 * rho * (1.0 + 0.2 * r2), 2.0 / 3.0 + 1.2 * r2
 
 
-@kernel
+@kernel(inline="always")
 def _piece(d0, u, h, lo, hi):
     """The part of s in [-h, h] where lo <= delta(s) = d0 - s u <= hi (u >= 0).
 
@@ -210,7 +214,7 @@ def _piece(d0, u, h, lo, hi):
     return sm, w, dm, rho
 
 
-@kernel
+@kernel(inline="always")
 def _mom(sm, w, f, k0, k1, k2):
     """``∫ s^k delta^p ds``, k = 0, 1, 2, over one piece, from f = dm^p and K_i^p:
     ``dm^p w ∑_i C(k, i) sm^(k-i) w^i K_i``."""
@@ -221,7 +225,7 @@ def _mom(sm, w, f, k0, k1, k2):
     return t0, sm * t0 + t1, sm * sm * t0 + 2.0 * sm * t1 + t2
 
 
-@kernel
+@kernel(inline="always")
 def _integrals(d0, u, h, eps, grad):
     """Every centre-line integral the kernels need, for u = |nz| >= 0.
 
@@ -379,7 +383,7 @@ def contact_moments(z, nz, l, R, eps):
     return c * rR * G0 + q * pR * H0, -A1 if nz < 0.0 else A1, c * rR * G2 + q * pR * H2
 
 
-@kernel
+@kernel(inline="always")
 def surface_all(z, nz, l, R, E_cyl, E_sph, S_cyl, S_sph, eps):
     """``(E, dE/dz, dE/dnz, A0, A1, A2)``: :func:`surface_energy_grad` and
     :func:`contact_moments` in one pass (the adhesion integrals are shared)."""
