@@ -123,6 +123,33 @@ def test_generic_pairs_have_the_reference_minimiser():
     np.testing.assert_allclose(t, tr, atol=1e-6)
 
 
+def test_monolayer_like_pairs_match_reference():
+    """Nearly coplanar, nearly parallel neighbours side by side and end to end (the pairs
+    of a packed monolayer): the stationary point of the lines lies far outside the
+    rectangle and only the edges whose bound it violates are searched."""
+    rng = np.random.default_rng(31)
+    n = 3000
+    ang = rng.normal(0.0, 0.2, (n, 2))
+    d1 = _unit(np.column_stack([np.cos(ang[:, 0]), np.sin(ang[:, 0]),
+                                rng.normal(0.0, 0.01, n)]))
+    d2 = _unit(np.column_stack([np.cos(ang[:, 1]), np.sin(ang[:, 1]),
+                                rng.normal(0.0, 0.01, n)]))
+    h1 = rng.uniform(0.4, 1.5, n)
+    h2 = rng.uniform(0.4, 1.5, n)
+    p1 = np.zeros((n, 3))
+    side = rng.random(n) < 0.5
+    off = np.where(side[:, None], np.column_stack([rng.uniform(-1.5, 1.5, n),
+                                                   rng.uniform(1.4, 1.8, n),
+                                                   rng.normal(0.0, 0.02, n)]),
+                   np.column_stack([h1 + h2 + rng.uniform(1.2, 1.8, n),
+                                    rng.uniform(-0.8, 0.8, n), rng.normal(0.0, 0.02, n)]))
+    p2 = p1 + off * np.where(rng.random(n) < 0.5, 1.0, -1.0)[:, None]
+    dist, s, t = _kernel_all(p1, d1, h1, p2, d2, h2)
+    ref, _, _ = reference_distance(p1, d1, h1, p2, d2, h2)
+    assert np.max(dist - ref) < 1e-12
+    assert np.max(ref - dist) < 1e-9
+
+
 def test_dense_grid_never_beats_kernel():
     rng = np.random.default_rng(11)
     p1, d1, h1, p2, d2, h2 = _random_pairs(rng, 200)
