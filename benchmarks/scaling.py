@@ -2,10 +2,12 @@
 
     python benchmarks/scaling.py --grow paper:4.5h paper-3d:4h \\
         --from runs/l0=1_seed=1_t_end=8h/run.h5 s3d/l0=1_seed=1/run.h5 --length 2min
+    python benchmarks/scaling.py --from s3d/l0=1_seed=1/run.h5 --cells 1000
 
 Each case is a state of a growing colony: ``--grow PRESET:T`` grows one from a founder
 to time T (seed ``--seed``, untimed), ``--from FILE`` takes the checkpoint of a
-trajectory.  From that state the run continues for ``--length`` of simulated time
+trajectory; ``--cells N`` then grows each state on (untimed, in 1-min stops) until it
+has at least N cells.  From that state the run continues for ``--length`` of simulated time
 (growth, divisions and noise as in any run), and the table gives N at the start and the
 end, accepted and rejected steps, force evaluations, the mean step, and the process CPU
 time per simulated hour, per force evaluation and per cell and evaluation (one thread;
@@ -21,7 +23,7 @@ import os
 import time
 
 from verticalization import preset
-from verticalization.abm.simulation import Simulation
+from verticalization.abm.simulation import Simulation, set_threads
 from verticalization.units import parse_duration
 
 
@@ -44,8 +46,11 @@ def main(argv=None) -> int:
     ap.add_argument("--from", dest="files", nargs="*", default=[], metavar="FILE")
     ap.add_argument("--length", default="2min")
     ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--cells", type=int, default=0, metavar="N",
+                    help="grow each state on until it has at least N cells, untimed")
     args = ap.parse_args(argv)
     length = parse_duration(args.length, "--length")
+    set_threads(1)   # the table is per core (colonies of >= parallel_min cells would use all)
     print(f"load average {' '.join(f'{x:.2f}' for x in os.getloadavg())}; segments of "
           f"{args.length}\n")
     cols = ["case", "N start", "N end", "steps", "rejected", "evaluations", "mean step [s]",
@@ -54,6 +59,10 @@ def main(argv=None) -> int:
     print("|" + " --- |" * len(cols))
     for case in list(args.grow) + list(args.files):
         sim, what = _state(case, args.seed)
+        if args.cells and sim.n_cells < args.cells:
+            while sim.n_cells < args.cells:
+                sim.advance_to(sim.time + 60.0)
+            what += f", grown on to {sim.time / 3600:.2f} h"
         n0, s0 = sim.n_cells, dict(sim.stats)
         c0 = time.process_time()
         sim.advance_to(sim.time + length)

@@ -263,3 +263,16 @@ def test_symmetries():
         assert s2 == pytest.approx(s, abs=1e-12) and t2 == pytest.approx(t, abs=1e-12)
         s3, t3 = segment_closest(p1, -d1, h1, p2, d2, h2)
         assert s3 == pytest.approx(-s, abs=1e-12) and t3 == pytest.approx(t, abs=1e-12)
+
+
+def test_tiny_positive_determinant():
+    """det = |d1 x d2|^2 > 0 but subnormal, so that 1/det overflows: the stationary point
+    is at +-inf and the edge it violates holds the minimum (collinear segments end to
+    end, 1 µm apart)."""
+    d1 = np.array([1.0, 0.0, 0.0])
+    d2 = np.array([1.0, 1e-160, 0.0])     # |d1 x d2|^2 = 1e-320 (subnormal)
+    p1 = np.zeros(3)
+    p2 = np.array([-3.0, 0.0, 0.0])       # w0 parallel to both: the cross products vanish
+    s, t = segment_closest(p1, d1, 1.0, p2, d2, 1.0)
+    assert segment_distance(p1, d1, 1.0, p2, d2, 1.0) == pytest.approx(1.0, abs=1e-12)
+    assert (s, t) == (-1.0, 1.0)

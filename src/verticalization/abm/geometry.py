@@ -138,6 +138,10 @@ def closest_params(wx, wy, wz, ax, ay, az, h1, bx, by, bz, h2):
         sn = s < -h1
         tp = t > h2
         tn = t < -h2
+        if not (sp or sn or tp or tn):
+            # defensive: s and t not numbers (1/det overflowed and a cross product was
+            # exactly 0): search all four
+            sp = sn = tp = tn = True
 
     # 2. the least of the (violated) edge minima
     inv_g = 1.0 / g if g > 0.0 else 0.0
