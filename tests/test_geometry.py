@@ -272,7 +272,7 @@ def test_tiny_positive_determinant():
     d1 = np.array([1.0, 0.0, 0.0])
     d2 = np.array([1.0, 1e-160, 0.0])     # |d1 x d2|^2 = 1e-320 (subnormal)
     p1 = np.zeros(3)
-    p2 = np.array([-3.0, 0.0, 0.0])       # w0 parallel to both: the cross products vanish
+    p2 = np.array([-3.0, 0.0, 0.0])       # w0 along the lines: ns ~ -3e-320, nt = 0
     s, t = segment_closest(p1, d1, 1.0, p2, d2, 1.0)
     assert segment_distance(p1, d1, 1.0, p2, d2, 1.0) == pytest.approx(1.0, abs=1e-12)
     assert (s, t) == (-1.0, 1.0)

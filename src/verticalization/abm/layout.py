@@ -409,7 +409,7 @@ class State(NamedTuple):
     pair_start: np.ndarray  # (C + 1,) int64: cell i's pairs are pair_entry[start[i]:start[i+1]]
     pair_entry: np.ndarray  # (2P,) int64: 2 p + side (0: i of the pair, 1: j), ascending p
     pair_out: np.ndarray  # (P, 5, 3) scratch of the parallel assembly, read flat as PAIR_ROW
-    #                       (10) doubles per pair: E, F_ri, F_ni, F_nj
+    #                       (11) doubles per pair: E, F_ri, F_ni, F_nj, |F_ri| in plane
     cell_buf: np.ndarray  # (C, 4) per-cell scratch (energies, errors, displacements)
     work: np.ndarray      # (10, C, 8) stages and scratch of the stepper
     stage_pos: np.ndarray  # (C, 3) the state a stepper evaluates at (contiguous, so one

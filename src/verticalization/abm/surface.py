@@ -87,7 +87,7 @@ __all__ = [
 
 _RHO_SERIES = 0.25  # below: binomial series of K; above: antiderivative (loses < 1.5 digits)
 _SERIES_TOL = 1.0e-17
-_SERIES_MAX = 200
+_SERIES_MAX = 200  # even: the series takes two terms an iteration
 _INF = math.inf
 
 
@@ -110,6 +110,7 @@ def _series_tables(nmax: int) -> tuple[np.ndarray, np.ndarray]:
     return coef, absc
 
 
+assert _SERIES_MAX % 2 == 0
 _SERIES_COEF, _SERIES_ABSC = _series_tables(_SERIES_MAX)
 
 
