@@ -4,18 +4,20 @@
     python benchmarks/engine.py --forces-only   # per-cell force cost only
     python benchmarks/engine.py --threads 1 2 4 --sizes 10000
     python benchmarks/engine.py --law exact --t-end 3h --seeds 1 2 3
+    python benchmarks/engine.py --forces-only --sizes 4 16 64 256 1000 --paths serial parallel
 
-Prints Markdown tables.  Part 1 times one evaluation of all generalized
-forces and velocities (pairs, surface, mobility) in a dense monolayer of N
-horizontal cells (N = 1e3, 1e4, 1e5) with each thread count (one thread: the serial
-path; more: the parallel loops), plus the Verlet-list build; ``eval_us_per_cell`` is
-wall time (best of 3), ``cpu_us_per_cell`` the process CPU time (all threads together: on
-a loaded machine the one-thread CPU time is the steadier measure).  The first line records the
-machine and its load average: timings on a shared machine scatter.  Part 2 runs
-the standard biofilm (preset ``paper``, l0 = 1 µm, 6 h, one founder) and
-reports wall time, accepted and rejected steps, force evaluations, the final
-cell count, the first time a cell is vertical and the core vertical fraction
-at 4, 5 and 6 h.
+Prints Markdown tables.  Part 1 times one evaluation of all generalized forces and
+velocities (pairs, surface, mobility) in a dense monolayer of N horizontal cells (N = 1e3,
+1e4, 1e5) with each thread count, on the path the step loop takes (the prange loops from
+``parallel_min`` cells, the serial loop below; ``--paths serial parallel`` times both at
+every size instead), plus the Verlet-list build; ``eval_us_per_cell`` is wall time (best of
+3), ``cpu_us_per_cell`` the process CPU time (all threads together: on a loaded machine the
+one-thread CPU time is the steadier measure); ``speedup`` is against the first row of the
+same size.  The first line records the machine and its load average: timings on a shared
+machine scatter.  Part 2 runs the standard biofilm (preset ``paper``, l0 = 1 µm, 6 h, one
+founder) and reports wall time, accepted and rejected steps, force evaluations, the final
+cell count, the first time a cell is vertical and the core vertical fraction at 4, 5 and
+6 h.
 """
 
 from __future__ import annotations
@@ -57,12 +59,19 @@ def dense_monolayer(n: int, params, seed: int = 0):
     return pos, dirs, lengths
 
 
-def time_forces(n: int, law: str, threads: int, repeats: int | None = None) -> dict:
+_PATHS = {"default": None, "serial": 1e18, "parallel": 0.0}   # path -> parallel_min
+
+
+def time_forces(n: int, law: str, threads: int, repeats: int | None = None,
+                path: str = "default") -> dict:
     """One evaluation of all forces and velocities through the engine's own path (pair
-    list and its per-cell index built once, as the step loop has them)."""
+    list and its per-cell index built once, as the step loop has them).  ``path``:
+    ``default`` is the step loop's (prange loops from ``parallel_min`` cells, on any number
+    of threads); ``serial`` and ``parallel`` force one of the two."""
     params = preset("paper", contact_law=law)
     prm = pack_params(params)
-    prm[lay.P_PARMIN] = 0.0 if threads > 1 else 1e18   # one thread: the serial path
+    if _PATHS[path] is not None:
+        prm[lay.P_PARMIN] = _PATHS[path]
     pos, dirs, lengths = dense_monolayer(n, params)
     pairs = np.zeros((8 * n, 2), dtype=np.int32)
     skin = prm[lay.P_SKIN]
@@ -98,7 +107,7 @@ def time_forces(n: int, law: str, threads: int, repeats: int | None = None) -> d
             best_cpu = min(best_cpu, (time.process_time() - c0) / repeats)
     finally:
         numba.set_num_threads(previous)
-    return {"N": n, "threads": threads, "pairs": int(npairs),
+    return {"N": n, "path": path, "threads": threads, "pairs": int(npairs),
             "contacts": int(diag[:n, lay.D_NCONTACT].sum() // 2),
             "eval_us_per_cell": best / n * 1e6, "cpu_us_per_cell": best_cpu / n * 1e6,
             "build_us_per_cell": t_build / n * 1e6}
@@ -156,6 +165,8 @@ def main(argv=None) -> int:
     ap.add_argument("--atol", type=float, default=None, help="absolute tolerance [µm]")
     ap.add_argument("--threads", type=int, nargs="+", default=[1, 2],
                     help="thread counts to compare (<= NUMBA_NUM_THREADS)")
+    ap.add_argument("--paths", nargs="+", default=["default"], choices=sorted(_PATHS),
+                    help="force-evaluation paths to time (default: the step loop's)")
     args = ap.parse_args(argv)
     print(f"machine: {os.cpu_count()} cores, NUMBA_NUM_THREADS={numba.config.NUMBA_NUM_THREADS}, "
           f"threading layer {numba.config.THREADING_LAYER}; load average at start "
@@ -164,13 +175,14 @@ def main(argv=None) -> int:
         rows = []
         for n in args.sizes:
             base = None
-            for threads in args.threads:
-                row = time_forces(n, args.law, threads)
-                base = base or row["eval_us_per_cell"]
-                row["speedup"] = base / row["eval_us_per_cell"]
-                rows.append(row)
+            for path in args.paths:
+                for threads in args.threads:
+                    row = time_forces(n, args.law, threads, path=path)
+                    base = base or row["eval_us_per_cell"]
+                    row["speedup"] = base / row["eval_us_per_cell"]
+                    rows.append(row)
         print(f"\nForce evaluation, dense monolayer, contact law '{args.law}':\n")
-        print(_table(rows, ["N", "threads", "pairs", "contacts", "eval_us_per_cell", "speedup",
+        print(_table(rows, ["N", "path", "threads", "pairs", "contacts", "eval_us_per_cell", "speedup",
                             "cpu_us_per_cell", "build_us_per_cell"]))
         sys.stdout.flush()
     if not args.forces_only:

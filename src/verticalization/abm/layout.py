@@ -227,9 +227,9 @@ PARAMETERS = (
        "evaluation (debug; Simulation.check_pairs)"),
     _p("list_guard", "-", lambda p: 1.0, "1: abandon trial steps whose stages leave the "
        "region where the list is complete (0 only to demonstrate the failure it prevents)"),
-    _p("parallel_min", "-", lambda p: 1000.0, "colonies of at least this many cells run the "
-       "per-cell and per-pair loops on all threads (smaller ones serially: same results, "
-       "less overhead)"),
+    _p("parallel_min", "-", lambda p: 128.0, "colonies of at least this many cells run the "
+       "per-cell and per-pair loops as numba prange loops, on all threads (smaller ones "
+       "serially: same results, less overhead)"),
     _p("well_depth", "pN µm", lambda p: 0.0, "depth of the attractive test law (tests only)"),
     _p("well_width", "µm", lambda p: 0.25 * p.radius, "width of the attractive test law"),
     _p("adhesion_cc", "pN/µm", lambda p: p.adhesion_cc, "cell-cell adhesion energy per "
