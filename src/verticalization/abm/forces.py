@@ -70,7 +70,7 @@ from .curved import finish as curved_finish
 from .curved import normal_at
 from .surface import surface_all
 
-__all__ = ["pack_params", "velocities", "assemble", "pair_law", "pair_term", "PAIR_ROW",
+__all__ = ["pack_params", "velocities", "assemble", "refinish", "pair_law", "pair_term", "PAIR_ROW",
            "surface_term", "pair_range", "pair_index", "N_PRM", "LAW_CODES"]
 
 LAW_WELL = 2
@@ -365,6 +365,30 @@ def assemble(pos, dirn, length, n, pairs, npairs, start, entry, pout, prm, noise
     for i in range(n):
         energy += buf[i, 6]
     return energy
+
+
+@kernel(parallel=True)
+def _refinish_par(pos, dirn, length, n, prm, noise, v, buf):
+    for i in prange(n):
+        _finish_cell(i, pos, dirn, length, prm, noise, v, buf)
+
+
+@kernel
+def _refinish_ser(pos, dirn, length, n, prm, noise, v, buf):
+    for i in range(n):
+        _finish_cell(i, pos, dirn, length, prm, noise, v, buf)
+
+
+@kernel
+def refinish(pos, dirn, length, n, prm, noise, v, buf):
+    """The velocities of :func:`assemble` at the state of its last call, with other
+    ``noise``: only each cell's surface term and mobility solve, from the pair sums the last
+    call left in ``buf[:, :6]`` (the pair pass does not depend on the noise).  Bit for bit
+    what :func:`assemble` would give at that state with the same list and ``noise``."""
+    if n < prm[P_PARMIN]:
+        _refinish_ser(pos, dirn, length, n, prm, noise, v, buf)
+    else:
+        _refinish_par(pos, dirn, length, n, prm, noise, v, buf)
 
 
 @kernel

@@ -11,8 +11,11 @@ One call of :func:`advance` runs, without returning to Python, the loop
         maintain_list(st)     rebuild the pair list when flagged or when it does not
                               cover the current state                  (.neighbours)
         if the state is new:  draw the step's noise (plus any external load), evaluate
-                              k1, track events (peak in-plane force, reorientations
-                              when |n_z| first exceeds 0.25)           (.events)
+                              k1 (after an accepted RKC step with no division and no
+                              rebuild since: from the pair sums of its end-point
+                              evaluation, .forces.refinish), track events (peak
+                              in-plane force, reorientations when |n_z| first
+                              exceeds 0.25)                            (.events)
         h = min(dt, t_end - t, next division time - t)
         status, err, h_next = step(st, h)                              (.rkf45)
             ACCEPT: advance time (exactly to t_end / the division time when clipped),
@@ -39,11 +42,11 @@ import numpy as np
 from .._jit import kernel
 from . import layout as _layout
 from .evaluation import covered, evaluate
-from .forces import pair_index, pair_range, velocities
-from .layout import (C_EXT, C_EXT_N, C_TDIV, P_DTMAX, P_DTMIN, P_INTEGRATOR,
-                     P_NOISE_F, P_NOISE_T, P_SKIN, R_DT, R_ERR, R_T, S_ERR_CELL, S_FRESH, S_K1,
-                     S_N, S_NPAIRS, S_NREO, S_REBUILD, S_TRACK, S_REBUILDS, S_REJECTED, S_STALE,
-                     S_STEPS)
+from .forces import pair_index, pair_range, refinish, velocities
+from .layout import (C_EXT, C_EXT_N, C_TDIV, N_DIAG, P_DTMAX, P_DTMIN, P_INTEGRATOR,
+                     P_NOISE_F, P_NOISE_T, P_REUSE, P_SKIN, R_DT, R_ERR, R_T, S_ERR_CELL,
+                     S_FRESH, S_K1, S_N, S_NDIV, S_NPAIRS, S_NREM, S_NREO, S_REBUILD, S_TRACK,
+                     S_REBUILDS, S_REJECTED, S_STALE, S_STEPS)
 from .neighbours import build_pairs, max_end_displacement
 from .rkc import rkc_step
 from .rkf45 import ACCEPT, STALE, WHAT_DIRECTOR, WHAT_POSITION, rkf45_step
@@ -128,10 +131,37 @@ def step(st, h):
 
 
 @kernel
+def ends_at_end(prm):
+    """Whether the selected stepper's last evaluation of an accepted step is at the new
+    state, into ``cell_buf`` and ``work[9]`` (RKC's error estimate: yes; RKF45: no), so that
+    the next step's k1 can reuse its pair sums (slot ``reuse_end``)."""
+    return int(prm[P_INTEGRATOR]) == 1 and prm[P_REUSE] > 0.5
+
+
+@kernel
+def first_evaluation(st, reuse):
+    """k1 = F(y_n) with the step's noise into ``work[0]``, its diagnostics into ``diag``.
+    ``reuse``: the last evaluation was at this very state, with this list and these cells
+    (an accepted step's end point): only the per-cell pass runs again, with the new noise
+    (:func:`.forces.refinish`, the same bits as a full evaluation)."""
+    if not reuse:
+        return evaluate(st, st.pos, st.dirn, st.length, st.work[0], st.diag)
+    n = st.ist[S_N]
+    refinish(st.pos, st.dirn, st.length, n, st.prm, st.noise, st.work[0], st.cell_buf)
+    d = st.work[9]
+    for i in range(n):
+        for k in range(N_DIAG):
+            st.diag[i, k] = d[i, k]
+    return True
+
+
+@kernel
 def advance(t_end, st):
     """Integrate to ``t_end`` [s]; return a status code (module constants)."""
     ist, rst, prm = st.ist, st.rst, st.prm
+    reuse = False   # the last evaluation was an accepted step's end point (ends_at_end)
     while True:
+        changes = ist[S_NDIV] + ist[S_NREM]
         status = topology(st)
         if status != DONE:
             return status
@@ -139,14 +169,17 @@ def advance(t_end, st):
         n = ist[S_N]
         if t >= t_end:
             return DONE
+        builds = ist[S_REBUILDS]
         status = maintain_list(st)
         if status != DONE:
             return status
+        if ist[S_NDIV] + ist[S_NREM] != changes or ist[S_REBUILDS] != builds:
+            reuse = False   # other cells or another list: the pair sums are not this state's
         if ist[S_K1] == 0:
             if ist[S_NREO] + n > st.ev_reo.shape[0]:
                 return FLUSH_EVENTS
             draw_noise(st)
-            if not evaluate(st, st.pos, st.dirn, st.length, st.work[0], st.diag):
+            if not first_evaluation(st, reuse):
                 return ERR_STEP  # unreachable: maintain_list made the list cover the state
             ist[S_K1] = 1
             ist[S_TRACK] = 1
@@ -169,6 +202,7 @@ def advance(t_end, st):
             clipped = True
         status, err, h_next = step(st, h)
         rst[R_ERR] = err
+        reuse = status == ACCEPT and ends_at_end(prm)
         if status == ACCEPT:
             if clipped and abs(t + h - t_end) <= 1e-12 * max(1.0, abs(t_end)):
                 rst[R_T] = t_end

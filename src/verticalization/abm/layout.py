@@ -230,6 +230,9 @@ PARAMETERS = (
     _p("parallel_min", "-", lambda p: 128.0, "colonies of at least this many cells run the "
        "per-cell and per-pair loops as numba prange loops, on all threads (smaller ones "
        "serially: same results, less overhead)"),
+    _p("reuse_end", "-", lambda p: 1.0, "1: the next step's first evaluation reuses the pair "
+       "sums of the accepted step's end-point evaluation (RKC; same bits, one pair pass "
+       "less per step; 0 only to check that)"),
     _p("well_depth", "pN µm", lambda p: 0.0, "depth of the attractive test law (tests only)"),
     _p("well_width", "µm", lambda p: 0.25 * p.radius, "width of the attractive test law"),
     _p("adhesion_cc", "pN/µm", lambda p: p.adhesion_cc, "cell-cell adhesion energy per "
@@ -356,7 +359,7 @@ R_T, R_DT, R_ERR, R_RHO = (_o("real_state", c.name) for c in REAL_STATE)
 N_RSTATE = ENGINE.width("real_state")
 (P_R, P_E0, P_ECYL, P_ESPH, P_SCYL, P_SSPH, P_EPS, P_ETA0, P_ETA1R, P_LAW, P_PHIC, P_SKIN,
  P_ATOL, P_RTOL, P_DTMIN, P_DTMAX, P_QUASI3D, P_L0, P_LDIV, P_ALPHA, P_ALPHA_SD, P_NOISE_F,
- P_NOISE_T, P_SURFACE, P_INTEGRATOR, P_CHECK, P_GUARD, P_PARMIN, P_WELL_DEPTH,
+ P_NOISE_T, P_SURFACE, P_INTEGRATOR, P_CHECK, P_GUARD, P_PARMIN, P_REUSE, P_WELL_DEPTH,
  P_WELL_WIDTH, P_ADH_CC, P_RECORD, P_REC_CADENCE, P_REC_AFTER, P_SUBSTRATE, P_SUB_R,
  P_SUB_SIDE, P_HERTZ_C) = (
     _o("parameters", c.name) for c, _ in PARAMETERS)

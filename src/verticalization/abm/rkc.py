@@ -366,7 +366,8 @@ def rkc_step(st, h):
         ist[S_RHO_AGE] -= 1
         fac = 10.0 if err == 0.0 else min(10.0, max(0.1, 0.8 * err ** (-1.0 / 3.0)))
         return ACCEPT, err, h * fac
-    ist[S_RHO_AGE] = 0      # re-estimate rho before the retry
+    if ist[S_RHO_AGE] < RHO_EVERY:
+        ist[S_RHO_AGE] = 0  # re-estimate rho before the retry (unless made at this state)
     ist[S_ERR_CELL] = bad
     ist[S_ERR_WHAT] = bad_what
     return REJECT, err, h * max(0.1, 0.8 * err ** (-1.0 / 3.0))
