@@ -111,6 +111,32 @@ def test_checkpoint_resume_is_bit_identical():
     assert ref.stats["steps"] == resumed.stats["steps"]
 
 
+@pytest.mark.parametrize("integrator", ["rkf45", "rkc"])
+def test_single_steps_change_no_bit(integrator):
+    """advance_steps(k) stops after k accepted steps of the sizes the stepper chooses:
+    taking them one call at a time, through divisions, gives the same trajectory as one
+    call (each call restarts the loop: topology, list check, a full first evaluation)."""
+    p = preset("paper-3d", integrator=integrator)
+    one, single = Simulation(p, seed=3), Simulation(p, seed=3)
+    one.advance_to(2350.0)      # the founder divides at 2357 s (seed 3)
+    single.advance_to(2350.0)
+    k = 300
+    one.advance_steps(k)
+    times = []
+    for _ in range(k):
+        single.advance_steps(1)
+        times.append(single.time)
+    assert single.stats["steps"] == one.stats["steps"] and single.time == one.time
+    assert np.all(np.diff(times) > 0)
+    assert np.any(one.event_table("divisions")["time"] > 2350.0)   # a division on the way
+    a, b = one.cells(), single.cells()
+    for key in a:
+        assert np.array_equal(a[key], b[key]), key
+    assert one.stats["force_evaluations"] <= single.stats["force_evaluations"]
+    with pytest.raises(ConfigError, match="steps=0"):
+        single.advance_steps(0)
+
+
 def test_pair_list_matches_brute_force():
     p, pos, dirs, lengths = _cluster(0, n=60)
     pos[:, :2] *= 2.0

@@ -156,8 +156,9 @@ def first_evaluation(st, reuse):
 
 
 @kernel
-def advance(t_end, st):
-    """Integrate to ``t_end`` [s]; return a status code (module constants)."""
+def advance(t_end, st, max_steps):
+    """Integrate to ``t_end`` [s], or until the accepted-step counter reaches
+    ``max_steps``; return a status code (module constants: DONE in both cases)."""
     ist, rst, prm = st.ist, st.rst, st.prm
     reuse = False   # the last evaluation was an accepted step's end point (ends_at_end)
     while True:
@@ -220,6 +221,8 @@ def advance(t_end, st):
             if max_end_displacement(st.pos, st.dirn, st.length, st.ref_pos, st.ref_dir,
                                     st.ref_len, n) > 0.45 * prm[P_SKIN]:
                 ist[S_REBUILD] = 1
+            if ist[S_STEPS] >= max_steps:
+                return DONE   # the next call begins with this state's topology, as here
         elif status == STALE:
             ist[S_STALE] += 1
             if ist[S_FRESH] != 0:

@@ -10,6 +10,8 @@ generator and the event tables, and runs the compiled loop of
         on FLUSH_EVENTS:  move the event rows to the tables / file, continue
         on ERR_*:         raise IntegrationError (time, cell, quantity)
 
+and ``advance_steps(k)`` the same with no end time and a stop after k accepted steps.
+
 The frame loop over it (frames, checkpoints, progress, interrupts) is
 :func:`verticalization.runs.run_frames`; ``run()`` is a thin wrapper over it.
 
@@ -45,6 +47,8 @@ EVENT_COLUMNS = {kind: tuple((c.name, ENGINE.offset(kind, c.name), c.width) for 
                  for kind, cols in EVENTS.items()}
 _INT_COLUMNS = {kind: {c.name for c in cols if c.dtype == "i8"} for kind, cols in EVENTS.items()}
 _WIDTH = {kind: ENGINE.width(kind) for kind in EVENTS}
+_NO_STEP_LIMIT = 2**62   # max_steps of advance(): none
+_NO_END = 1e300          # t_end of advance() for advance_steps (finite: its clip tests)
 # Checkpointed tables and the layout table each is read by.
 _CKPT_TABLES = {"cf": "cell_float", "ci": "cell_int", "ist": "int_state", "rst": "real_state"}
 _PER_CELL = ("pos", "dirn", "length", "cf", "ci", "ref_pos", "ref_dir", "ref_len", "noise")
@@ -346,10 +350,22 @@ class Simulation:
         """Integrate to ``t_end`` [s], handling every request of the compiled loop."""
         if not math.isfinite(t_end):
             raise ConfigError(f"t_end={t_end!r} is not finite")
+        self._advance(float(t_end), _NO_STEP_LIMIT, writer)
+
+    def advance_steps(self, steps: int = 1, writer: Any = None) -> None:
+        """Take exactly ``steps`` accepted steps (the step sizes the stepper chooses, as in
+        :meth:`advance_to`: stopping here changes no bit of the trajectory).  For looking at
+        single steps: after it, ``stats``, ``rst[R_DT]`` and the stepper's scratch describe
+        the last accepted step."""
+        if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or steps < 1:
+            raise ConfigError(f"steps={steps!r} must be an integer >= 1")
+        self._advance(_NO_END, int(self.ist[lay.S_STEPS]) + int(steps), writer)
+
+    def _advance(self, t_end: float, max_steps: int, writer: Any) -> None:
         start = _time.perf_counter()
         try:
             while True:
-                status = ig.advance(float(t_end), self.state())
+                status = ig.advance(t_end, self.state(), max_steps)
                 if status == ig.DONE:
                     self._flush_events(writer)
                     return
