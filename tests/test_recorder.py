@@ -155,9 +155,9 @@ def test_engine_trace_equals_the_probe_on_the_same_run():
     """The probe steps advance_to every 2 s on a recording simulation: at the probe's
     sample times the engine sampled the very same states."""
     p = preset("paper", l0=1.0)
-    sim = Simulation(p, seed=3, record="2s,10min,60s")
+    sim = Simulation(p, seed=2, record="2s,10min,60s")
     sim.advance_to(3.0 * 3600)
-    probe = probe_events(p, 3, 3.0 * 3600, 3.0 * 3600 + 1200.0, cadence=2.0, after=60.0,
+    probe = probe_events(p, 2, 3.0 * 3600, 3.0 * 3600 + 1200.0, cadence=2.0, after=60.0,
                          buffer=600.0, sim=sim)
     eng = sim.event_table("traces")
     ev = sim.event_table("reorientations")

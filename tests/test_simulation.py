@@ -193,7 +193,8 @@ def test_contact_forces_sum_to_zero():
 def _relax(dt):
     # A pressed, slightly tilted cell relaxing in full contact (no kink crossed):
     # smooth deterministic dynamics.
-    p = preset("paper", noise=0.0, dt_max=dt, dt_initial=dt, atol=0.08, dt_min=1e-12)
+    p = preset("paper", noise=0.0, dt_max=dt, dt_initial=dt, atol=0.08, dt_min=1e-12,
+               integrator="rkf45")
     z = p.radius - p.delta0 - 0.02
     sim = Simulation.from_cells(p, [[0, 0, z]], [[1, 0, 0.03]], [1.5], growth_rate=[1e-4])
     sim.advance_to(20.0)

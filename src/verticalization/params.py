@@ -7,7 +7,8 @@ pN s/µm² (= Pa s).  Every preset is in these units.
 Presets (:data:`PRESETS`, :func:`preset`):
 
 * ``paper`` -- the parameters of the paper's simulations (Methods, Supplementary
-  "Choice of parameters"), quasi-3D: cells that lose surface contact are removed;
+  "Choice of parameters"), quasi-3D: cells that lose surface contact are removed; stepped
+  with RKC (``integrator = "rkc"``);
 * ``paper-3d`` -- the same in full 3D (no removal, ambient viscosity 20 Pa s), stepped
   with RKC (``integrator = "rkc"``: the full-3D surface modes are stiff);
 * ``code-compat`` -- the ratios of the paper's published C++ program (surface moduli
@@ -185,7 +186,8 @@ class ModelParams:
     # --- integrator -----------------------------------------------------------------
     integrator: str = _doc("stepper: 'rkf45' (adaptive Runge-Kutta-Fehlberg 4(5)) or 'rkc' "
                            "(second-order Runge-Kutta-Chebyshev, stable for stiff "
-                           "overdamped modes)", "rkf45")
+                           "overdamped modes; the presets paper and paper-3d use it)",
+                           "rkf45")
     atol: float = _doc("absolute error tolerance per step [µm]", 1.0e-6)
     rtol: float = _doc("relative error tolerance per step [-]", 0.0)
     dt_initial: float = _doc("first trial step [s]", 1.0)
@@ -366,7 +368,10 @@ def _check_number(name: str, value: Any, lo: float | None = None, hi: float | No
 
 
 def _paper(**kw: Any) -> ModelParams:
-    return ModelParams(**kw)
+    # RKC: at the smooth law's default blend the quasi-3D run is stiff enough (tilt modes of
+    # squeezed vertical cells) that RKC needs 2.2x fewer evaluations than RKF45 at equal
+    # statistics (docs/performance.md)
+    return ModelParams(**{"integrator": "rkc", **kw})
 
 
 def _paper_3d(**kw: Any) -> ModelParams:
