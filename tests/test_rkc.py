@@ -1,7 +1,8 @@
 """The Runge-Kutta-Chebyshev stepper (``integrator = "rkc"``): its coefficients (consistency,
 second order, the stability interval its stage count assumes), its convergence order in the
 engine, a stiff single cell, agreement with SciPy's Radau on small colonies (quasi-3D and
-3D), and bit-identical resume."""
+3D), the spectral-radius estimate against the Jacobian, the reuse of the end point, and
+bit-identical resume."""
 
 from __future__ import annotations
 
@@ -191,3 +192,46 @@ def test_reusing_the_end_point_pair_sums_changes_no_bit(parallel_min):
     saved = b.stats["force_evaluations"] - a.stats["force_evaluations"]
     # one per accepted step, less those after a division or a list rebuild
     assert 0.5 * a.stats["steps"] < saved <= a.stats["steps"], (saved, a.stats)
+
+
+@pytest.mark.parametrize("three_d", [False, True], ids=["quasi3d", "3d"])
+def test_spectral_radius_estimate_matches_the_jacobian(three_d):
+    """The power-iteration rho that sets RKC's stage count is the spectral radius of the
+    velocities' Jacobian (forward differences, directors normalised as at every stage)."""
+    from verticalization.abm.evaluation import evaluate
+    from verticalization.abm.integrator import rebuild
+    from verticalization.abm.rkc import RHO_SAFETY, spectral_radius
+
+    p, pos, dirs, lengths = _colony(three_d, n=12, seed=4)
+    sim = Simulation.from_cells(p, pos, dirs, lengths, seed=2)
+    sim.advance_to(5.0)
+    st = sim.state()
+    rebuild(st)
+    n = sim.n_cells
+    assert evaluate(st, st.pos, st.dirn, st.length, st.work[0], st.diag)
+    rho = spectral_radius(st) / RHO_SAFETY
+    pairs, npairs = sim.pairs, int(sim.ist[lay.S_NPAIRS])
+
+    def f(y):
+        y = y.reshape(n, 6)
+        d = y[:, 3:] / np.linalg.norm(y[:, 3:], axis=1)[:, None]
+        v = np.zeros((n, 6))
+        velocities(np.ascontiguousarray(y[:, :3]), np.ascontiguousarray(d), sim.length[:n],
+                   n, pairs, npairs, sim.prm, np.zeros((n, 6)), v, np.zeros((n, lay.N_DIAG)),
+                   np.zeros((4, 3)))
+        return v.ravel()
+
+    y0 = np.hstack([sim.pos[:n], sim.dirn[:n]]).ravel()
+    f0 = f(y0)
+    eps = 1e-7
+    jac = np.empty((6 * n, 6 * n))
+    for j in range(6 * n):
+        y = y0.copy()
+        y[j] += eps
+        jac[:, j] = (f(y) - f0) / eps
+    exact = np.abs(np.linalg.eigvals(jac)).max()
+    # here 0.659 against 0.689 /s (quasi-3D) and 190.8 against 190.9 /s (3D); on grown
+    # paper-3d colonies 387.5 against 397.6 /s (5 h, 203 cells), 1153.1 against 1153.7 /s
+    # (5.5 h, 374 cells).  The held value (x RHO_SAFETY) covers the spectrum, with little
+    # to spare: stable, and no stages wasted.
+    assert exact <= RHO_SAFETY * rho <= 1.3 * exact, (rho, exact)
