@@ -182,8 +182,8 @@ def main(argv=None) -> int:
                     row["speedup"] = base / row["eval_us_per_cell"]
                     rows.append(row)
         print(f"\nForce evaluation, dense monolayer, contact law '{args.law}':\n")
-        print(_table(rows, ["N", "path", "threads", "pairs", "contacts", "eval_us_per_cell", "speedup",
-                            "cpu_us_per_cell", "build_us_per_cell"]))
+        print(_table(rows, ["N", "path", "threads", "pairs", "contacts", "eval_us_per_cell",
+                            "speedup", "cpu_us_per_cell", "build_us_per_cell"]))
         sys.stdout.flush()
     if not args.forces_only:
         t_end = parse_duration(args.t_end, "--t-end")
