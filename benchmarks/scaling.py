@@ -3,6 +3,7 @@
     python benchmarks/scaling.py --grow paper:4.5h paper-3d:4h \\
         --from runs/l0=1_seed=1_t_end=8h/run.h5 s3d/l0=1_seed=1/run.h5 --length 2min
     python benchmarks/scaling.py --from s3d/l0=1_seed=1/run.h5 --cells 1000
+    python benchmarks/scaling.py --grow paper:8h --steppers rkf45 rkc
 
 Each case is a state of a growing colony: ``--grow PRESET:T`` grows one from a founder
 to time T (seed ``--seed``, untimed), ``--from FILE`` takes the checkpoint of a
@@ -13,12 +14,15 @@ end, accepted and rejected steps, force evaluations, the mean step, and the proc
 time per simulated hour, per force evaluation and per cell and evaluation (one thread;
 CPU time, which is less disturbed by other work on a shared machine than wall time).
 The step and its stage count depend on the state, so the cost per simulated hour is a
-property of the colony at that N, not a constant per cell.
+property of the colony at that N, not a constant per cell.  ``--steppers rkf45 rkc`` times
+the segment from each state once per stepper (copies through a checkpoint), so that the
+steppers are compared on the very same colony.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import os
 import time
 
@@ -48,6 +52,9 @@ def main(argv=None) -> int:
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--cells", type=int, default=0, metavar="N",
                     help="grow each state on until it has at least N cells, untimed")
+    ap.add_argument("--steppers", nargs="*", default=[], metavar="NAME",
+                    help="time the segment from each state once per stepper (rkf45, rkc; "
+                         "default: the state's own)")
     args = ap.parse_args(argv)
     length = parse_duration(args.length, "--length")
     set_threads(1)   # the table is per core (colonies of >= parallel_min cells would use all)
@@ -63,19 +70,32 @@ def main(argv=None) -> int:
             while sim.n_cells < args.cells:
                 sim.advance_to(sim.time + 60.0)
             what += f", grown on to {sim.time / 3600:.2f} h"
-        n0, s0 = sim.n_cells, dict(sim.stats)
-        c0 = time.process_time()
-        sim.advance_to(sim.time + length)
-        cpu = time.process_time() - c0
-        s1 = sim.stats
-        steps = s1["steps"] - s0["steps"]
-        evals = s1["force_evaluations"] - s0["force_evaluations"]
-        n_mean = 0.5 * (n0 + sim.n_cells)
-        print(f"| {what} | {n0} | {sim.n_cells} | {steps} | {s1['rejected'] - s0['rejected']} "
-              f"| {evals} | {length / max(steps, 1):.3g} | {cpu * 3600.0 / length:.4g} | "
-              f"{1e6 * cpu / max(evals, 1):.4g} | {1e6 * cpu / max(evals, 1) / n_mean:.3g} |",
-              flush=True)
+        if args.steppers:   # the same state, once per stepper (a copy through a checkpoint)
+            arrays, _ = sim.checkpoint()
+            runs = [(Simulation.from_checkpoint(dataclasses.replace(sim.params, integrator=name),
+                                                sim.seed, arrays), f"{what}; timed with {name}")
+                    for name in args.steppers]
+        else:
+            runs = [(sim, what)]
+        for run, label in runs:
+            _segment(run, label, length)
     return 0
+
+
+def _segment(sim: Simulation, what: str, length: float) -> None:
+    """Continue ``sim`` for ``length`` [s] and print its table row."""
+    n0, s0 = sim.n_cells, dict(sim.stats)
+    c0 = time.process_time()
+    sim.advance_to(sim.time + length)
+    cpu = time.process_time() - c0
+    s1 = sim.stats
+    steps = s1["steps"] - s0["steps"]
+    evals = s1["force_evaluations"] - s0["force_evaluations"]
+    n_mean = 0.5 * (n0 + sim.n_cells)
+    print(f"| {what} | {n0} | {sim.n_cells} | {steps} | {s1['rejected'] - s0['rejected']} "
+          f"| {evals} | {length / max(steps, 1):.3g} | {cpu * 3600.0 / length:.4g} | "
+          f"{1e6 * cpu / max(evals, 1):.4g} | {1e6 * cpu / max(evals, 1) / n_mean:.3g} |",
+          flush=True)
 
 
 if __name__ == "__main__":
