@@ -11,8 +11,10 @@ trajectory; ``--cells N`` then grows each state on (untimed, in 1-min stops) unt
 has at least N cells.  From that state the run continues for ``--length`` of simulated time
 (growth, divisions and noise as in any run), and the table gives N at the start and the
 end, accepted and rejected steps, force evaluations, the mean step, and the process CPU
-time per simulated hour, per force evaluation and per cell and evaluation (one thread;
-CPU time, which is less disturbed by other work on a shared machine than wall time).
+time per simulated hour, per force evaluation and per cell and evaluation (one thread
+unless ``--threads``; CPU time, which is less disturbed by other work on a shared machine
+than wall time), and the wall time per simulated hour (the column to compare across
+thread counts: the results are bit for bit the same).
 The step and its stage count depend on the state, so the cost per simulated hour is a
 property of the colony at that N, not a constant per cell.  ``--steppers rkf45 rkc`` times
 the segment from each state once per stepper (copies through a checkpoint), so that the
@@ -52,16 +54,20 @@ def main(argv=None) -> int:
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--cells", type=int, default=0, metavar="N",
                     help="grow each state on until it has at least N cells, untimed")
+    ap.add_argument("--threads", type=int, default=1,
+                    help="engine threads for the timed segments (default 1: the table is "
+                         "per core; compare the wall column for more)")
     ap.add_argument("--steppers", nargs="*", default=[], metavar="NAME",
                     help="time the segment from each state once per stepper (rkf45, rkc; "
                          "default: the state's own)")
     args = ap.parse_args(argv)
     length = parse_duration(args.length, "--length")
-    set_threads(1)   # the table is per core (colonies of >= parallel_min cells would use all)
+    set_threads(1)   # growth untimed on one thread; the segments on --threads
     print(f"load average {' '.join(f'{x:.2f}' for x in os.getloadavg())}; segments of "
           f"{args.length}\n")
     cols = ["case", "N start", "N end", "steps", "rejected", "evaluations", "mean step [s]",
-            "CPU s per simulated h", "CPU µs per evaluation", "CPU µs per cell-evaluation"]
+            "CPU s per simulated h", "wall s per simulated h", "CPU µs per evaluation",
+            "CPU µs per cell-evaluation"]
     print("| " + " | ".join(cols) + " |")
     print("|" + " --- |" * len(cols))
     for case in list(args.grow) + list(args.files):
@@ -78,22 +84,26 @@ def main(argv=None) -> int:
         else:
             runs = [(sim, what)]
         for run, label in runs:
-            _segment(run, label, length)
+            set_threads(args.threads)
+            _segment(run, label + (f"; {args.threads} threads" if args.threads > 1 else ""),
+                     length)
+            set_threads(1)
     return 0
 
 
 def _segment(sim: Simulation, what: str, length: float) -> None:
     """Continue ``sim`` for ``length`` [s] and print its table row."""
     n0, s0 = sim.n_cells, dict(sim.stats)
-    c0 = time.process_time()
+    c0, w0 = time.process_time(), time.perf_counter()
     sim.advance_to(sim.time + length)
-    cpu = time.process_time() - c0
+    cpu, wall = time.process_time() - c0, time.perf_counter() - w0
     s1 = sim.stats
     steps = s1["steps"] - s0["steps"]
     evals = s1["force_evaluations"] - s0["force_evaluations"]
     n_mean = 0.5 * (n0 + sim.n_cells)
     print(f"| {what} | {n0} | {sim.n_cells} | {steps} | {s1['rejected'] - s0['rejected']} "
           f"| {evals} | {length / max(steps, 1):.3g} | {cpu * 3600.0 / length:.4g} | "
+          f"{wall * 3600.0 / length:.4g} | "
           f"{1e6 * cpu / max(evals, 1):.4g} | {1e6 * cpu / max(evals, 1) / n_mean:.3g} |",
           flush=True)
 
