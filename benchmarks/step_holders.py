@@ -31,6 +31,7 @@ import numpy as np
 from verticalization import preset
 from verticalization.abm import layout as lay
 from verticalization.abm.simulation import Simulation
+from verticalization.analysis.cells import on_surface
 from verticalization.units import parse_duration
 
 
@@ -54,10 +55,12 @@ def measure(sim: Simulation, steps: int) -> list[dict]:
         sim.advance_steps(1)
         n = sim.n_cells
         err = sim.cell_buf[:n, 7].copy()   # the accepted trial's per-cell ratios
-        low = sim.pos[:n, 2] - 0.5 * sim.length[:n] * np.abs(sim.dirn[:n, 2]) - R
+        # detached: no point of the cell within R of the surface (centre line above 2R)
+        touching = on_surface({"position": sim.pos[:n], "length": sim.length[:n],
+                               "director": sim.dirn[:n]}, R, tolerance=1.0)
         npairs = int(sim.ist[lay.S_NPAIRS])
         rows.append({"h": sim.time - t0, "err": err, "age": t0 - sim.cf[:n, lay.C_BIRTH],
-                     "detached": low > R, "pairs": sim.pairs[:npairs].copy(),
+                     "detached": ~touching, "pairs": sim.pairs[:npairs].copy(),
                      "id": sim.ci[:n, lay.I_ID].copy()})
     return rows
 

@@ -80,6 +80,22 @@ def test_stiff_cell_released_from_deep_in_the_surface():
     assert np.abs(y45 - yc).max() < 1e-4
 
 
+def _velocities_of(prm, pairs, npairs, n):
+    """``v(pos, dirs, lengths)``: the compiled velocities of n cells without noise, the
+    directors normalised as at every stage (the right-hand side of the reference checks)."""
+    noise = np.zeros((n, 6))
+    diag = np.empty((n, lay.N_DIAG))
+
+    def v(pos, dirs, lengths):
+        out = np.empty((n, 6))
+        d = dirs / np.linalg.norm(dirs, axis=1)[:, None]
+        velocities(np.ascontiguousarray(pos), np.ascontiguousarray(d), lengths, n, pairs,
+                   npairs, prm, noise, out, diag, noise)
+        return out
+
+    return v
+
+
 def _colony(three_d: bool, n: int = 10, seed: int = 3):
     rng = np.random.default_rng(seed)
     p = preset("paper-3d" if three_d else "paper", noise=0.0, integrator="rkc", atol=1e-6)
@@ -118,16 +134,11 @@ def test_rkc_converges_to_scipy_radau(three_d):
     l0 = sim.length[:n].copy()
     ii, jj = np.triu_indices(n, 1)
     pairs = np.ascontiguousarray(np.column_stack([ii, jj]).astype(np.int32))
-    noise = np.zeros((n, 6))
-    v = np.empty((n, 6))
-    diag = np.empty((n, lay.N_DIAG))
+    vel = _velocities_of(prm, pairs, len(pairs), n)
 
     def rhs(t, y):
         q = y.reshape(2, n, 3)
-        d = q[1] / np.linalg.norm(q[1], axis=1)[:, None]
-        ell = (l0 + third) * np.exp(alpha * t) - third
-        velocities(np.ascontiguousarray(q[0]), np.ascontiguousarray(d), ell, n, pairs,
-                   len(pairs), prm, noise, v, diag, noise)
+        v = vel(q[0], q[1], (l0 + third) * np.exp(alpha * t) - third)
         return np.concatenate([v[:, :3].ravel(), v[:, 3:].ravel()])
 
     y0 = np.concatenate([sim.pos[:n].ravel(), sim.dirn[:n].ravel()])
@@ -210,16 +221,11 @@ def test_spectral_radius_estimate_matches_the_jacobian(three_d):
     n = sim.n_cells
     assert evaluate(st, st.pos, st.dirn, st.length, st.work[0], st.diag)
     rho = spectral_radius(st) / RHO_SAFETY
-    pairs, npairs = sim.pairs, int(sim.ist[lay.S_NPAIRS])
+    vel = _velocities_of(sim.prm, sim.pairs, int(sim.ist[lay.S_NPAIRS]), n)
 
     def f(y):
         y = y.reshape(n, 6)
-        d = y[:, 3:] / np.linalg.norm(y[:, 3:], axis=1)[:, None]
-        v = np.zeros((n, 6))
-        velocities(np.ascontiguousarray(y[:, :3]), np.ascontiguousarray(d), sim.length[:n],
-                   n, pairs, npairs, sim.prm, np.zeros((n, 6)), v, np.zeros((n, lay.N_DIAG)),
-                   np.zeros((4, 3)))
-        return v.ravel()
+        return vel(y[:, :3], y[:, 3:], sim.length[:n]).ravel()
 
     y0 = np.hstack([sim.pos[:n], sim.dirn[:n]]).ravel()
     f0 = f(y0)
