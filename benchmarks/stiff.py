@@ -74,7 +74,7 @@ def one_run(case: str, stepper: str, seed: int, atol: float | None, frame: float
     vertical = nz[nz > VERTICAL_NZ]
     st = sim.stats
     return {"case": case, "stepper": stepper, "seed": seed, "atol": params.atol,
-            "steps": st["steps"], "evaluations": st["force_evaluations"],
+            "steps": st["steps"], "rejected": st["rejected"], "evaluations": st["force_evaluations"],
             "wall_s": wall, "cpu_s": cpu, "t_end_min": sim.time / 60.0, "cells": sim.n_cells,
             "first_vertical_min": None if first_vertical is None else first_vertical / 60.0,
             "vertical_fraction": float(vertical.size / max(nz.size, 1)),
@@ -98,7 +98,7 @@ def _mean_sem(values) -> str:
     return f"{v.mean():.4g} ± {v.std(ddof=1) / np.sqrt(v.size):.2g}"
 
 
-COLUMNS = ["case", "stepper", "seed", "atol", "steps", "evaluations", "wall_s", "cpu_s",
+COLUMNS = ["case", "stepper", "seed", "atol", "steps", "rejected", "evaluations", "wall_s", "cpu_s",
            "t_end_min",
            "cells", "first_vertical_min", "vertical_fraction", "peak_width"]
 

@@ -171,6 +171,9 @@ def test_rkc_resume_is_bit_identical(tmp_path):
     arrays, meta = a.checkpoint()
     b = Simulation.from_checkpoint(p, 7, arrays)
     assert b.rst[lay.R_RHO] == a.rst[lay.R_RHO] and b.ist[lay.S_RHO_AGE] == a.ist[lay.S_RHO_AGE]
+    # the step controller's memory of the last accepted step travels too
+    assert a.rst[lay.R_HACC] > 0.0 and a.rst[lay.R_EACC] > 0.0
+    assert b.rst[lay.R_HACC] == a.rst[lay.R_HACC] and b.rst[lay.R_EACC] == a.rst[lay.R_EACC]
     a.advance_to(3.2 * 3600)
     b.advance_to(3.2 * 3600)
     ca, cb = a.cells(), b.cells()
@@ -241,3 +244,15 @@ def test_spectral_radius_estimate_matches_the_jacobian(three_d):
     # (5.5 h, 374 cells).  The held value (x RHO_SAFETY) covers the spectrum, with little
     # to spare: stable, and no stages wasted.
     assert exact <= RHO_SAFETY * rho <= 1.3 * exact, (rho, exact)
+
+
+def test_the_controller_remembers_the_last_accepted_step():
+    """The predictive step control's slots hold the size and error ratio of the last
+    accepted step (what its next proposal uses), step after step."""
+    sim = Simulation(preset("paper", integrator="rkc"), seed=4)
+    sim.advance_to(3600.0)
+    for _ in range(20):
+        t0 = sim.time
+        sim.advance_steps(1)
+        assert sim.rst[lay.R_HACC] == pytest.approx(sim.time - t0, rel=1e-9, abs=1e-12)
+        assert sim.rst[lay.R_EACC] == max(sim.rst[lay.R_ERR], 1e-10)

@@ -122,6 +122,8 @@ REAL_STATE = (
     Column("dt", 1, "s", "next trial step"),
     Column("error", 1, "-", "error ratio of the last trial step"),
     Column("spectral_radius", 1, "1/s", "RKC: estimate of the Jacobian's spectral radius"),
+    Column("accepted_dt", 1, "s", "RKC: size of the last accepted step (0: none yet)"),
+    Column("accepted_error", 1, "-", "RKC: error ratio of the last accepted step"),
 )
 
 # --- contact diagnostics of an evaluation (``diag``) -----------------------------------------
@@ -355,7 +357,7 @@ N_CI = ENGINE.width("cell_int")
  S_FRESH, S_RHO_AGE, S_NTRACE, S_NCONTACT, S_TRACK, S_CDROP) = (
     _o("int_state", c.name) for c in INT_STATE)
 N_ISTATE = ENGINE.width("int_state")
-R_T, R_DT, R_ERR, R_RHO = (_o("real_state", c.name) for c in REAL_STATE)
+R_T, R_DT, R_ERR, R_RHO, R_HACC, R_EACC = (_o("real_state", c.name) for c in REAL_STATE)
 N_RSTATE = ENGINE.width("real_state")
 (P_R, P_E0, P_ECYL, P_ESPH, P_SCYL, P_SSPH, P_EPS, P_ETA0, P_ETA1R, P_LAW, P_PHIC, P_SKIN,
  P_ATOL, P_RTOL, P_DTMIN, P_DTMAX, P_QUASI3D, P_L0, P_LDIV, P_ALPHA, P_ALPHA_SD, P_NOISE_F,

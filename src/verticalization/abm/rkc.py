@@ -32,7 +32,16 @@ noise)::
     est = [12 (y_n - y_{n+1}) + 6 h (F(y_n) + F(y_{n+1}))] / 15
 
 per cell as in RKF45: ``max(|est_r|, |est_n| l/2) / (atol + rtol |displacement|)``, the
-step's error ratio the largest over cells; ``h_next = h min(10, max(0.1, 0.8 err^(-1/3)))``.
+step's error ratio the largest over cells.  Step control: after a rejection
+``h_next = h max(0.1, 0.8 err^(-1/3))``; after an accepted step the smaller of that and
+Gustafsson's predictive proposal, which also uses the last accepted step (h_old, err_old;
+slots ``accepted_dt``, ``accepted_error``, so that a resume keeps them)::
+
+    h_next = h min(10, max(0.1, min(0.8 err^(-1/3), 0.8 (h / h_old) err_old^(1/3) / err^(2/3))))
+
+The predictive factor sees a rising error coming and shortens the step before it is
+rejected: in ``paper-3d`` to 4 h (seeds 1-3) the rejections fall from 9 % to 6 % of the
+steps and the evaluations by 11 % (docs/performance.md).
 
 Stage count: s = 1 + floor(sqrt(1 + 1.54 h rho)) (so that 0.65 s² >= h rho, at least 2,
 at most ``S_MAX``; a step that would need more is refused with a shorter proposal),
@@ -55,8 +64,8 @@ from numba import prange
 
 from .._jit import kernel
 from .evaluation import evaluate
-from .layout import (C_ALPHA, P_ATOL, P_PARMIN, P_R, P_RTOL, R_RHO, S_ERR_CELL, S_ERR_WHAT,
-                     S_N, S_RHO_AGE)
+from .layout import (C_ALPHA, P_ATOL, P_PARMIN, P_R, P_RTOL, R_EACC, R_HACC, R_RHO,
+                     S_ERR_CELL, S_ERR_WHAT, S_N, S_RHO_AGE)
 from .rkf45 import ACCEPT, REJECT, STALE, WHAT_DIRECTOR, WHAT_POSITION, step_error
 
 __all__ = ["rkc_step", "rkc_coefficients", "stage_count", "spectral_radius", "EPS_DAMP",
@@ -364,8 +373,15 @@ def rkc_step(st, h):
                 st.dirn[i, k] = dir_s[i, k]
             st.length[i] = (st.length[i] + third) * np.exp(st.cf[i, C_ALPHA] * h) - third
         ist[S_RHO_AGE] -= 1
-        fac = 10.0 if err == 0.0 else min(10.0, max(0.1, 0.8 * err ** (-1.0 / 3.0)))
-        return ACCEPT, err, h * fac
+        fac = 10.0 if err == 0.0 else 0.8 * err ** (-1.0 / 3.0)
+        h_old = rst[R_HACC]
+        e_old = rst[R_EACC]
+        if h_old > 0.0 and e_old > 0.0 and err > 0.0:
+            pred = 0.8 * (h / h_old) * e_old ** (1.0 / 3.0) / err ** (2.0 / 3.0)
+            fac = min(fac, pred)
+        rst[R_HACC] = h
+        rst[R_EACC] = max(err, 1e-10)
+        return ACCEPT, err, h * min(10.0, max(0.1, fac))
     if ist[S_RHO_AGE] < RHO_EVERY:
         ist[S_RHO_AGE] = 0  # re-estimate rho before the retry (unless made at this state)
     ist[S_ERR_CELL] = bad
