@@ -6,8 +6,8 @@
 
 Cases: ``quasi3d`` (preset ``paper``, l0 = 1 µm, 6 h), ``3d-4h`` and ``3d-6h`` (preset
 ``paper-3d``), ``code-compat`` (preset ``code-compat`` until 700 cells).  For each stepper
-and seed: accepted steps, force evaluations, wall time, the final cell count, the first
-time a cell is vertical (|n_z| > 0.5), the vertical fraction of the final frame's
+and seed: accepted and rejected steps, force evaluations, wall time, the final cell count,
+the first time a cell is vertical (|n_z| > 0.5), the vertical fraction of the final frame's
 surface-adhered cells and the width of their vertical peak of P(n_z) (the standard
 deviation of |n_z| over the vertical ones), then the mean ± SEM over seeds per stepper, so
 that a difference can be read against the seed spread.  Surface-adhered: the lowest point
@@ -74,7 +74,8 @@ def one_run(case: str, stepper: str, seed: int, atol: float | None, frame: float
     vertical = nz[nz > VERTICAL_NZ]
     st = sim.stats
     return {"case": case, "stepper": stepper, "seed": seed, "atol": params.atol,
-            "steps": st["steps"], "rejected": st["rejected"], "evaluations": st["force_evaluations"],
+            "steps": st["steps"], "rejected": st["rejected"],
+            "evaluations": st["force_evaluations"],
             "wall_s": wall, "cpu_s": cpu, "t_end_min": sim.time / 60.0, "cells": sim.n_cells,
             "first_vertical_min": None if first_vertical is None else first_vertical / 60.0,
             "vertical_fraction": float(vertical.size / max(nz.size, 1)),
@@ -98,9 +99,8 @@ def _mean_sem(values) -> str:
     return f"{v.mean():.4g} ± {v.std(ddof=1) / np.sqrt(v.size):.2g}"
 
 
-COLUMNS = ["case", "stepper", "seed", "atol", "steps", "rejected", "evaluations", "wall_s", "cpu_s",
-           "t_end_min",
-           "cells", "first_vertical_min", "vertical_fraction", "peak_width"]
+COLUMNS = ["case", "stepper", "seed", "atol", "steps", "rejected", "evaluations", "wall_s",
+           "cpu_s", "t_end_min", "cells", "first_vertical_min", "vertical_fraction", "peak_width"]
 
 
 def main(argv=None) -> int:

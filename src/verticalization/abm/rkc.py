@@ -41,7 +41,8 @@ slots ``accepted_dt``, ``accepted_error``, so that a resume keeps them)::
 
 The predictive factor sees a rising error coming and shortens the step before it is
 rejected: in ``paper-3d`` to 4 h (seeds 1-3) the rejections fall from 9 % to 6 % of the
-steps and the evaluations by 11 % (docs/performance.md).
+steps; over ten seeds of the quasi-3D standard run the evaluations fall by 4-6 %
+(docs/performance.md).
 
 Stage count: s = 1 + floor(sqrt(1 + 1.54 h rho)) (so that 0.65 s² >= h rho, at least 2,
 at most ``S_MAX``; a step that would need more is refused with a shorter proposal),
