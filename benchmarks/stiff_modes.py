@@ -1,0 +1,161 @@
+"""What carries the stiffest mode of a full-3D state, and what an implicit per-cell treatment
+could take out of RKC's stage count.
+
+    python benchmarks/stiff_modes.py RUN.h5 --frames 30 33 36 [--blocks 10]
+
+For each frame of a full-3D trajectory (cells rebuilt with ``Simulation.from_cells`` under the file's
+parameters, no noise, lengths frozen) it reports, from power iterations on the compiled velocities F(y):
+
+* rho(F), the spectral radius that sets RKC's stages (s ~ sqrt(1.54 h rho));
+* rho(F - F_surf), F_surf the per-cell surface part of the velocities (each cell's surface
+  law through its mobility, no pair forces): what is left for the explicit part of an IMEX
+  split with each cell's surface terms implicit;
+* the top mode's largest one-cell share, that cell's rotation share, length and |n_z|;
+* rho(F - J_S (y - y0)) with J_S the 6x6 diagonal Jacobian blocks (forward differences) of
+  the cells the top mode lands on, taken out one at a time (greedy, ``--blocks`` at most):
+  what is left for the explicit part when each stiff cell's own block (its surface terms and
+  its own contact block) is implicit.  The loop stops early when the top mode comes back to a
+  cell already taken out: then the rest is coupling between that cell and its partners.
+
+The ratio of the square roots is the factor in stages an implicit part could buy at best.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+import numba
+import numpy as np
+
+import verticalization as vz
+from verticalization.abm import integrator as ig
+from verticalization.abm import layout as lay
+from verticalization.abm.forces import cell_velocity, velocities
+from verticalization.abm.simulation import Simulation
+
+
+@numba.njit
+def _surface_velocities(pos, dirs, length, n, prm, out):
+    for i in range(n):
+        nn = np.sqrt(dirs[i, 0] ** 2 + dirs[i, 1] ** 2 + dirs[i, 2] ** 2)
+        _, a, b, c, d, e, f = cell_velocity(pos[i, 0], pos[i, 1], pos[i, 2], dirs[i, 0] / nn,
+                                            dirs[i, 1] / nn, dirs[i, 2] / nn, length[i],
+                                            0.0, 0.0, 0.0, 0.0, 0.0, 0.0, prm)
+        out[i, 0], out[i, 1], out[i, 2], out[i, 3], out[i, 4], out[i, 5] = a, b, c, d, e, f
+
+
+class FrozenState:
+    """The velocities of one frame's cells with a fixed pair list, lengths and no noise."""
+
+    def __init__(self, frame: dict, params):
+        sim = Simulation.from_cells(params, frame["position"], frame["director"],
+                                    frame["length"], growth_rate=frame["growth_rate"])
+        need = ig.rebuild(sim.state())
+        if need > 0:
+            sim._alloc_pairs(2 * need)
+            if ig.rebuild(sim.state()) != 0:
+                raise RuntimeError("pair list could not be built")
+        self.n = sim.n_cells
+        self.prm = sim.prm
+        self.pairs = sim.pairs
+        self.npairs = int(sim.ist[lay.S_NPAIRS])
+        self.length = sim.length[:self.n].copy()
+        self.y0 = np.concatenate([sim.pos[:self.n], sim.dirn[:self.n]], axis=1)
+        self._zero = np.zeros((self.n, 6))
+        self._diag = np.empty((self.n, lay.N_DIAG))
+
+    def F(self, y: np.ndarray) -> np.ndarray:
+        out = np.empty((self.n, 6))
+        d = np.ascontiguousarray(y[:, 3:] / np.linalg.norm(y[:, 3:], axis=1)[:, None])
+        velocities(np.ascontiguousarray(y[:, :3]), d, self.length, self.n, self.pairs,
+                   self.npairs, self.prm, self._zero, out, self._diag, self._zero)
+        return out
+
+    def F_surface(self, y: np.ndarray) -> np.ndarray:
+        out = np.empty((self.n, 6))
+        _surface_velocities(np.ascontiguousarray(y[:, :3]), np.ascontiguousarray(y[:, 3:]),
+                            self.length, self.n, self.prm, out)
+        return out
+
+
+def top_mode(fun, y0, v=None, iters=200, tol=1e-4):
+    """Largest |eigenvalue| of dfun/dy at y0 and its vector, by power iteration on forward
+    differences."""
+    f0 = fun(y0)
+    d = 1e-7 * np.linalg.norm(y0)
+    if v is None:
+        v = np.random.default_rng(0).normal(size=y0.shape)
+    lam = 0.0
+    for _ in range(iters):
+        v = v / np.linalg.norm(v)
+        w = (fun(y0 + d * v) - f0) / d
+        new = float(np.linalg.norm(w))
+        v = w
+        if abs(new - lam) < tol * new:
+            lam = new
+            break
+        lam = new
+    return lam, v / np.linalg.norm(v)
+
+
+def analyse(state: FrozenState, max_blocks: int) -> dict:
+    y0 = state.y0
+    rho, v = top_mode(state.F, y0)
+    share = np.sum(v ** 2, axis=1)
+    i = int(np.argmax(share))
+    rho_surf, _ = top_mode(lambda y: state.F(y) - state.F_surface(y), y0)
+    out = {"cells": state.n, "rho": rho, "rho_no_surface": rho_surf, "top_share": share[i],
+           "top_rotation": float(np.sum(v[i, 3:] ** 2) / share[i]),
+           "top_length": float(state.length[i]), "top_nz": float(abs(y0[i, 5])), "blocks": []}
+    f0 = state.F(y0)
+    d = 1e-7 * np.linalg.norm(y0)
+    blocks: dict[int, np.ndarray] = {}
+
+    def rest(y):
+        r = state.F(y)
+        for c, J in blocks.items():
+            r[c] -= J @ (y[c] - y0[c])
+        return r
+
+    vv = v
+    for _ in range(max_blocks):
+        if i in blocks:
+            break
+        J = np.empty((6, 6))
+        for k in range(6):
+            y = y0.copy()
+            y[i, k] += d
+            J[:, k] = (state.F(y)[i] - f0[i]) / d
+        blocks[i] = J
+        r, vv = top_mode(rest, y0, vv)
+        share = np.sum(vv ** 2, axis=1)
+        i = int(np.argmax(share))
+        out["blocks"].append(r)
+    return out
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("path", help="a full-3D trajectory file")
+    ap.add_argument("--frames", type=int, nargs="+", default=[-1])
+    ap.add_argument("--blocks", type=int, default=10, help="most diagonal blocks taken out")
+    args = ap.parse_args(argv)
+    traj = vz.open(args.path)
+    params = traj.params.replace(noise=0.0)
+    if params.quasi_3d:
+        ap.error(f"{args.path} is a quasi-3D run: this benchmark is for full 3D")
+    print("| frame | cells | rho(F) [1/s] | without surface part | top cell share | its rotation "
+          "share | its length [µm] | its abs(n_z) | after taking out k diagonal blocks |")
+    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+    for f in args.frames:
+        r = analyse(FrozenState(traj[f], params), args.blocks)
+        after = ", ".join(f"{x:.0f}" for x in r["blocks"])
+        print(f"| {f} | {r['cells']} | {r['rho']:.1f} | {r['rho_no_surface']:.1f} | "
+              f"{r['top_share']:.2f} | {r['top_rotation']:.2f} | {r['top_length']:.2f} | "
+              f"{r['top_nz']:.2f} | {after} |", flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
