@@ -190,25 +190,28 @@ def advance(t_end, st, max_steps):
             ist[S_TRACK] = 0
         # Step size, clipped to the next division and to t_end.
         h = min(rst[R_DT], prm[P_DTMAX])
-        clipped = False
+        to_end = False   # the step ends exactly at t_end ...
+        to_div = False   # ... or at the next division time (t_end may be inf)
         if t + h >= t_end:
             h = t_end - t
-            clipped = True
+            to_end = True
         t_div = np.inf
         for i in range(n):
             if st.cf[i, C_TDIV] < t_div:
                 t_div = st.cf[i, C_TDIV]
         if t + h > t_div:
             h = t_div - t
-            clipped = True
+            to_div = True
+            to_end = False
+        clipped = to_end or to_div
         status, err, h_next = step(st, h)
         rst[R_ERR] = err
         reuse = status == ACCEPT and ends_at_end(prm)
         if status == ACCEPT:
-            if clipped and abs(t + h - t_end) <= 1e-12 * max(1.0, abs(t_end)):
-                rst[R_T] = t_end
-            elif clipped and abs(t + h - t_div) <= 1e-12 * max(1.0, abs(t_div)):
+            if to_div:
                 rst[R_T] = t_div
+            elif to_end:
+                rst[R_T] = t_end
             else:
                 rst[R_T] = t + h
             ist[S_STEPS] += 1

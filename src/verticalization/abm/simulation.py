@@ -48,7 +48,7 @@ EVENT_COLUMNS = {kind: tuple((c.name, ENGINE.offset(kind, c.name), c.width) for 
 _INT_COLUMNS = {kind: {c.name for c in cols if c.dtype == "i8"} for kind, cols in EVENTS.items()}
 _WIDTH = {kind: ENGINE.width(kind) for kind in EVENTS}
 _NO_STEP_LIMIT = 2**62   # max_steps of advance(): none
-_NO_END = 1e300          # t_end of advance() for advance_steps (finite: its clip tests)
+_NO_END = np.inf         # t_end of advance() for advance_steps: none
 # Checkpointed tables and the layout table each is read by.
 _CKPT_TABLES = {"cf": "cell_float", "ci": "cell_int", "ist": "int_state", "rst": "real_state"}
 _PER_CELL = ("pos", "dirn", "length", "cf", "ci", "ref_pos", "ref_dir", "ref_len", "noise")
