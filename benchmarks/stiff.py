@@ -25,6 +25,7 @@ import numpy as np
 
 from verticalization import preset
 from verticalization.abm.simulation import Simulation
+from verticalization.analysis.cells import on_surface
 from verticalization.params import VERTICAL_NZ
 
 CASES = {
@@ -36,10 +37,10 @@ CASES = {
 
 
 def surface_cells(sim: Simulation) -> np.ndarray:
+    """Surface-adhered: the lowest point of the cell within R of the surface."""
     n = sim.n_cells
-    R = sim.params.radius
-    low = sim.pos[:n, 2] - 0.5 * sim.length[:n] * np.abs(sim.dirn[:n, 2]) - R
-    return low < R
+    return on_surface({"position": sim.pos[:n], "length": sim.length[:n],
+                       "director": sim.dirn[:n]}, sim.params.radius, tolerance=1.0)
 
 
 def one_run(case: str, stepper: str, seed: int, atol: float | None, frame: float,
