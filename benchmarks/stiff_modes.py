@@ -81,7 +81,7 @@ class FrozenState:
 
 def top_mode(fun, y0, v=None, iters=200, tol=1e-4):
     """Largest |eigenvalue| of dfun/dy at y0 and its vector, by power iteration on forward
-    differences."""
+    differences (a perturbation of norm 1e-7 |y0|); raises if it has not converged."""
     f0 = fun(y0)
     d = 1e-7 * np.linalg.norm(y0)
     if v is None:
@@ -93,10 +93,10 @@ def top_mode(fun, y0, v=None, iters=200, tol=1e-4):
         new = float(np.linalg.norm(w))
         v = w
         if abs(new - lam) < tol * new:
-            lam = new
-            break
+            return new, v / np.linalg.norm(v)
         lam = new
-    return lam, v / np.linalg.norm(v)
+    raise RuntimeError(f"power iteration did not converge in {iters} iterations "
+                       f"(last estimates {lam:.4g})")
 
 
 def analyse(state: FrozenState, max_blocks: int) -> dict:
@@ -109,7 +109,6 @@ def analyse(state: FrozenState, max_blocks: int) -> dict:
            "top_rotation": float(np.sum(v[i, 3:] ** 2) / share[i]),
            "top_length": float(state.length[i]), "top_nz": float(abs(y0[i, 5])), "blocks": []}
     f0 = state.F(y0)
-    d = 1e-7 * np.linalg.norm(y0)
     blocks: dict[int, np.ndarray] = {}
 
     def rest(y):
@@ -125,6 +124,7 @@ def analyse(state: FrozenState, max_blocks: int) -> dict:
         J = np.empty((6, 6))
         for k in range(6):
             y = y0.copy()
+            d = 1.5e-8 * max(1.0, abs(y0[i, k]))   # sqrt(machine epsilon), per component
             y[i, k] += d
             J[:, k] = (state.F(y)[i] - f0[i]) / d
         blocks[i] = J
@@ -145,13 +145,13 @@ def main(argv=None) -> int:
     params = traj.params.replace(noise=0.0)
     if params.quasi_3d:
         ap.error(f"{args.path} is a quasi-3D run: this benchmark is for full 3D")
-    print("| frame | cells | rho(F) [1/s] | without surface part | top cell share | its rotation "
+    print("| frame | t [min] | cells | rho(F) [1/s] | without surface part | top cell share | its rotation "
           "share | its length [µm] | its abs(n_z) | after taking out k diagonal blocks |")
-    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
     for f in args.frames:
         r = analyse(FrozenState(traj[f], params), args.blocks)
         after = ", ".join(f"{x:.0f}" for x in r["blocks"])
-        print(f"| {f} | {r['cells']} | {r['rho']:.1f} | {r['rho_no_surface']:.1f} | "
+        print(f"| {f} | {traj.time(f) / 60:.0f} | {r['cells']} | {r['rho']:.1f} | {r['rho_no_surface']:.1f} | "
               f"{r['top_share']:.2f} | {r['top_rotation']:.2f} | {r['top_length']:.2f} | "
               f"{r['top_nz']:.2f} | {after} |", flush=True)
     return 0

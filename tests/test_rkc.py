@@ -247,12 +247,24 @@ def test_spectral_radius_estimate_matches_the_jacobian(three_d):
 
 
 def test_the_controller_remembers_the_last_accepted_step():
-    """The predictive step control's slots hold the size and error ratio of the last
-    accepted step (what its next proposal uses), step after step."""
+    """The predictive step control: its slots hold the size and error ratio of the last
+    accepted step, and the next trial step is the smaller of the standard and Gustafsson's
+    proposals (for steps that end at neither a division nor dt_max)."""
     sim = Simulation(preset("paper", integrator="rkc"), seed=4)
     sim.advance_to(3600.0)
-    for _ in range(20):
-        t0 = sim.time
+    checked = 0
+    for _ in range(40):
+        t0, h_old, e_old = sim.time, sim.rst[lay.R_HACC], sim.rst[lay.R_EACC]
         sim.advance_steps(1)
-        assert sim.rst[lay.R_HACC] == pytest.approx(sim.time - t0, rel=1e-9, abs=1e-12)
-        assert sim.rst[lay.R_EACC] == max(sim.rst[lay.R_ERR], 1e-10)
+        h, err = sim.time - t0, sim.rst[lay.R_ERR]
+        assert sim.rst[lay.R_HACC] == pytest.approx(h, rel=1e-9, abs=1e-12)
+        assert sim.rst[lay.R_EACC] == max(err, 1e-10)
+        n = sim.n_cells
+        if np.any(sim.cf[:n, lay.C_TDIV] == sim.time) or not 0.0 < err <= 1.0:
+            continue   # clipped to a division: the loop keeps the longer of the two steps
+        fac = min(0.8 * err ** (-1 / 3), 0.8 * (h / h_old) * e_old ** (1 / 3) / err ** (2 / 3))
+        expect = h * min(10.0, max(0.1, fac))
+        if expect < sim.prm[lay.P_DTMAX]:
+            assert sim.rst[lay.R_DT] == pytest.approx(expect, rel=1e-12)
+            checked += 1
+    assert checked >= 20

@@ -39,10 +39,15 @@ slots ``accepted_dt``, ``accepted_error``, so that a resume keeps them)::
 
     h_next = h min(10, max(0.1, min(0.8 err^(-1/3), 0.8 (h / h_old) err_old^(1/3) / err^(2/3))))
 
+(10 after an error-free step; the standard factor alone before the first accepted step, or
+after a resume from a checkpoint without the slots; err_old is floored at 1e-10.  RADAU5
+floors it at 1e-2, which would keep a quiet step from cutting the next one below the
+standard proposal; that variant is not measured here.)
+
 The predictive factor sees a rising error coming and shortens the step before it is
 rejected: in ``paper-3d`` to 4 h (seeds 1-3) the rejections fall from 9 % to 6 % of the
-steps; over ten seeds of the quasi-3D standard run the evaluations fall by 4-6 %
-(docs/performance.md).
+steps; over ten seeds of the quasi-3D standard run the evaluations fall by 4 % at atol 1e-6
+and 6 % at 1e-5 (docs/performance.md).
 
 Stage count: s = 1 + floor(sqrt(1 + 1.54 h rho)) (so that 0.65 s² >= h rho, at least 2,
 at most ``S_MAX``; a step that would need more is refused with a shorter proposal),
