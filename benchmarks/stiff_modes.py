@@ -79,9 +79,10 @@ class FrozenState:
         return out
 
 
-def top_mode(fun, y0, v=None, iters=200, tol=1e-4):
-    """Largest |eigenvalue| of dfun/dy at y0 and its vector, by power iteration on forward
-    differences (a perturbation of norm 1e-7 |y0|); raises if it has not converged."""
+def top_mode(fun, y0, v=None, iters=400, tol=1e-3):
+    """Largest |eigenvalue| of dfun/dy at y0, its vector and whether two successive estimates
+    agreed to ``tol``, by power iteration on forward differences (a perturbation of norm
+    1e-7 |y0|)."""
     f0 = fun(y0)
     d = 1e-7 * np.linalg.norm(y0)
     if v is None:
@@ -93,18 +94,19 @@ def top_mode(fun, y0, v=None, iters=200, tol=1e-4):
         new = float(np.linalg.norm(w))
         v = w
         if abs(new - lam) < tol * new:
-            return new, v / np.linalg.norm(v)
+            return new, v / np.linalg.norm(v), True
         lam = new
-    raise RuntimeError(f"power iteration did not converge in {iters} iterations "
-                       f"(last estimates {lam:.4g})")
+    return lam, v / np.linalg.norm(v), False
 
 
 def analyse(state: FrozenState, max_blocks: int) -> dict:
     y0 = state.y0
-    rho, v = top_mode(state.F, y0)
+    rho, v, ok = top_mode(state.F, y0)
+    converged = [ok]
     share = np.sum(v ** 2, axis=1)
     i = int(np.argmax(share))
-    rho_surf, _ = top_mode(lambda y: state.F(y) - state.F_surface(y), y0)
+    rho_surf, _, ok = top_mode(lambda y: state.F(y) - state.F_surface(y), y0)
+    converged.append(ok)
     out = {"cells": state.n, "rho": rho, "rho_no_surface": rho_surf, "top_share": share[i],
            "top_rotation": float(np.sum(v[i, 3:] ** 2) / share[i]),
            "top_length": float(state.length[i]), "top_nz": float(abs(y0[i, 5])), "blocks": []}
@@ -128,10 +130,12 @@ def analyse(state: FrozenState, max_blocks: int) -> dict:
             y[i, k] += d
             J[:, k] = (state.F(y)[i] - f0[i]) / d
         blocks[i] = J
-        r, vv = top_mode(rest, y0, vv)
+        r, vv, ok = top_mode(rest, y0, vv)
+        converged.append(ok)
         share = np.sum(vv ** 2, axis=1)
         i = int(np.argmax(share))
         out["blocks"].append(r)
+    out["converged"] = all(converged)
     return out
 
 
@@ -148,12 +152,16 @@ def main(argv=None) -> int:
     print("| frame | t [min] | cells | rho(F) [1/s] | without surface part | top cell share | its rotation "
           "share | its length [µm] | its abs(n_z) | after taking out k diagonal blocks |")
     print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+    unconverged = False
     for f in args.frames:
         r = analyse(FrozenState(traj[f], params), args.blocks)
         after = ", ".join(f"{x:.0f}" for x in r["blocks"])
         print(f"| {f} | {traj.time(f) / 60:.0f} | {r['cells']} | {r['rho']:.1f} | {r['rho_no_surface']:.1f} | "
               f"{r['top_share']:.2f} | {r['top_rotation']:.2f} | {r['top_length']:.2f} | "
-              f"{r['top_nz']:.2f} | {after} |", flush=True)
+              f"{r['top_nz']:.2f} | {after} |" + ("" if r["converged"] else " *"), flush=True)
+        unconverged = unconverged or not r["converged"]
+    if unconverged:
+        print("\n* some power iteration of this row did not settle to 0.1 % in 400 iterations")
     return 0
 
 
