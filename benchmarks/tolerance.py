@@ -12,7 +12,7 @@ of P(|n_z|), expansion speed, final basal radius and cell count, the radial deca
 xi, interior surface pressure, the reorientation events (number, mean length, mean
 horizontal length, share after division, pressure against the compression threshold),
 the mean avalanche size at t_f = 1 and 5 min (one run's t_f is
-rarely resolved); and the stepper's counts (accepted and
+rarely resolved); in full 3D the height, volume, aspect ratio and layers of the last frame; and the stepper's counts (accepted and
 rejected steps, force evaluations) from the run's last checkpoint.  Then, per
 configuration (the points' parameters other than the seed), the mean ± SEM over seeds and
 each configuration's difference from the reference in combined SEM,
@@ -57,7 +57,7 @@ OBSERVABLES = (
     ("accepted steps", lambda r: r["_steps"]),
     ("rejected steps", lambda r: r["_rejected"]),
     ("wall time [s]", lambda r: r["_wall_s"]),
-    ("cells at 6 h", lambda r: r["n_cells_final"][0]),
+    ("final cells", lambda r: r["n_cells_final"][0]),
     ("divisions", lambda r: r["_divisions"]),
     ("cells removed (lost surface contact)", lambda r: r["_removals"]),
     ("final basal radius [µm]", lambda r: r["final_basal_radius_um"][0]),
@@ -75,6 +75,11 @@ OBSERVABLES = (
      .get("mean")),
     ("mean avalanche size, t_f = 1 min", lambda r: _avalanche(r, 1.0)),
     ("mean avalanche size, t_f = 5 min", lambda r: _avalanche(r, 5.0)),
+    # full 3D only (the structure of the last frame, Fig. 4c)
+    ("top height H [µm]", lambda r: r["structure"]["top_height_um"][0]),
+    ("union volume V [µm³]", lambda r: r["structure"]["union_volume_um3"][0]),
+    ("aspect ratio H / R_B", lambda r: r["structure"]["aspect_ratio"][0]),
+    ("mean layers", lambda r: r["structure"]["layers_mean"][0]),
 )
 
 STEPPER_ROWS = 4  # the first rows are the stepper's own counts, not observables
@@ -139,6 +144,8 @@ def main(argv=None) -> int:
     ap.add_argument("--reference", default=None,
                     help="the configuration the others are compared with, as printed in "
                          "the table's header (default: the first)")
+    ap.add_argument("--plot", default=None, metavar="PNG",
+                    help="also draw each configuration's z per observable into this file")
     args = ap.parse_args(argv)
     cache_path = os.path.join(args.sweep_dir, "tolerance.json")
     cache = {}
@@ -179,8 +186,11 @@ def main(argv=None) -> int:
     print("| observable | " + " | ".join(f"{k} (n = {len(groups[k])})" for k in keys) + " |")
     print("|---" * (len(keys) + 1) + "|")
     zs = defaultdict(list)
+    labels: dict[str, list[str]] = {}
     for i, (label, fn) in enumerate(OBSERVABLES):
         stats = {k: _mean_sem([_value(fn, r) for r in groups[k]]) for k in keys}
+        if not any(n for _, _, n in stats.values()):
+            continue  # not measured in these runs (the 3D structure of quasi-3D runs)
         m0, s0, _ = stats[ref]
         cells = []
         for k in keys:
@@ -193,6 +203,7 @@ def main(argv=None) -> int:
                     z = (m - m0) / math.hypot(s, s0) if math.hypot(s, s0) > 0 else math.nan
                     text += f" ({z:+.1f})"
                     zs[k].append(z)
+                    labels.setdefault(k, []).append(label)
             if n != len(groups[k]):
                 text += f" [{n}]"
             cells.append(text)
@@ -216,7 +227,35 @@ def main(argv=None) -> int:
         z = np.asarray([v for v in zs[k] if math.isfinite(v)])
         print(f"{k}: {z.size} observables, max |z| = {np.abs(z).max():.1f}, "
               f"{int((np.abs(z) > 2).sum())} with |z| > 2, rms z = {math.sqrt((z**2).mean()):.2f}")
+    if args.plot:
+        plot_z(zs, labels, keys[1:], ref, args.plot)
     return 0
+
+
+def plot_z(zs, labels, keys, ref, path) -> None:
+    """Dot plot: each configuration's z per observable against the band |z| < 2."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rows = labels[keys[0]]
+    fig, ax = plt.subplots(figsize=(6.4, 0.28 * len(rows) + 1.4))
+    ax.axvspan(-2, 2, color="0.92", zorder=0)
+    ax.axvline(0, color="0.6", lw=0.8)
+    y = np.arange(len(rows))
+    for j, k in enumerate(keys):
+        z = [dict(zip(labels[k], zs[k])).get(r, np.nan) for r in rows]
+        ax.plot(z, y + (j - (len(keys) - 1) / 2) * 0.2, "o", ms=4, label=k)
+    ax.set_yticks(y, rows, fontsize=8)
+    ax.invert_yaxis()
+    ax.set_xlabel(f"difference from {ref} [combined SEM]")
+    ax.set_xlim(-4, 4)
+    ax.legend(fontsize=7, loc="lower right", framealpha=0.9)
+    ax.set_title("grey: |z| < 2", fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=150)
+    plt.close(fig)
 
 
 if __name__ == "__main__":
