@@ -153,8 +153,9 @@ def test_contact_record_off_axis_point_of_application():
 
 def test_engine_trace_equals_the_probe_on_the_same_run():
     """The probe steps advance_to every 2 s on a recording simulation: at the probe's
-    sample times the engine sampled the very same states."""
-    p = preset("paper", l0=1.0)
+    sample times the engine sampled the very same states.  (atol 1e-6: the trajectory with
+    reorientation events in the window; the preset's tolerance gives another one.)"""
+    p = preset("paper", l0=1.0, atol=1e-6)
     sim = Simulation(p, seed=2, record="2s,10min,60s")
     sim.advance_to(3.0 * 3600)
     probe = probe_events(p, 2, 3.0 * 3600, 3.0 * 3600 + 1200.0, cadence=2.0, after=60.0,

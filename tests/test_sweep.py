@@ -153,6 +153,8 @@ def test_rerun_skips_finished_points_and_python_api_returns_a_table(local_sweep)
 # --- killed and resumed -------------------------------------------------------------------
 KILL_SWEEP = """\
 preset = "paper"
+[params]
+atol = 1e-6  # slower steps: the slow point must outlast the fast one by seconds
 [run]
 frame_interval = "10min"
 [[points]]

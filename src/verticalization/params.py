@@ -8,9 +8,10 @@ Presets (:data:`PRESETS`, :func:`preset`):
 
 * ``paper`` -- the parameters of the paper's simulations (Methods, Supplementary
   "Choice of parameters"), quasi-3D: cells that lose surface contact are removed; stepped
-  with RKC (``integrator = "rkc"``);
+  with RKC (``integrator = "rkc"``) at ``atol = 1e-5`` µm (:data:`PRESET_ATOL`);
 * ``paper-3d`` -- the same in full 3D (no removal, ambient viscosity 20 Pa s), stepped
-  with RKC (``integrator = "rkc"``: the full-3D surface modes are stiff);
+  with RKC (``integrator = "rkc"``: the full-3D surface modes are stiff) at the same
+  tolerance;
 * ``code-compat`` -- the ratios of the paper's published C++ program (surface moduli
   1 and 100 E0, adhesion 0.1 E0 R on both terms, drags eta1 = 0.1 and
   eta0 = 0.001 E0/<alpha>, growth noise 0.2, founder 2R, division at 4.5 R; its
@@ -55,6 +56,7 @@ from .errors import ConfigError, did_you_mean
 __all__ = [
     "ModelParams",
     "PRESETS",
+    "PRESET_ATOL",
     "VERTICAL_NZ",
     "preset",
     "code_compat",
@@ -367,18 +369,25 @@ def _check_number(name: str, value: Any, lo: float | None = None, hi: float | No
         raise ConfigError(f"{name}={value!r} is out of range: {allowed}")
 
 
+#: The presets' tolerance [µm]: twenty seeds of the quasi-3D standard run (and ten of
+#: paper-3d to 6 h) give the same observables at 1e-5 as at 1e-6 within the seed spread,
+#: with either stepper (docs/performance.md, "Which tolerance the observables need").
+PRESET_ATOL = 1.0e-5
+
+
 def _paper(**kw: Any) -> ModelParams:
     # RKC: at the smooth law's default blend the quasi-3D run is stiff enough (tilt modes of
-    # squeezed vertical cells) that RKC needs 2.2x fewer evaluations than RKF45 at equal
-    # statistics (docs/performance.md)
-    return ModelParams(**{"integrator": "rkc", **kw})
+    # squeezed vertical cells) that RKC at 1e-5 needs 3.2x fewer evaluations than RKF45 at
+    # 1e-6 (3.8x than RKF45 at 1e-5) with the same observables (docs/performance.md)
+    return ModelParams(**{"integrator": "rkc", "atol": PRESET_ATOL, **kw})
 
 
 def _paper_3d(**kw: Any) -> ModelParams:
     # RKC: in full 3D the surface springs under the ambient drag alone (~ -350/s) hold RKF45
     # at its stability limit; RKC needs ~10x fewer evaluations at equal statistics
     # (docs/performance.md)
-    return ModelParams(**{"eta0": 20.0, "quasi_3d": False, "integrator": "rkc", **kw})
+    return ModelParams(**{"eta0": 20.0, "quasi_3d": False, "integrator": "rkc",
+                          "atol": PRESET_ATOL, **kw})
 
 
 #: The published program's parameters in its reduced units (R = E0 = <alpha> = 1; its
