@@ -18,10 +18,16 @@ configuration (the points' parameters other than the seed), the mean ± SEM over
 each configuration's difference from the reference in combined SEM,
 z = (m - m_ref) / sqrt(s^2 + s_ref^2), and, for the pooled per-event distributions
 (reorientation lengths and pressures), the two-sample Kolmogorov-Smirnov p-value against
-the reference's pool.  With K observables and no real difference, |z| > 2 happens in about
-5 % of them by chance.
+the reference's pool, both as if the events were independent and by permuting whole runs
+between the two sets (the valid one: a run's events are correlated).  With K observables
+and no real difference, |z| > 2 happens in about 5 % of them by chance.
 
-The per-run measurements are kept in ``DIR/tolerance.json`` (one entry per point, the
+``--until T`` measures every run as it was at time T (its frames and events up to then),
+for runs that end at different times (``code-compat`` stops at 700 cells) or have not
+finished: a point still running is measured once its run has a frame at T; the stepper
+rows are then left out (the checkpoint's counts are those of the whole run).
+
+The per-run measurements are kept in ``DIR/tolerance.json`` (``tolerance_until_<T>s.json``) (one entry per point, the
 point's folder as its key), so a rerun after more points have finished measures only those.
 """
 
@@ -38,10 +44,12 @@ import numpy as np
 from scipy.stats import ks_2samp
 
 from verticalization.abm.simulation import Simulation
-from verticalization.analysis.data import as_runs
+from verticalization.analysis.data import RunData, as_runs
 from verticalization.analysis.report import analyze_group, json_safe
 from verticalization.analysis.reorientation import ReorientationEvents
 from verticalization.io import Trajectory
+from verticalization.io.layout import EVENT_KINDS
+from verticalization.units import parse_duration
 
 def _avalanche(rep: dict, t_f_min: float):
     """Mean avalanche size at a given facilitation time (one run rarely fixes t_f itself)."""
@@ -85,18 +93,43 @@ OBSERVABLES = (
 STEPPER_ROWS = 4  # the first rows are the stepper's own counts, not observables
 
 
-def measure(point_dir: str) -> dict:
-    """One finished run: its report, the stepper counts and the per-event samples."""
+def truncated(run: RunData, until: float) -> RunData:
+    """The run as it was at time ``until`` [s]: its frames and events up to then."""
+    keep = run.times <= until + 1e-9
+    if not keep.any():
+        raise SystemExit(f"error: --until={until / 60:g} min is before {run.name}'s first "
+                         "frame")
+    events = {}
+    for kind in EVENT_KINDS:
+        table = run.events(kind)
+        if table is None:
+            continue
+        rows = np.ones(len(next(iter(table.values()), [])), bool)
+        for col in ("time", "time_vertical"):
+            if col in table:
+                rows &= np.asarray(table[col]) <= until + 1e-9
+        events[kind] = {c: np.asarray(v)[rows] for c, v in table.items()}
+    return RunData(run.times[keep], [run.frame(i) for i in np.flatnonzero(keep)],
+                   run.radius, events=events, params=run.params, seed=run.seed,
+                   name=run.name, substrate=run.substrate)
+
+
+def measure(point_dir: str, until: float | None = None) -> dict:
+    """One finished run: its report, the stepper counts and the per-event samples (with
+    ``until``, of the run up to that time; the stepper counts are those of its end)."""
     path = os.path.join(point_dir, "run.h5")
     with open(os.path.join(point_dir, "point.json")) as fh:
         point = json.load(fh)
     runs = as_runs([path])
+    if until is not None:
+        runs = [truncated(runs[0], until)]
     rep, objs = analyze_group(runs)
     with Trajectory(path) as traj:
         _, arrays, _ = traj.checkpoint()
         sim = Simulation.from_checkpoint(traj.params, traj.seed, arrays)
-        counts = {"_divisions": traj.n_events("divisions"),
-                  "_removals": traj.n_events("removals")}
+    ev_div, ev_rem = runs[0].events("divisions"), runs[0].events("removals")
+    counts = {"_divisions": len(ev_div["time"]) if ev_div else 0,
+              "_removals": len(ev_rem["time"]) if ev_rem else 0}
     st = sim.stats
     rep = json_safe(rep)
     rep.update({"_evaluations": st["force_evaluations"], "_steps": st["steps"],
@@ -107,6 +140,36 @@ def measure(point_dir: str) -> dict:
         rep["_event_lengths"] = np.asarray(ev.lengths).tolist()
         rep["_event_pressures"] = np.asarray(ev.pressures).tolist()
     return rep
+
+
+def ks_pvalues(runs_a: list, runs_b: list, n_perm: int = 2000, seed: int = 0
+               ) -> tuple[float, float]:
+    """Two-sample KS p-values of the pooled events of two sets of runs: as if every event
+    were independent, and by permuting whole runs between the sets (the events of one run
+    are correlated, through its size and its avalanches, so the first overstates the
+    evidence where the runs differ among themselves)."""
+    pooled = lambda runs: np.concatenate(runs) if runs else np.zeros(0)
+    observed = ks_2samp(pooled(runs_a), pooled(runs_b)).statistic
+    everything, n_a = list(runs_a) + list(runs_b), len(runs_a)
+    rng = np.random.default_rng(seed)
+    hits = 0
+    for _ in range(n_perm):
+        order = rng.permutation(len(everything))
+        a = pooled([everything[i] for i in order[:n_a]])
+        b = pooled([everything[i] for i in order[n_a:]])
+        if a.size and b.size and ks_2samp(a, b).statistic >= observed - 1e-12:
+            hits += 1
+    return float(ks_2samp(pooled(runs_a), pooled(runs_b)).pvalue), (hits + 1) / (n_perm + 1)
+
+
+def reached(sweep_dir: str, name: str, until: float) -> bool:
+    """Whether an unfinished point's run has a frame at or after ``until`` [s]."""
+    path = os.path.join(sweep_dir, name, "run.h5")
+    try:
+        with Trajectory(path) as traj:
+            return traj.n_frames > 0 and float(traj.times[-1]) >= until - 1e-9
+    except Exception:  # not yet written, or being written
+        return False
 
 
 def _value(fn, rep):
@@ -144,10 +207,16 @@ def main(argv=None) -> int:
     ap.add_argument("--reference", default=None,
                     help="the configuration the others are compared with, as printed in "
                          "the table's header (default: the first)")
+    ap.add_argument("--until", default=None, metavar="DURATION",
+                    help="measure every run as it was at this time (e.g. 330min), so that "
+                         "runs of different lengths are compared at one time (without the "
+                         "stepper rows)")
     ap.add_argument("--plot", default=None, metavar="PNG",
                     help="also draw each configuration's z per observable into this file")
     args = ap.parse_args(argv)
-    cache_path = os.path.join(args.sweep_dir, "tolerance.json")
+    until = None if args.until is None else parse_duration(args.until, "until")
+    cache_path = os.path.join(args.sweep_dir, "tolerance.json" if until is None else
+                              f"tolerance_until_{until:g}s.json")
     cache = {}
     if os.path.exists(cache_path):
         with open(cache_path) as fh:
@@ -158,10 +227,11 @@ def main(argv=None) -> int:
         if "_removals" in cache.get(name, {}):  # measured (by this version)
             continue
         with open(os.path.join(args.sweep_dir, name, "point.json")) as fh:
-            if json.load(fh).get("status") != "done":
-                continue
+            done = json.load(fh).get("status") == "done"
+        if not done and (until is None or not reached(args.sweep_dir, name, until)):
+            continue
         print(f"measuring {name}", file=sys.stderr, flush=True)
-        cache[name] = measure(os.path.join(args.sweep_dir, name))
+        cache[name] = measure(os.path.join(args.sweep_dir, name), until)
         tmp = cache_path + ".tmp"
         with open(tmp, "w") as fh:
             json.dump(cache, fh)
@@ -191,6 +261,8 @@ def main(argv=None) -> int:
         stats = {k: _mean_sem([_value(fn, r) for r in groups[k]]) for k in keys}
         if not any(n for _, _, n in stats.values()):
             continue  # not measured in these runs (the 3D structure of quasi-3D runs)
+        if i < STEPPER_ROWS and until is not None:
+            continue  # the counts are those of whole runs, not of the runs until then
         m0, s0, _ = stats[ref]
         cells = []
         for k in keys:
@@ -201,22 +273,24 @@ def main(argv=None) -> int:
                     text += f" ({m0 / m:.2f}x)" if m else ""
                 else:
                     z = (m - m0) / math.hypot(s, s0) if math.hypot(s, s0) > 0 else math.nan
-                    text += f" ({z:+.1f})"
-                    zs[k].append(z)
-                    labels.setdefault(k, []).append(label)
+                    if math.isfinite(z):
+                        text += f" ({z:+.1f})"
+                        zs[k].append(z)
+                        labels.setdefault(k, []).append(label)
             if n != len(groups[k]):
                 text += f" [{n}]"
             cells.append(text)
         print(f"| {label} | " + " | ".join(cells) + " |")
     for column, what in (("_event_lengths", "reorientation lengths"),
                          ("_event_pressures", "reorientation pressures")):
-        pool = {k: np.concatenate([np.asarray(r.get(column, []), float) for r in groups[k]])
-                for k in keys}
-        cells = [f"{pool[ref].size} events"]
+        per_run = {k: [np.asarray(r.get(column, []), float) for r in groups[k]] for k in keys}
+        n_ref = sum(v.size for v in per_run[ref])
+        cells = [f"{n_ref} events"]
         for k in keys[1:]:
-            if pool[k].size and pool[ref].size:
-                cells.append(f"{pool[k].size} events, KS p = "
-                             f"{ks_2samp(pool[k], pool[ref]).pvalue:.2f}")
+            n_k = sum(v.size for v in per_run[k])
+            if n_k and n_ref:
+                p_iid, p_perm = ks_pvalues(per_run[k], per_run[ref])
+                cells.append(f"{n_k} events, KS p = {p_iid:.2f} (runs permuted: {p_perm:.2f})")
             else:
                 cells.append("-")
         print(f"| pooled {what} | " + " | ".join(cells) + " |")

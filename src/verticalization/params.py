@@ -369,9 +369,10 @@ def _check_number(name: str, value: Any, lo: float | None = None, hi: float | No
         raise ConfigError(f"{name}={value!r} is out of range: {allowed}")
 
 
-#: The presets' tolerance [µm]: twenty seeds of the quasi-3D standard run (and ten of
-#: paper-3d to 6 h) give the same observables at 1e-5 as at 1e-6 within the seed spread,
-#: with either stepper (docs/performance.md, "Which tolerance the observables need").
+#: The presets' tolerance [µm]: twenty seeds of the quasi-3D standard run give every
+#: observable of `analyze` the same at 1e-5 as at 1e-6 within the seed spread, with either
+#: stepper, and ten seeds of paper-3d to 6 h 19 of 20 (docs/performance.md, "Which
+#: tolerance the observables need").
 PRESET_ATOL = 1.0e-5
 
 
