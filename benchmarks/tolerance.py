@@ -11,9 +11,9 @@ analyses (:func:`verticalization.analysis.report.analyze_group`, the engine of
 of P(|n_z|), expansion speed, final basal radius and cell count, the radial decay length
 xi, interior surface pressure, the reorientation events (number, mean length, mean
 horizontal length, share after division, pressure against the compression threshold),
-the mean avalanche size at t_f = 1 and 5 min (one run's t_f is
-rarely resolved); in full 3D the height, volume, aspect ratio and layers of the last frame; and the stepper's counts (accepted and
-rejected steps, force evaluations) from the run's last checkpoint.  Then, per
+the mean avalanche size at t_f = 1 and 5 min (one run's t_f is rarely resolved), in full
+3D the height, volume, aspect ratio and layers of the last frame; and the stepper's counts
+(accepted and rejected steps, force evaluations) from the run's last checkpoint.  Then, per
 configuration (the points' parameters other than the seed), the mean ± SEM over seeds and
 each configuration's difference from the reference in combined SEM,
 z = (m - m_ref) / sqrt(s^2 + s_ref^2), and, for the pooled per-event distributions
@@ -27,8 +27,9 @@ for runs that end at different times (``code-compat`` stops at 700 cells) or hav
 finished: a point still running is measured once its run has a frame at T; the stepper
 rows are then left out (the checkpoint's counts are those of the whole run).
 
-The per-run measurements are kept in ``DIR/tolerance.json`` (``tolerance_until_<T>s.json``) (one entry per point, the
-point's folder as its key), so a rerun after more points have finished measures only those.
+The per-run measurements are kept in ``DIR/tolerance.json`` (with ``--until``,
+``tolerance_until_<T>s.json``; one entry per point, the point's folder as its key), so a
+rerun after more points have finished measures only those.
 """
 
 from __future__ import annotations
@@ -44,12 +45,14 @@ import numpy as np
 from scipy.stats import ks_2samp
 
 from verticalization.abm.simulation import Simulation
+from verticalization.analysis.base import mean_sem
 from verticalization.analysis.data import RunData, as_runs
 from verticalization.analysis.report import analyze_group, json_safe
 from verticalization.analysis.reorientation import ReorientationEvents
 from verticalization.io import Trajectory
 from verticalization.io.layout import EVENT_KINDS
 from verticalization.units import parse_duration
+
 
 def _avalanche(rep: dict, t_f_min: float):
     """Mean avalanche size at a given facilitation time (one run rarely fixes t_f itself)."""
@@ -149,7 +152,8 @@ def ks_pvalues(runs_a: list, runs_b: list, n_perm: int = 2000, seed: int = 0
     are correlated, through its size and its avalanches, so the first overstates the
     evidence where the runs differ among themselves)."""
     pooled = lambda runs: np.concatenate(runs) if runs else np.zeros(0)
-    observed = ks_2samp(pooled(runs_a), pooled(runs_b)).statistic
+    test = ks_2samp(pooled(runs_a), pooled(runs_b))
+    observed = test.statistic
     everything, n_a = list(runs_a) + list(runs_b), len(runs_a)
     rng = np.random.default_rng(seed)
     hits = 0
@@ -159,7 +163,7 @@ def ks_pvalues(runs_a: list, runs_b: list, n_perm: int = 2000, seed: int = 0
         b = pooled([everything[i] for i in order[n_a:]])
         if a.size and b.size and ks_2samp(a, b).statistic >= observed - 1e-12:
             hits += 1
-    return float(ks_2samp(pooled(runs_a), pooled(runs_b)).pvalue), (hits + 1) / (n_perm + 1)
+    return float(test.pvalue), (hits + 1) / (n_perm + 1)
 
 
 def reached(sweep_dir: str, name: str, until: float) -> bool:
@@ -178,14 +182,6 @@ def _value(fn, rep):
     except (KeyError, IndexError, TypeError):
         return math.nan
     return math.nan if v is None else float(v)
-
-
-def _mean_sem(values):
-    v = np.asarray([x for x in values if math.isfinite(x)])
-    if v.size == 0:
-        return math.nan, math.nan, 0
-    sem = v.std(ddof=1) / math.sqrt(v.size) if v.size > 1 else math.nan
-    return float(v.mean()), float(sem), int(v.size)
 
 
 def _fmt(m, s):
@@ -258,7 +254,7 @@ def main(argv=None) -> int:
     zs = defaultdict(list)
     labels: dict[str, list[str]] = {}
     for i, (label, fn) in enumerate(OBSERVABLES):
-        stats = {k: _mean_sem([_value(fn, r) for r in groups[k]]) for k in keys}
+        stats = {k: mean_sem([_value(fn, r) for r in groups[k]]) for k in keys}
         if not any(n for _, _, n in stats.values()):
             continue  # not measured in these runs (the 3D structure of quasi-3D runs)
         if i < STEPPER_ROWS and until is not None:
