@@ -70,7 +70,7 @@ __all__ = [
 
 CONTACT_LAWS = ("smooth", "exact")
 SURFACE_LAWS = ("paper",)
-INTEGRATORS = ("rkf45", "rkc")
+INTEGRATORS = ("rkf45", "rkc", "rkc-mr")
 SUBSTRATES = ("plane", "sphere", "cylinder")
 SUBSTRATE_SIDES = ("outside", "inside")
 
@@ -186,9 +186,11 @@ class ModelParams:
     substrate_side: str = _doc("cells 'outside' a curved substrate (a bead, a fibre) or "
                                "'inside' it (a droplet, a tube)", "outside")
     # --- integrator -----------------------------------------------------------------
-    integrator: str = _doc("stepper: 'rkf45' (adaptive Runge-Kutta-Fehlberg 4(5)) or 'rkc' "
+    integrator: str = _doc("stepper: 'rkf45' (adaptive Runge-Kutta-Fehlberg 4(5)), 'rkc' "
                            "(second-order Runge-Kutta-Chebyshev, stable for stiff "
-                           "overdamped modes; the presets paper and paper-3d use it)",
+                           "overdamped modes; the presets paper and paper-3d use it) or "
+                           "'rkc-mr' (RKC whose failing cells and their partners are "
+                           "integrated again with substeps: multirate, for large colonies)",
                            "rkf45")
     atol: float = _doc("absolute error tolerance per step [µm]", 1.0e-6)
     rtol: float = _doc("relative error tolerance per step [-]", 0.0)

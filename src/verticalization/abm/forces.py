@@ -70,7 +70,8 @@ from .curved import finish as curved_finish
 from .curved import normal_at
 from .surface import surface_all
 
-__all__ = ["pack_params", "velocities", "assemble", "refinish", "pair_law", "pair_term", "PAIR_ROW",
+__all__ = ["pack_params", "velocities", "assemble", "assemble_subset", "subset_pairs",
+           "refinish", "pair_law", "pair_term", "PAIR_ROW",
            "surface_term", "pair_range", "pair_index", "N_PRM", "LAW_CODES"]
 
 LAW_WELL = 2
@@ -365,6 +366,44 @@ def assemble(pos, dirn, length, n, pairs, npairs, start, entry, pout, prm, noise
     for i in range(n):
         energy += buf[i, 6]
     return energy
+
+
+@kernel
+def subset_pairs(idx, m, npairs, start, entry):
+    """The listed pairs with at least one cell in ``idx[:m]``, each once, ascending."""
+    seen = np.zeros(npairs, dtype=np.bool_)
+    count = 0
+    for k in range(m):
+        i = idx[k]
+        for q in range(start[i], start[i + 1]):
+            p = entry[q] >> 1
+            if not seen[p]:
+                seen[p] = True
+                count += 1
+    out = np.empty(count, dtype=np.int64)
+    count = 0
+    for p in range(npairs):
+        if seen[p]:
+            out[count] = p
+            count += 1
+    return out
+
+
+@kernel
+def assemble_subset(pos, dirn, length, idx, m, plist, pairs, start, entry, pout, prm, noise,
+                    v, diag, buf):
+    """The velocities and diagnostics of the cells ``idx[:m]`` only (serially): the pair
+    rows of ``plist`` (:func:`subset_pairs` of these cells), then each cell's gather,
+    surface term and mobility solve.  Other rows of ``v``, ``diag`` and ``buf`` are left
+    as they are; only the rows of these cells and of their listed partners of ``pos``,
+    ``dirn``, ``length`` are read.  Bit for bit the rows :func:`assemble` gives these
+    cells at the same state (its parallel gather, which equals its serial path)."""
+    rows = pout.reshape(pout.size)
+    law = int(prm[P_LAW])
+    for k in range(plist.size):
+        _pair_row(plist[k], pos, dirn, length, pairs, law, prm, rows)
+    for k in range(m):
+        _cell(idx[k], pos, dirn, length, start, entry, rows, prm, noise, v, diag, buf)
 
 
 @kernel(parallel=True)

@@ -46,10 +46,10 @@ from .forces import pair_index, pair_range, refinish, velocities
 from .layout import (C_EXT, C_EXT_N, C_TDIV, N_DIAG, P_DTMAX, P_DTMIN, P_INTEGRATOR,
                      P_NOISE_F, P_NOISE_T, P_REUSE, P_SKIN, R_DT, R_ERR, R_T, S_ERR_CELL,
                      S_FRESH, S_K1, S_N, S_NDIV, S_NPAIRS, S_NREM, S_NREO, S_REBUILD, S_TRACK,
-                     S_REBUILDS, S_REJECTED, S_STALE, S_STEPS)
+                     S_REBUILDS, S_REFINED, S_REJECTED, S_STALE, S_STEPS)
 from .neighbours import build_pairs, max_end_displacement
 from .rkc import rkc_step
-from .rkf45 import ACCEPT, STALE, WHAT_DIRECTOR, WHAT_POSITION, rkf45_step
+from .rkf45 import ACCEPT, ACCEPT_REFINED, STALE, WHAT_DIRECTOR, WHAT_POSITION, rkf45_step
 from .rng import normal
 from .topology import DONE, FLUSH_EVENTS, NEED_CAPACITY, topology
 from .events import track_events
@@ -124,8 +124,9 @@ def draw_noise(st):
 @kernel
 def step(st, h):
     """The selected stepper (slot ``integrator``): ``(status, err, h_next)``."""
-    # INTEGRATOR_CODES: 0 RKF45 (.rkf45), 1 RKC (.rkc); a new stepper adds a branch here.
-    if int(st.prm[P_INTEGRATOR]) == 1:
+    # INTEGRATOR_CODES: 0 RKF45 (.rkf45), 1 RKC (.rkc), 2 RKC with multirate refinement
+    # (.rkc and .multirate); a new stepper adds a branch here.
+    if int(st.prm[P_INTEGRATOR]) >= 1:
         return rkc_step(st, h)
     return rkf45_step(st, h)
 
@@ -135,7 +136,7 @@ def ends_at_end(prm):
     """Whether the selected stepper's last evaluation of an accepted step is at the new
     state, into ``cell_buf`` and ``work[9]`` (RKC's error estimate: yes; RKF45: no), so that
     the next step's k1 can reuse its pair sums (slot ``reuse_end``)."""
-    return int(prm[P_INTEGRATOR]) == 1 and prm[P_REUSE] > 0.5
+    return int(prm[P_INTEGRATOR]) >= 1 and prm[P_REUSE] > 0.5
 
 
 @kernel
@@ -207,7 +208,9 @@ def advance(t_end, st, max_steps):
         status, err, h_next = step(st, h)
         rst[R_ERR] = err
         reuse = status == ACCEPT and ends_at_end(prm)
-        if status == ACCEPT:
+        if status == ACCEPT_REFINED:
+            ist[S_REFINED] += 1
+        if status == ACCEPT or status == ACCEPT_REFINED:
             if to_div:
                 rst[R_T] = t_div
             elif to_end:

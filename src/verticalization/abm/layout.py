@@ -116,6 +116,11 @@ INT_STATE = (
     Column("track_pending", 1, "-", "1: event tracking of the current state not finished "
            "(it stopped to flush the trace buffers)"),
     Column("contacts_dropped", 1, "-", "contacts beyond the record's capacity, not recorded"),
+    Column("refined", 1, "-", "rkc-mr: accepted steps whose fast cells were integrated "
+           "again with substeps"),
+    Column("subset_evaluations", 1, "-", "rkc-mr: evaluations of the fast cells alone"),
+    Column("subset_cells", 1, "-", "rkc-mr: cells over all subset evaluations (over the "
+           "colony size: the equivalent force evaluations)"),
 )
 REAL_STATE = (
     Column("time", 1, "s", "simulated time"),
@@ -186,7 +191,7 @@ EVENT_KINDS = tuple(EVENTS)
 #: :mod:`.forces` (not selectable from ModelParams).
 LAW_CODES = {"exact": 0, "smooth": 1, "test_well": 2}
 SURFACE_LAW_CODES = {"paper": 0}
-INTEGRATOR_CODES = {"rkf45": 0, "rkc": 1}
+INTEGRATOR_CODES = {"rkf45": 0, "rkc": 1, "rkc-mr": 2}
 SUBSTRATE_CODES = {"plane": 0, "sphere": 1, "cylinder": 2}
 
 
@@ -354,7 +359,8 @@ I_TR_HEAD, I_TR_COUNT, I_CREC = (_o("cell_int", k) for k in ("trace_head", "trac
 N_CI = ENGINE.width("cell_int")
 (S_N, S_NEXT_ID, S_REBUILD, S_K1, S_NPAIRS, S_STEPS, S_REJECTED, S_EVALS, S_REBUILDS,
  S_NDIV, S_NREM, S_NREO, S_ERR_CELL, S_ERR_WHAT, S_STALE, S_CHECKS, S_MISSED,
- S_FRESH, S_RHO_AGE, S_NTRACE, S_NCONTACT, S_TRACK, S_CDROP) = (
+ S_FRESH, S_RHO_AGE, S_NTRACE, S_NCONTACT, S_TRACK, S_CDROP, S_REFINED, S_SUB_EVALS,
+ S_SUB_CELLS) = (
     _o("int_state", c.name) for c in INT_STATE)
 N_ISTATE = ENGINE.width("int_state")
 R_T, R_DT, R_ERR, R_RHO, R_HACC, R_EACC = (_o("real_state", c.name) for c in REAL_STATE)

@@ -69,69 +69,21 @@ import numpy as np
 from numba import prange
 
 from .._jit import kernel
+from .chebyshev import EPS_DAMP, rkc_coefficients, stage_count
 from .evaluation import evaluate
-from .layout import (C_ALPHA, P_ATOL, P_PARMIN, P_R, P_RTOL, R_EACC, R_HACC, R_RHO,
+from .layout import (C_ALPHA, P_ATOL, P_INTEGRATOR, P_PARMIN, P_R, P_RTOL, R_EACC, R_HACC, R_RHO,
                      S_ERR_CELL, S_ERR_WHAT, S_N, S_RHO_AGE)
-from .rkf45 import ACCEPT, REJECT, STALE, WHAT_DIRECTOR, WHAT_POSITION, step_error
+from .multirate import MR_GROWTH, NOT_COVERED, REFINED, refine
+from .rkf45 import ACCEPT, ACCEPT_REFINED, REJECT, STALE, WHAT_DIRECTOR, WHAT_POSITION, step_error
 
 __all__ = ["rkc_step", "rkc_coefficients", "stage_count", "spectral_radius", "EPS_DAMP",
            "S_MAX", "RHO_EVERY"]
 
-EPS_DAMP = 2.0 / 13.0   # damping: stability interval [-0.653 s², 0] with a margin
 S_MAX = 250             # most stages of one step
 RHO_EVERY = 25          # accepted steps between spectral-radius estimates
 RHO_SAFETY = 1.2
 RHO_ITER = 20
 RHO_TOL = 0.01
-
-
-@kernel
-def stage_count(h, rho):
-    """Stages for a step h with spectral radius rho: 1 + floor(sqrt(1 + 1.54 h rho)), >= 2."""
-    s = 1 + int(math.floor(math.sqrt(1.0 + 1.54 * h * rho)))
-    return max(s, 2)
-
-
-@kernel
-def rkc_coefficients(s, out):
-    """Fill ``out[j] = (mu, nu, mu~, gamma~, c)`` for j = 1..s (row 0: c = 0)."""
-    w0 = 1.0 + EPS_DAMP / (s * s)
-    # Chebyshev values and derivatives at w0, by recurrence, to s
-    t0, t1 = 1.0, w0
-    d0, d1 = 0.0, 1.0
-    e0, e1 = 0.0, 0.0
-    tj = np.empty(s + 1)
-    dj = np.empty(s + 1)
-    ej = np.empty(s + 1)
-    tj[0], tj[1] = t0, t1
-    dj[0], dj[1] = d0, d1
-    ej[0], ej[1] = e0, e1
-    for j in range(2, s + 1):
-        tj[j] = 2.0 * w0 * tj[j - 1] - tj[j - 2]
-        dj[j] = 2.0 * tj[j - 1] + 2.0 * w0 * dj[j - 1] - dj[j - 2]
-        ej[j] = 4.0 * dj[j - 1] + 2.0 * w0 * ej[j - 1] - ej[j - 2]
-    w1 = dj[s] / ej[s]
-    b = np.empty(s + 1)
-    for j in range(2, s + 1):
-        b[j] = ej[j] / (dj[j] * dj[j])
-    b[0] = b[2]
-    b[1] = b[2]
-    out[0, 4] = 0.0
-    out[1, 0] = 0.0
-    out[1, 1] = 0.0
-    out[1, 2] = b[1] * w1
-    out[1, 3] = 0.0
-    out[1, 4] = b[1] * w1
-    for j in range(2, s + 1):
-        mu = 2.0 * w0 * b[j] / b[j - 1]
-        nu = -b[j] / b[j - 2]
-        mut = 2.0 * w1 * b[j] / b[j - 1]
-        gam = -(1.0 - b[j - 1] * tj[j - 1]) * mut
-        out[j, 0] = mu
-        out[j, 1] = nu
-        out[j, 2] = mut
-        out[j, 3] = gam
-        out[j, 4] = mu * out[j - 1, 4] + nu * out[j - 2, 4] + mut + gam
 
 
 @kernel
@@ -371,6 +323,21 @@ def rkc_step(st, h):
     _error(y0, ys, f0, fs, st.length, st.cf, n, h, R, st.prm[P_ATOL], st.prm[P_RTOL],
            cell_err, what, par)
     err, bad, bad_what = step_error(cell_err, what, n)
+    refined = False
+    aim = err
+    if err > 1.0 and bad < 0 and int(st.prm[P_INTEGRATOR]) == 2:
+        # rkc-mr: integrate the failing cells and their partners again (.multirate)
+        for i in range(n):
+            for k in range(6):
+                work[6][i, k] = ys[i, k]
+        code, value = refine(st, h, y0, work[6], f0, fs, cell_err, rho)
+        if code == NOT_COVERED:
+            return STALE, np.inf, h
+        if code == REFINED:
+            refined = True
+            err = value
+        else:
+            aim = value
     if err <= 1.0:
         third = 4.0 * R / 3.0
         for i in range(n):
@@ -387,9 +354,11 @@ def rkc_step(st, h):
             fac = min(fac, pred)
         rst[R_HACC] = h
         rst[R_EACC] = max(err, 1e-10)
+        if refined:
+            return ACCEPT_REFINED, err, h * min(MR_GROWTH, max(0.1, fac))
         return ACCEPT, err, h * min(10.0, max(0.1, fac))
     if ist[S_RHO_AGE] < RHO_EVERY:
         ist[S_RHO_AGE] = 0  # re-estimate rho before the retry (unless made at this state)
     ist[S_ERR_CELL] = bad
     ist[S_ERR_WHAT] = bad_what
-    return REJECT, err, h * max(0.1, 0.8 * err ** (-1.0 / 3.0))
+    return REJECT, err, h * max(0.1, 0.8 * min(err, max(aim, 1.0)) ** (-1.0 / 3.0))

@@ -265,6 +265,9 @@ class Simulation:
             "pair_checks": int(self.ist[lay.S_CHECKS]),
             "missed_pairs": int(self.ist[lay.S_MISSED]),
             "contacts_dropped": int(self.ist[lay.S_CDROP]),
+            "refined_steps": int(self.ist[lay.S_REFINED]),
+            "subset_evaluations": int(self.ist[lay.S_SUB_EVALS]),
+            "subset_cells": int(self.ist[lay.S_SUB_CELLS]),
             "wall_time": self.wall_time,
         }
 

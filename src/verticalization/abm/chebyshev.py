@@ -1,0 +1,64 @@
+"""The coefficients of the damped second-order Chebyshev (RKC) stages, shared by the
+common steps of :mod:`.rkc` and the substeps of :mod:`.multirate` (the method and its
+coefficients: the docstring of :mod:`.rkc`)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .._jit import kernel
+
+__all__ = ["EPS_DAMP", "stage_count", "rkc_coefficients"]
+
+EPS_DAMP = 2.0 / 13.0   # damping: stability interval [-0.653 s², 0] with a margin
+
+
+@kernel
+def stage_count(h, rho):
+    """Stages for a step h with spectral radius rho: 1 + floor(sqrt(1 + 1.54 h rho)), >= 2."""
+    s = 1 + int(math.floor(math.sqrt(1.0 + 1.54 * h * rho)))
+    return max(s, 2)
+
+
+@kernel
+def rkc_coefficients(s, out):
+    """Fill ``out[j] = (mu, nu, mu~, gamma~, c)`` for j = 1..s (row 0: c = 0)."""
+    w0 = 1.0 + EPS_DAMP / (s * s)
+    # Chebyshev values and derivatives at w0, by recurrence, to s
+    t0, t1 = 1.0, w0
+    d0, d1 = 0.0, 1.0
+    e0, e1 = 0.0, 0.0
+    tj = np.empty(s + 1)
+    dj = np.empty(s + 1)
+    ej = np.empty(s + 1)
+    tj[0], tj[1] = t0, t1
+    dj[0], dj[1] = d0, d1
+    ej[0], ej[1] = e0, e1
+    for j in range(2, s + 1):
+        tj[j] = 2.0 * w0 * tj[j - 1] - tj[j - 2]
+        dj[j] = 2.0 * tj[j - 1] + 2.0 * w0 * dj[j - 1] - dj[j - 2]
+        ej[j] = 4.0 * dj[j - 1] + 2.0 * w0 * ej[j - 1] - ej[j - 2]
+    w1 = dj[s] / ej[s]
+    b = np.empty(s + 1)
+    for j in range(2, s + 1):
+        b[j] = ej[j] / (dj[j] * dj[j])
+    b[0] = b[2]
+    b[1] = b[2]
+    out[0, 4] = 0.0
+    out[1, 0] = 0.0
+    out[1, 1] = 0.0
+    out[1, 2] = b[1] * w1
+    out[1, 3] = 0.0
+    out[1, 4] = b[1] * w1
+    for j in range(2, s + 1):
+        mu = 2.0 * w0 * b[j] / b[j - 1]
+        nu = -b[j] / b[j - 2]
+        mut = 2.0 * w1 * b[j] / b[j - 1]
+        gam = -(1.0 - b[j - 1] * tj[j - 1]) * mut
+        out[j, 0] = mu
+        out[j, 1] = nu
+        out[j, 2] = mut
+        out[j, 3] = gam
+        out[j, 4] = mu * out[j - 1, 4] + nu * out[j - 2, 4] + mut + gam

@@ -1,0 +1,339 @@
+"""Multirate refinement of an RKC step (``integrator = "rkc-mr"``).
+
+Why: in a large full-3D colony the common step is held by a few cells at a time (a newborn
+relaxing against its contacts, a detached cell pushed by a rearrangement), while most
+cells' errors are orders of magnitude below the tolerance; ``benchmarks/step_holders.py``
+bounds what per-cell steps could save at 2-5x at 500 cells and 4-10x at 1,800
+(docs/performance.md).  This module lets the common step pass over those cells and
+integrates them again with substeps, in the manner of component-wise refinement for stiff
+ODEs (Savcenco, Hundsdorfer and Verwer, BIT 2007)::
+
+    1. one RKC trial of size h for all cells (:func:`.rkc.rkc_step`): end state y_s,
+       velocities F(y_n), F(y_s), per-cell error ratios e_i;
+    2. if max e_i > 1: the fast set F = {i: e_i > 1} plus every listed pair partner of
+       those cells (a buffer); every other cell keeps its end state, its error being
+       within the tolerance;
+    3. the cells of F are integrated over [t, t + h] again, with RKC substeps of their
+       own (error control per substep, the same error norm and tolerance), while every
+       other cell they interact with moves along the cubic Hermite interpolant of its
+       step, p(th) = H00 y_n + H10 h F(y_n) + H01 y_s + H11 h F(y_s) (third-order
+       accurate, one order above the method's local error); only the cells of F and
+       their pair rows are evaluated (:func:`.forces.assemble_subset`);
+    4. the step is accepted with both.  The next common step is proposed, with RKC's
+       controller, from the error ratio that a share ``MR_QUANTILE`` of the cells
+       exceeds (at most 1; growth at most ``MR_GROWTH``): it aims at refining about that
+       share of the colony (with partners, several times more) in every step.
+
+The common step is refused, as in plain RKC, when the fast set would exceed ``MR_SHARE``
+of the colony (then the next trial too aims at the ``MR_QUANTILE`` share's error),
+when a substep would fall below ``dt_min`` or take more than ``MR_SUBSTEPS``, or when
+any value is not finite.  Exact growth, the noise of the step, the clipping to
+divisions and the list guard are those of the common step: lengths are exact at every
+substep time, the substeps use the step's noise, and every subset evaluation checks that
+the pair list covers it (the two largest end displacements: among the fast cells at the
+stage, and the bound below for every other cell along its interpolant).
+
+The substeps' stages come from the common step's spectral-radius estimate: the fast
+cells' Jacobian is a principal block of the colony's (a symmetric form under the mobility,
+so its eigenvalues lie within the colony's range).
+
+Every loop of a refinement is serial and fixed in order, so the result does not depend on
+the thread count, and a resume repeats it bit for bit (it keeps no state between steps).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .._jit import kernel
+from .chebyshev import rkc_coefficients, stage_count
+from .forces import assemble_subset, subset_pairs
+from .layout import (C_ALPHA, P_ATOL, P_DTMIN, P_R, P_RTOL, P_SKIN, S_N, S_NPAIRS, S_SUB_CELLS,
+                     S_SUB_EVALS)
+from .neighbours import _end_displacement2
+
+__all__ = ["refine", "fast_set", "hermite", "MR_SHARE", "MR_GROWTH", "MR_SUBSTEPS",
+           "MR_QUANTILE", "REFINED", "REFUSED", "NOT_COVERED"]
+
+MR_SHARE = 0.25      # refine only if the fast set is at most this share of the cells
+MR_GROWTH = 2.0      # largest growth of the common step after a refined step
+MR_SUBSTEPS = 5000   # most substeps (accepted and rejected) of one refinement
+MR_QUANTILE = 0.03   # the next common step aims at the error of this share's rank
+
+REFINED, REFUSED, NOT_COVERED = 0, 1, 2
+
+
+@kernel
+def fast_set(cell_err, n, pairs, start, entry):
+    """``(mark, fast)``: ``mark[i]`` 2 for a cell whose error ratio exceeds 1, 1 for its
+    listed pair partners, 3 for the partners of those (the halo, interpolated), 0 else;
+    ``fast``: the indices of marks 1 and 2, ascending."""
+    mark = np.zeros(n, dtype=np.int64)
+    for i in range(n):
+        if cell_err[i] > 1.0:
+            mark[i] = 2
+    for ring in range(2):
+        want = 2 if ring == 0 else 1
+        for i in range(n):
+            if mark[i] == want or (ring == 1 and mark[i] == 2):
+                for q in range(start[i], start[i + 1]):
+                    e = entry[q]
+                    j = pairs[e >> 1, 1] if e & 1 == 0 else pairs[e >> 1, 0]
+                    if mark[j] == 0:
+                        mark[j] = 1 if ring == 0 else 3
+    m = 0
+    for i in range(n):
+        if mark[i] == 1 or mark[i] == 2:
+            m += 1
+    fast = np.empty(m, dtype=np.int64)
+    m = 0
+    for i in range(n):
+        if mark[i] == 1 or mark[i] == 2:
+            fast[m] = i
+            m += 1
+    return mark, fast
+
+
+@kernel
+def hermite(y0, f0, y1, f1, h, theta):
+    """The cubic Hermite interpolant at ``t + theta h`` of values y0, y1 and slopes f0, f1
+    at t and t + h (one component)."""
+    t2 = theta * theta
+    t3 = t2 * theta
+    return ((2.0 * t3 - 3.0 * t2 + 1.0) * y0 + (t3 - 2.0 * t2 + theta) * h * f0
+            + (3.0 * t2 - 2.0 * t3) * y1 + (t3 - t2) * h * f1)
+
+
+@kernel
+def _halo_displacement(i, y0, f0, ys, fs, h, st):
+    """An upper bound of cell i's end displacement since the list was built along its
+    Hermite interpolant: the larger of its two ends' values plus the interpolant's largest
+    departure from the chord, 4/27 of the larger slope mismatch per component."""
+    d0 = np.sqrt(_end_displacement2(i, st.pos, st.dirn, st.length, st.ref_pos, st.ref_dir,
+                                    st.ref_len))
+    d1 = np.sqrt(_end_displacement2(i, st.stage_pos, st.stage_dir, st.stage_len,
+                                    st.ref_pos, st.ref_dir, st.ref_len))
+    half = 0.5 * st.stage_len[i]
+    over = 0.0
+    for k in range(6):
+        chord = ys[i, k] - y0[i, k]
+        dev = (4.0 / 27.0) * max(abs(h * f0[i, k] - chord), abs(h * fs[i, k] - chord))
+        over += dev if k < 3 else half * dev
+    return max(d0, d1) + over
+
+
+@kernel
+def _set_stage(st, fast, halo, nh, z, y0, f0, ys, fs, h, off):
+    """The stage state at t + off: the fast cells at ``z`` (compact rows, directors
+    normalised), the halo cells on their interpolants; lengths exact at t + off."""
+    third = 4.0 * st.prm[P_R] / 3.0
+    for k in range(fast.size):
+        i = fast[k]
+        nn = 0.0
+        for c in range(3):
+            st.stage_pos[i, c] = z[k, c]
+            nn += z[k, 3 + c] * z[k, 3 + c]
+        nn = 1.0 / np.sqrt(nn)
+        for c in range(3):
+            st.stage_dir[i, c] = z[k, 3 + c] * nn
+        st.stage_len[i] = (st.length[i] + third) * np.exp(st.cf[i, C_ALPHA] * off) - third
+    theta = off / h
+    for k in range(nh):
+        i = halo[k]
+        nn = 0.0
+        for c in range(3):
+            st.stage_pos[i, c] = hermite(y0[i, c], f0[i, c], ys[i, c], fs[i, c], h, theta)
+            u = hermite(y0[i, 3 + c], f0[i, 3 + c], ys[i, 3 + c], fs[i, 3 + c], h, theta)
+            st.stage_dir[i, c] = u
+            nn += u * u
+        nn = 1.0 / np.sqrt(nn)
+        for c in range(3):
+            st.stage_dir[i, c] *= nn
+        st.stage_len[i] = (st.length[i] + third) * np.exp(st.cf[i, C_ALPHA] * off) - third
+
+
+@kernel
+def _subset_velocities(st, fast, plist, g, others):
+    """Velocities of the fast cells at the stage state into compact ``g``; False if the
+    pair list might miss a pair of theirs (``others``: the bound for every other cell)."""
+    d1 = 0.0
+    d2 = 0.0
+    for k in range(fast.size):
+        i = fast[k]
+        d = np.sqrt(_end_displacement2(i, st.stage_pos, st.stage_dir, st.stage_len,
+                                       st.ref_pos, st.ref_dir, st.ref_len))
+        if d > d1:
+            d2 = d1
+            d1 = d
+        elif d > d2:
+            d2 = d
+    if not d1 + max(d2, others) < st.prm[P_SKIN]:
+        return False
+    st.ist[S_SUB_EVALS] += 1
+    st.ist[S_SUB_CELLS] += fast.size
+    v = st.work[7]
+    assemble_subset(st.stage_pos, st.stage_dir, st.stage_len, fast, fast.size, plist,
+                    st.pairs, st.pair_start, st.pair_entry, st.pair_out, st.prm, st.noise, v,
+                    st.work[9], st.cell_buf)
+    for k in range(fast.size):
+        for c in range(6):
+            g[k, c] = v[fast[k], c]
+    return True
+
+
+@kernel
+def _quantile_error(cell_err, n):
+    """The error ratio exceeded by a share ``MR_QUANTILE`` of the cells."""
+    srt = np.sort(cell_err[:n])
+    return srt[min(n - 1, max(0, int((1.0 - MR_QUANTILE) * n)))]
+
+
+@kernel
+def refine(st, h, y0, ys, f0, fs, cell_err, rho):
+    """Integrate the fast cells of a failed common step again (module docstring).
+
+    ``y0``, ``ys``: (C, >= 6) start and end states of the step (raw directors), ``f0``,
+    ``fs`` their velocities; ``cell_err`` the per-cell ratios; ``rho`` the spectral-radius
+    estimate.  On REFINED the fast cells' end
+    states are in ``st.stage_pos``/``stage_dir`` (every other cell's row holds its end
+    state as the common step left it); the second value is the error ratio the next
+    common step is proposed from (:func:`_quantile_error`, at most 1 after a refined
+    step)."""
+    n = st.ist[S_N]
+    mark, fast = fast_set(cell_err, n, st.pairs, st.pair_start, st.pair_entry)
+    m = fast.size
+    if m == 0 or m > MR_SHARE * n:
+        return REFUSED, _quantile_error(cell_err, n)
+    nh = 0
+    for i in range(n):
+        if mark[i] == 3:
+            nh += 1
+    halo = np.empty(nh, dtype=np.int64)
+    nh = 0
+    others = 0.0
+    for i in range(n):
+        if mark[i] == 3:
+            halo[nh] = i
+            nh += 1
+        if mark[i] == 0 or mark[i] == 3:
+            others = max(others, _halo_displacement(i, y0, f0, ys, fs, h, st))
+    plist = subset_pairs(fast, m, st.ist[S_NPAIRS], st.pair_start, st.pair_entry)
+    # the end states of the halo cells, to restore after the substeps
+    keep = np.empty((nh, 7))
+    for k in range(nh):
+        i = halo[k]
+        for c in range(3):
+            keep[k, c] = st.stage_pos[i, c]
+            keep[k, 3 + c] = st.stage_dir[i, c]
+        keep[k, 6] = st.stage_len[i]
+    R = st.prm[P_R]
+    third = 4.0 * R / 3.0
+    atol = st.prm[P_ATOL]
+    rtol = st.prm[P_RTOL]
+    # z[0]: the substep's start Y_0; z[1..3] rotate as Y_{j-2}, Y_{j-1}, Y_j (as in .rkc)
+    z = np.empty((4, m, 6))
+    g0 = np.empty((m, 6))
+    gj = np.empty((m, 6))
+    emax = 0.0
+    for k in range(m):
+        i = fast[k]
+        emax = max(emax, cell_err[i])
+        for c in range(6):
+            z[0, k, c] = y0[i, c]
+            g0[k, c] = f0[i, c]
+    tau = 0.0
+    dt = h * min(0.5, 0.8 * emax ** (-1.0 / 3.0))
+    coef = np.empty((3, 5))
+    s_coef = 0
+    status = REFINED
+    tries = 0
+    while tau < h:
+        tries += 1
+        if tries > MR_SUBSTEPS or dt < st.prm[P_DTMIN]:
+            status = REFUSED
+            break
+        last = tau + dt >= h * (1.0 - 1e-12)
+        d = h - tau if last else dt
+        s = stage_count(d, rho)
+        if s != s_coef:
+            coef = np.empty((s + 1, 5))
+            rkc_coefficients(s, coef)
+            s_coef = s
+        for k in range(m):
+            for c in range(6):
+                z[1, k, c] = z[0, k, c] + coef[1, 2] * d * g0[k, c]
+        i_m2, i_m1, i_new = 0, 1, 2
+        ok = True
+        for j in range(2, s + 1):
+            _set_stage(st, fast, halo, nh, z[i_m1], y0, f0, ys, fs, h,
+                       tau + coef[j - 1, 4] * d)
+            if not _subset_velocities(st, fast, plist, gj, others):
+                ok = False
+                break
+            mu, nu, mut, gam = coef[j, 0], coef[j, 1], coef[j, 2], coef[j, 3]
+            a0 = 1.0 - mu - nu
+            for k in range(m):
+                for c in range(6):
+                    z[i_new, k, c] = (a0 * z[0, k, c] + mu * z[i_m1, k, c]
+                                      + nu * z[i_m2, k, c]
+                                      + d * (mut * gj[k, c] + gam * g0[k, c]))
+            i_m2, i_m1 = i_m1, i_new
+            i_new = 6 - i_m1 - i_m2
+        if not ok:
+            status = NOT_COVERED
+            break
+        ye = z[i_m1]
+        _set_stage(st, fast, halo, nh, ye, y0, f0, ys, fs, h, tau + d)
+        if not _subset_velocities(st, fast, plist, gj, others):
+            status = NOT_COVERED
+            break
+        # the substep's error, per fast cell, with the norm of .rkc
+        err = 0.0
+        finite = True
+        for k in range(m):
+            i = fast[k]
+            half = 0.5 * st.stage_len[i]
+            er = 0.0
+            en = 0.0
+            dr = 0.0
+            for c in range(6):
+                dd = ye[k, c] - z[0, k, c]
+                e = (-12.0 * dd + 6.0 * d * (g0[k, c] + gj[k, c])) / 15.0
+                if not np.isfinite(ye[k, c]):
+                    finite = False
+                if c < 3:
+                    er += e * e
+                    dr += dd * dd
+                else:
+                    en += e * e
+                    dr += (dd * half) ** 2
+            err = max(err, max(np.sqrt(er), np.sqrt(en) * half) / (atol + rtol * np.sqrt(dr)))
+        if not finite:
+            status = REFUSED
+            break
+        if err <= 1.0:
+            tau = h if last else tau + d
+            for k in range(m):
+                i = fast[k]
+                for c in range(3):
+                    z[0, k, c] = st.stage_pos[i, c]
+                    z[0, k, 3 + c] = st.stage_dir[i, c]
+                for c in range(6):
+                    g0[k, c] = gj[k, c]
+            fac = 10.0 if err == 0.0 else 0.8 * err ** (-1.0 / 3.0)
+            dt = d * min(10.0, max(0.1, fac))
+        else:
+            dt = d * max(0.1, 0.8 * err ** (-1.0 / 3.0))
+    # restore the halo's end states (the fast cells' rows hold theirs on success)
+    for k in range(nh):
+        i = halo[k]
+        for c in range(3):
+            st.stage_pos[i, c] = keep[k, c]
+            st.stage_dir[i, c] = keep[k, 3 + c]
+        st.stage_len[i] = keep[k, 6]
+    if status != REFINED:
+        return status, emax
+    for k in range(m):
+        i = fast[k]
+        st.stage_len[i] = (st.length[i] + third) * np.exp(st.cf[i, C_ALPHA] * h) - third
+    return REFINED, min(_quantile_error(cell_err, n), 1.0)
