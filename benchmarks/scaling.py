@@ -10,7 +10,9 @@ to time T (seed ``--seed``, untimed), ``--from FILE`` takes the checkpoint of a
 trajectory; ``--cells N`` then grows each state on (untimed, in 1-min stops) until it
 has at least N cells.  From that state the run continues for ``--length`` of simulated time
 (growth, divisions and noise as in any run), and the table gives N at the start and the
-end, accepted and rejected steps, force evaluations, the mean step, and the process CPU
+end, accepted and rejected steps, force evaluations, for ``rkc-mr`` the refined steps and
+its evaluations of the fast cells alone (cells evaluated over the mean N: the equivalent
+full evaluations, counted in the per-evaluation columns), the mean step, and the process CPU
 time per simulated hour, per force evaluation and per cell and evaluation (one thread
 unless ``--threads``; CPU time, which is less disturbed by other work on a shared machine
 than wall time), and the wall time per simulated hour (the column to compare across
@@ -58,14 +60,15 @@ def main(argv=None) -> int:
                     help="engine threads for the timed segments (default 1: the table is "
                          "per core; compare the wall column for more)")
     ap.add_argument("--steppers", nargs="*", default=[], metavar="NAME",
-                    help="time the segment from each state once per stepper (rkf45, rkc; "
+                    help="time the segment from each state once per stepper (rkf45, rkc, rkc-mr; "
                          "default: the state's own)")
     args = ap.parse_args(argv)
     length = parse_duration(args.length, "--length")
     set_threads(1)   # growth untimed on one thread; the segments on --threads
     print(f"load average {' '.join(f'{x:.2f}' for x in os.getloadavg())}; segments of "
           f"{args.length}\n")
-    cols = ["case", "N start", "N end", "steps", "rejected", "evaluations", "mean step [s]",
+    cols = ["case", "N start", "N end", "steps", "rejected", "evaluations",
+            "refined steps", "subset cells / N", "mean step [s]",
             "CPU s per simulated h", "wall s per simulated h", "CPU µs per evaluation",
             "CPU µs per cell-evaluation"]
     print("| " + " | ".join(cols) + " |")
@@ -99,10 +102,14 @@ def _segment(sim: Simulation, what: str, length: float) -> None:
     cpu, wall = time.process_time() - c0, time.perf_counter() - w0
     s1 = sim.stats
     steps = s1["steps"] - s0["steps"]
-    evals = s1["force_evaluations"] - s0["force_evaluations"]
     n_mean = 0.5 * (n0 + sim.n_cells)
+    full = s1["force_evaluations"] - s0["force_evaluations"]
+    # rkc-mr's evaluations of fast cells alone, as the equivalent full evaluations
+    subset = (s1["subset_cells"] - s0["subset_cells"]) / n_mean
+    evals = full + subset
     print(f"| {what} | {n0} | {sim.n_cells} | {steps} | {s1['rejected'] - s0['rejected']} "
-          f"| {evals} | {length / max(steps, 1):.3g} | {cpu * 3600.0 / length:.4g} | "
+          f"| {full} | {s1['refined_steps'] - s0['refined_steps']} | {subset:.0f} "
+          f"| {length / max(steps, 1):.3g} | {cpu * 3600.0 / length:.4g} | "
           f"{wall * 3600.0 / length:.4g} | "
           f"{1e6 * cpu / max(evals, 1):.4g} | {1e6 * cpu / max(evals, 1) / n_mean:.3g} |",
           flush=True)

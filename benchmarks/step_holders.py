@@ -86,7 +86,8 @@ def measure(sim: Simulation, steps: int) -> list[dict]:
         npairs = int(sim.ist[lay.S_NPAIRS])
         rows.append({"h": h, "err": err, "stages": stages, "rho": float(rst[lay.R_RHO]),
                      "evals": int(ist[lay.S_EVALS]) - before[0] - spurious,
-                     "rejected": int(ist[lay.S_REJECTED]) - before[1], "age": t0 - sim.cf[:n, lay.C_BIRTH],
+                     "rejected": int(ist[lay.S_REJECTED]) - before[1],
+                     "age": t0 - sim.cf[:n, lay.C_BIRTH],
                      "detached": ~touching, "pairs": sim.pairs[:npairs].copy(),
                      "id": sim.ci[:n, lay.I_ID].copy()})
     return rows

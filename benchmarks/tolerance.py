@@ -314,13 +314,15 @@ def plot_z(zs, labels, keys, ref, path) -> None:
     ax.axvspan(-2, 2, color="0.92", zorder=0)
     ax.axvline(0, color="0.6", lw=0.8)
     y = np.arange(len(rows))
+    every = [v for k in keys for v in zs[k] if np.isfinite(v)]
+    edge = max(4.0, np.ceil(max(np.abs(every), default=0.0)) + 0.5)   # no point clipped
     for j, k in enumerate(keys):
         z = [dict(zip(labels[k], zs[k])).get(r, np.nan) for r in rows]
         ax.plot(z, y + (j - (len(keys) - 1) / 2) * 0.2, "o", ms=4, label=k)
     ax.set_yticks(y, rows, fontsize=8)
     ax.invert_yaxis()
     ax.set_xlabel(f"difference from {ref} [combined SEM]")
-    ax.set_xlim(-4, 4)
+    ax.set_xlim(-edge, edge)
     ax.legend(fontsize=7, loc="lower right", framealpha=0.9)
     ax.set_title("grey: |z| < 2", fontsize=8)
     fig.tight_layout()

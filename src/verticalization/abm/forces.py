@@ -71,8 +71,8 @@ from .curved import normal_at
 from .surface import surface_all
 
 __all__ = ["pack_params", "velocities", "assemble", "assemble_subset", "subset_pairs",
-           "refinish", "pair_law", "pair_term", "PAIR_ROW",
-           "surface_term", "pair_range", "pair_index", "N_PRM", "LAW_CODES"]
+           "refinish", "pair_law", "pair_term", "PAIR_ROW", "surface_term", "pair_range",
+           "pair_index", "N_PRM", "LAW_CODES"]
 
 LAW_WELL = 2
 

@@ -48,8 +48,8 @@ import numpy as np
 from .._jit import kernel
 from .chebyshev import rkc_coefficients, stage_count
 from .forces import assemble_subset, subset_pairs
-from .layout import (C_ALPHA, P_ATOL, P_DTMIN, P_R, P_RTOL, P_SKIN, S_N, S_NPAIRS, S_SUB_CELLS,
-                     S_SUB_EVALS)
+from .layout import (C_ALPHA, P_ATOL, P_DTMIN, P_R, P_RTOL, P_SKIN, S_N, S_NPAIRS,
+                     S_SUB_CELLS, S_SUB_EVALS)
 from .neighbours import _end_displacement2
 
 __all__ = ["refine", "fast_set", "hermite", "MR_SHARE", "MR_GROWTH", "MR_SUBSTEPS",

@@ -59,6 +59,11 @@ rho and its age live in the integrator's state slots, so a checkpoint resumes bi
 
 Every per-cell loop runs serially or in parallel (``parallel_min``) with the same bits;
 norms are taken serially over per-cell arrays.
+
+``integrator = "rkc-mr"`` runs the same common step; a trial whose error ratio exceeds 1
+is handed to :func:`.multirate.refine`, which integrates the failing cells and their
+partners again with substeps and accepts the step if it can (status ``ACCEPT_REFINED``:
+the last evaluation is then not at the end state, so the next k1 is a full evaluation).
 """
 
 from __future__ import annotations
@@ -71,10 +76,11 @@ from numba import prange
 from .._jit import kernel
 from .chebyshev import EPS_DAMP, rkc_coefficients, stage_count
 from .evaluation import evaluate
-from .layout import (C_ALPHA, P_ATOL, P_INTEGRATOR, P_PARMIN, P_R, P_RTOL, R_EACC, R_HACC, R_RHO,
-                     S_ERR_CELL, S_ERR_WHAT, S_N, S_RHO_AGE)
+from .layout import (C_ALPHA, P_ATOL, P_INTEGRATOR, P_PARMIN, P_R, P_RTOL, R_EACC, R_HACC,
+                     R_RHO, S_ERR_CELL, S_ERR_WHAT, S_N, S_RHO_AGE)
 from .multirate import MR_GROWTH, NOT_COVERED, REFINED, refine
-from .rkf45 import ACCEPT, ACCEPT_REFINED, REJECT, STALE, WHAT_DIRECTOR, WHAT_POSITION, step_error
+from .rkf45 import (ACCEPT, ACCEPT_REFINED, REJECT, STALE, WHAT_DIRECTOR, WHAT_POSITION,
+                    step_error)
 
 __all__ = ["rkc_step", "rkc_coefficients", "stage_count", "spectral_radius", "EPS_DAMP",
            "S_MAX", "RHO_EVERY"]
