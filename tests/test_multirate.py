@@ -102,29 +102,23 @@ def test_fast_set_is_the_failing_cells_and_their_partners():
 
 
 def _deviation_from_radau(p, pos, dirs, lengths, rate, t_end, configs):
+    """{(stepper, atol): (end-point deviation from a Radau solution [µm], stats)}."""
     from scipy.integrate import solve_ivp
-
-    from verticalization.abm.forces import velocities
+    from test_rkc import _velocities_of   # the compiled velocities, no noise
 
     sim = Simulation.from_cells(p, pos, dirs, lengths, growth_rate=rate)
     n = sim.n_cells
-    prm = sim.prm.copy()
     alpha = sim.cf[:n, lay.C_ALPHA].copy()
     third = 4.0 * p.radius / 3.0
     l0 = sim.length[:n].copy()
     ii, jj = np.triu_indices(n, 1)
     pairs = np.ascontiguousarray(np.column_stack([ii, jj]).astype(np.int32))
-    noise = np.zeros((n, 6))
-    diag = np.empty((n, lay.N_DIAG))
+    vel = _velocities_of(sim.prm.copy(), pairs, len(pairs), n)
 
     def rhs(t, y):
         q = y.reshape(2, n, 3)
-        out = np.empty((n, 6))
-        d = q[1] / np.linalg.norm(q[1], axis=1)[:, None]
-        velocities(np.ascontiguousarray(q[0]), np.ascontiguousarray(d),
-                   (l0 + third) * np.exp(alpha * t) - third, n, pairs, len(pairs), prm,
-                   noise, out, diag, noise)
-        return np.concatenate([out[:, :3].ravel(), out[:, 3:].ravel()])
+        v = vel(q[0], q[1], (l0 + third) * np.exp(alpha * t) - third)
+        return np.concatenate([v[:, :3].ravel(), v[:, 3:].ravel()])
 
     y0 = np.concatenate([sim.pos[:n].ravel(), sim.dirn[:n].ravel()])
     ref = solve_ivp(rhs, (0.0, t_end), y0, method="Radau", rtol=1e-10, atol=1e-12)

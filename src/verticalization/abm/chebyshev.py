@@ -10,7 +10,7 @@ import numpy as np
 
 from .._jit import kernel
 
-__all__ = ["EPS_DAMP", "stage_count", "rkc_coefficients"]
+__all__ = ["EPS_DAMP", "stage_count", "rkc_coefficients", "error_ratio"]
 
 EPS_DAMP = 2.0 / 13.0   # damping: stability interval [-0.653 s², 0] with a margin
 
@@ -62,3 +62,28 @@ def rkc_coefficients(s, out):
         out[j, 2] = mut
         out[j, 3] = gam
         out[j, 4] = mu * out[j - 1, 4] + nu * out[j - 2, 4] + mut + gam
+
+
+@kernel(inline="always")
+def error_ratio(y1, y0, f0, f1, h, half, atol, rtol):
+    """One cell's error ratio of the embedded estimate
+    ``est = [12 (y_0 - y_1) + 6 h (F(y_0) + F(y_1))] / 15`` (rows of 6: centre, raw
+    director; ``half`` the half length at the end):
+    ``max(|est_r|, |est_n| half) / (atol + rtol |displacement|)``, and the first
+    component of y1 that is not finite (-1: none)."""
+    er = 0.0
+    en = 0.0
+    dr = 0.0
+    bad = -1
+    for k in range(6):
+        d = y1[k] - y0[k]
+        e = (-12.0 * d + 6.0 * h * (f0[k] + f1[k])) / 15.0
+        if k < 3:
+            er += e * e
+            dr += d * d
+        else:
+            en += e * e
+            dr += (d * half) ** 2
+        if bad < 0 and not np.isfinite(y1[k]):
+            bad = k
+    return max(np.sqrt(er), np.sqrt(en) * half) / (atol + rtol * np.sqrt(dr)), bad

@@ -46,7 +46,7 @@ from __future__ import annotations
 import numpy as np
 
 from .._jit import kernel
-from .chebyshev import rkc_coefficients, stage_count
+from .chebyshev import error_ratio, rkc_coefficients, stage_count
 from .forces import assemble_subset, subset_pairs
 from .layout import (C_ALPHA, P_ATOL, P_DTMIN, P_R, P_RTOL, P_SKIN, S_N, S_NPAIRS,
                      S_SUB_CELLS, S_SUB_EVALS)
@@ -291,23 +291,10 @@ def refine(st, h, y0, ys, f0, fs, cell_err, rho):
         err = 0.0
         finite = True
         for k in range(m):
-            i = fast[k]
-            half = 0.5 * st.stage_len[i]
-            er = 0.0
-            en = 0.0
-            dr = 0.0
-            for c in range(6):
-                dd = ye[k, c] - z[0, k, c]
-                e = (-12.0 * dd + 6.0 * d * (g0[k, c] + gj[k, c])) / 15.0
-                if not np.isfinite(ye[k, c]):
-                    finite = False
-                if c < 3:
-                    er += e * e
-                    dr += dd * dd
-                else:
-                    en += e * e
-                    dr += (dd * half) ** 2
-            err = max(err, max(np.sqrt(er), np.sqrt(en) * half) / (atol + rtol * np.sqrt(dr)))
+            e, bad = error_ratio(ye[k], z[0, k], g0[k], gj[k], d, 0.5 * st.stage_len[fast[k]],
+                                 atol, rtol)
+            err = max(err, e)
+            finite = finite and bad < 0
         if not finite:
             status = REFUSED
             break

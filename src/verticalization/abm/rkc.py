@@ -74,7 +74,7 @@ import numpy as np
 from numba import prange
 
 from .._jit import kernel
-from .chebyshev import EPS_DAMP, rkc_coefficients, stage_count
+from .chebyshev import EPS_DAMP, error_ratio, rkc_coefficients, stage_count
 from .evaluation import evaluate
 from .layout import (C_ALPHA, P_ATOL, P_INTEGRATOR, P_PARMIN, P_R, P_RTOL, R_EACC, R_HACC,
                      R_RHO, S_ERR_CELL, S_ERR_WHAT, S_N, S_RHO_AGE)
@@ -159,23 +159,8 @@ def _stage(y0, y1, y2, f1, f0, n, a0, mu, nu, mut, gam, h, out, par):
 @kernel
 def _error_cell(i, y0, ys, f0, fs, length, cf, h, R, atol, rtol, err, what):
     half = 0.5 * (length[i] + 4.0 * R / 3.0) * np.exp(cf[i, C_ALPHA] * h) - 2.0 * R / 3.0
-    er = 0.0
-    en = 0.0
-    dr = 0.0
-    bad = -1.0
-    for k in range(6):
-        d = ys[i, k] - y0[i, k]
-        e = (-12.0 * d + 6.0 * h * (f0[i, k] + fs[i, k])) / 15.0
-        if k < 3:
-            er += e * e
-            dr += d * d
-        else:
-            en += e * e
-            dr += (d * half) ** 2
-        if not np.isfinite(ys[i, k]) and bad < 0.0:
-            bad = WHAT_POSITION if k < 3 else WHAT_DIRECTOR
-    err[i] = max(np.sqrt(er), np.sqrt(en) * half) / (atol + rtol * np.sqrt(dr))
-    what[i] = bad
+    err[i], bad = error_ratio(ys[i], y0[i], f0[i], fs[i], h, half, atol, rtol)
+    what[i] = -1.0 if bad < 0 else (WHAT_POSITION if bad < 3 else WHAT_DIRECTOR)
 
 
 @kernel(parallel=True)
