@@ -1,7 +1,8 @@
 """One force evaluation of the step loop, with the pair-list guarantee.
 
-:func:`evaluate` is what every stage of every stepper calls: it refuses (returns False)
-a state at which the current pair list might miss an interacting pair
+:func:`evaluate` is what every stage of every stepper calls (the substeps of rkc-mr's
+refinement evaluate their few cells with :mod:`.multirate`'s own guard): it refuses
+(returns False) a state at which the current pair list might miss an interacting pair
 (:func:`.neighbours.list_covers`, unless the ``list_guard`` slot is 0), checks the list
 against brute force in the debug mode (slot ``check_pairs``: counters ``pair_checks``
 and ``missed_pairs``), and assembles the velocities (:func:`.forces.assemble`).

@@ -16,22 +16,26 @@ ODEs (Savcenco, Hundsdorfer and Verwer, BIT 2007)::
     3. the cells of F are integrated over [t, t + h] again, with RKC substeps of their
        own (error control per substep, the same error norm and tolerance), while every
        other cell they interact with moves along the cubic Hermite interpolant of its
-       step, p(th) = H00 y_n + H10 h F(y_n) + H01 y_s + H11 h F(y_s) (third-order
-       accurate, one order above the method's local error); only the cells of F and
-       their pair rows are evaluated (:func:`.forces.assemble_subset`);
+       step, p(th) = H00 y_n + H10 h F(y_n) + H01 y_s + H11 h F(y_s) (the interpolation
+       itself third-order accurate; the end state carries the common step's own error,
+       within the tolerance); only the cells of F and their pair rows are evaluated
+       (:func:`.forces.assemble_subset`);
     4. the step is accepted with both.  The next common step is proposed, with RKC's
        controller, from the error ratio that a share ``MR_QUANTILE`` of the cells
        exceeds (at most 1; growth at most ``MR_GROWTH``): it aims at refining about that
        share of the colony (with partners, several times more) in every step.
 
 The common step is refused, as in plain RKC, when the fast set would exceed ``MR_SHARE``
-of the colony (then the next trial too aims at the ``MR_QUANTILE`` share's error),
+of the colony (then the next trial aims at the ``MR_QUANTILE`` share's error if that
+exceeds 1, else at the largest, as plain RKC does),
 when a substep would fall below ``dt_min`` or take more than ``MR_SUBSTEPS``, or when
 any value is not finite.  Exact growth, the noise of the step, the clipping to
 divisions and the list guard are those of the common step: lengths are exact at every
 substep time, the substeps use the step's noise, and every subset evaluation checks that
 the pair list covers it (the two largest end displacements: among the fast cells at the
-stage, and the bound below for every other cell along its interpolant).
+stage, and a bound for every other cell along its interpolant, :func:`_halo_displacement`;
+the check is always made, whatever the ``list_guard`` slot, and the debug slot
+``check_pairs`` is not applied to these evaluations).
 
 The substeps' stages come from the common step's spectral-radius estimate: the fast
 cells' Jacobian is a principal block of the colony's (a symmetric form under the mobility,
@@ -108,18 +112,24 @@ def hermite(y0, f0, y1, f1, h, theta):
 def _halo_displacement(i, y0, f0, ys, fs, h, st):
     """An upper bound of cell i's end displacement since the list was built along its
     Hermite interpolant: the larger of its two ends' values plus the interpolant's largest
-    departure from the chord, 4/27 of the larger slope mismatch per component."""
+    departure from the chord, per component at most
+    ``max_theta theta (1 - theta) ((1 - theta) |a| + theta |b|) <= max(|a|, |b|) / 4`` with
+    a, b the slope mismatches ``h f - (y1 - y0)`` at the two ends, and for the director the
+    normalisation's pull toward the chord, at most ``half |n1 - n0|² / 8``."""
     d0 = np.sqrt(_end_displacement2(i, st.pos, st.dirn, st.length, st.ref_pos, st.ref_dir,
                                     st.ref_len))
     d1 = np.sqrt(_end_displacement2(i, st.stage_pos, st.stage_dir, st.stage_len,
                                     st.ref_pos, st.ref_dir, st.ref_len))
     half = 0.5 * st.stage_len[i]
     over = 0.0
+    turn = 0.0
     for k in range(6):
         chord = ys[i, k] - y0[i, k]
-        dev = (4.0 / 27.0) * max(abs(h * f0[i, k] - chord), abs(h * fs[i, k] - chord))
+        dev = 0.25 * max(abs(h * f0[i, k] - chord), abs(h * fs[i, k] - chord))
         over += dev if k < 3 else half * dev
-    return max(d0, d1) + over
+        if k >= 3:
+            turn += chord * chord
+    return max(d0, d1) + over + half * turn / 8.0
 
 
 @kernel
@@ -294,7 +304,7 @@ def refine(st, h, y0, ys, f0, fs, cell_err, rho):
             e, bad = error_ratio(ye[k], z[0, k], g0[k], gj[k], d, 0.5 * st.stage_len[fast[k]],
                                  atol, rtol)
             err = max(err, e)
-            finite = finite and bad < 0
+            finite = finite and bad < 0 and np.isfinite(e)
         if not finite:
             status = REFUSED
             break

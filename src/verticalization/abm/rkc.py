@@ -60,10 +60,12 @@ rho and its age live in the integrator's state slots, so a checkpoint resumes bi
 Every per-cell loop runs serially or in parallel (``parallel_min``) with the same bits;
 norms are taken serially over per-cell arrays.
 
-``integrator = "rkc-mr"`` runs the same common step; a trial whose error ratio exceeds 1
-is handed to :func:`.multirate.refine`, which integrates the failing cells and their
+``integrator = "rkc-mr"`` runs the same common step; a finite trial whose error ratio
+exceeds 1 is handed to :func:`.multirate.refine`, which integrates the failing cells and their
 partners again with substeps and accepts the step if it can (status ``ACCEPT_REFINED``:
-the last evaluation is then not at the end state, so the next k1 is a full evaluation).
+the last evaluation is then not at the end state, so the next k1 is a full evaluation;
+the error it returns, and keeps as ``accepted_error``, is the quantile error the next
+step aims at, not the step's largest).
 """
 
 from __future__ import annotations
@@ -352,4 +354,6 @@ def rkc_step(st, h):
         ist[S_RHO_AGE] = 0  # re-estimate rho before the retry (unless made at this state)
     ist[S_ERR_CELL] = bad
     ist[S_ERR_WHAT] = bad_what
-    return REJECT, err, h * max(0.1, 0.8 * min(err, max(aim, 1.0)) ** (-1.0 / 3.0))
+    # rkc-mr, a fast set too large: aim at the error of the MR_QUANTILE share if it fails
+    aim = aim if 1.0 < aim < err else err
+    return REJECT, err, h * max(0.1, 0.8 * aim ** (-1.0 / 3.0))

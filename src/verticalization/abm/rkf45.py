@@ -40,7 +40,8 @@ from .layout import C_ALPHA, P_ATOL, P_PARMIN, P_R, P_RTOL, S_ERR_CELL, S_ERR_WH
 __all__ = ["rkf45_step", "step_error", "ACCEPT", "REJECT", "STALE"]
 
 ACCEPT, REJECT, STALE = 0, 1, 2
-# An accepted step whose last evaluation is not at its end state (rkc-mr's refinement).
+# An accepted step whose last evaluation is not at its end state (rkc-mr's refinement;
+# the driver treats it as ACCEPT, without reusing the end point's pair sums).
 ACCEPT_REFINED = 3
 # What failed, for a non-finite state.
 WHAT_POSITION, WHAT_DIRECTOR = 0, 1
