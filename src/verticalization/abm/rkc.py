@@ -319,11 +319,9 @@ def rkc_step(st, h):
     refined = False
     aim = err
     if err > 1.0 and bad < 0 and int(st.prm[P_INTEGRATOR]) == 2:
-        # rkc-mr: integrate the failing cells and their partners again (.multirate)
-        for i in range(n):
-            for k in range(6):
-                work[6][i, k] = ys[i, k]
-        code, value = refine(st, h, y0, work[6], f0, fs, cell_err, rho)
+        # rkc-mr: integrate the failing cells and their partners again (.multirate; it
+        # leaves the stage buffers y0, ys, f0, fs as they are)
+        code, value = refine(st, h, y0, ys, f0, fs, cell_err, rho)
         if code == NOT_COVERED:
             return STALE, np.inf, h
         if code == REFINED:
