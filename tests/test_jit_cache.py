@@ -129,3 +129,48 @@ def test_racing_writers_cannot_swap_machine_code(tmp_path):
     assert reader.load(key_x) == "code for x" and reader.load(key_y) == "code for y"
     names = sorted(p.name for p in tmp_path.glob("*.nbc"))
     assert len(names) == 2 and not any(n.endswith(".1.nbc") for n in names)
+
+
+def test_compile_lock_is_reentrant_and_released(tmp_path, monkeypatch):
+    fcntl = pytest.importorskip("fcntl")
+    monkeypatch.setattr(_jit, "cache_folder", lambda: tmp_path / "folder")
+
+    def free() -> bool:
+        with open(tmp_path / "folder" / ".compile.lock", "a") as fh:
+            try:
+                fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                return False
+            fcntl.flock(fh, fcntl.LOCK_UN)
+            return True
+
+    with _jit.compile_lock():
+        with _jit.compile_lock():           # a kernel typing its callees: no deadlock
+            assert not free()
+        assert not free()                   # still held by the outer compilation
+    assert free()
+
+
+def test_a_second_process_waits_for_the_compile_lock(package_copy, tmp_path):
+    """While another process holds the cache folder's compile lock, a kernel neither
+    compiles nor loads; it does as soon as the lock is released."""
+    fcntl = pytest.importorskip("fcntl")
+    cache = tmp_path / "cache"
+    folder = cache / f"verticalization-{_jit.package_hash(package_copy)[:16]}"
+    folder.mkdir(parents=True)
+    env = dict(os.environ, PYTHONPATH=str(package_copy.parent), NUMBA_CACHE_DIR=str(cache))
+    head = "from verticalization import _jit, shapes\n"
+    probe = PROBE.replace(head, head + "print('imported', flush=True)\n")
+    with open(folder / ".compile.lock", "a") as fh:
+        fcntl.flock(fh, fcntl.LOCK_EX)
+        p = subprocess.Popen([sys.executable, "-c", probe], env=env, stdout=subprocess.PIPE,
+                             text=True)
+        try:
+            assert p.stdout.readline().strip() == "imported"
+            with pytest.raises(subprocess.TimeoutExpired):
+                p.wait(timeout=6)           # a small kernel compiles in well under that
+        finally:
+            fcntl.flock(fh, fcntl.LOCK_UN)
+    out, _ = p.communicate(timeout=300)
+    got = json.loads(out.strip().splitlines()[-1])
+    assert p.returncode == 0 and got["misses"] == 1 and got["value"] > 0

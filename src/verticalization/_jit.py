@@ -31,21 +31,39 @@ to its own locations.  Old folders are not deleted (``verticalization-*`` under 
 may be removed at any time; they are only caches).  Data files are named by a hash of
 their entry's key (:class:`_KeyedDataFile`), so processes compiling one kernel for
 different signatures at the same time cannot swap each other's machine code.
+
+Processes that compile at once.  Several processes started together on fresh sources (the
+workers of a sweep right after an install, or a run beside a test session) compile the
+same kernels into one folder.  With the files alone that was not safe: a sweep started
+while another process was compiling crashed in every worker (a jump to address 0), and
+every later process that loaded the folder crashed too, until it was deleted (numba's own
+cache has the same race, numba issues 4807 and 10128).  Every compilation and cache load
+of a kernel (:meth:`numba.core.dispatcher.Dispatcher.compile`, which first looks in the
+cache) therefore holds an exclusive advisory lock of ``.compile.lock`` in the hash-keyed
+folder (:func:`compile_lock`; ``fcntl.flock``, POSIX only; no lock where the folder cannot
+be created).  A second process waits while the first compiles a kernel, then loads it
+from the cache; the lock is taken once per kernel and signature in a process, nested
+compilations (a kernel typing its callees) reuse it, and numba's own compiler lock is
+always taken first, so threads cannot deadlock on the two.
 """
 
 from __future__ import annotations
 
+import contextlib
+import functools
 import hashlib
 import os
 import sys
+import threading
 from pathlib import Path
 
 import numba
 from numba.core import config
+from numba.core.compiler_lock import global_compiler_lock
 from numba.core.caching import (CompileResultCacheImpl, FunctionCache, IndexDataCacheFile,
                                 _CacheLocator, _SourceFileBackedLocatorMixin)
 
-__all__ = ["kernel", "SOURCE_HASH", "cache_root", "package_hash"]
+__all__ = ["kernel", "SOURCE_HASH", "cache_root", "package_hash", "compile_lock"]
 
 PACKAGE_ROOT = Path(__file__).resolve().parent
 
@@ -80,7 +98,7 @@ class _HashedLocator(_SourceFileBackedLocatorMixin, _CacheLocator):
         self._py_file = py_file
         self._lineno = py_func.__code__.co_firstlineno
         rel = Path(py_file).resolve().parent.relative_to(PACKAGE_ROOT)
-        self._cache_path = str(cache_root() / f"verticalization-{SOURCE_HASH[:16]}" / rel)
+        self._cache_path = str(cache_folder() / rel)
 
     def get_cache_path(self):
         return self._cache_path
@@ -134,12 +152,70 @@ class _PackageCache(FunctionCache):
         return super()._index_key(sig, codegen) + (SOURCE_HASH,)
 
 
+def cache_folder() -> Path:
+    """The hash-keyed folder of this process's sources (module docstring)."""
+    return cache_root() / f"verticalization-{SOURCE_HASH[:16]}"
+
+
+_held = threading.RLock()   # guards the depth and the open lock file of this process
+_depth = 0
+_lock_fh = None
+
+
+def _open_locked():
+    """The lock file of :func:`cache_folder`, held exclusively; None where there is none."""
+    try:
+        import fcntl
+    except ImportError:  # pragma: no cover - not POSIX
+        return None
+    try:
+        folder = cache_folder()
+        folder.mkdir(parents=True, exist_ok=True)
+        fh = open(folder / ".compile.lock", "a")
+    except OSError:
+        return None
+    try:
+        fcntl.flock(fh, fcntl.LOCK_EX)
+    except OSError:
+        fh.close()
+        return None
+    return fh
+
+
+@contextlib.contextmanager
+def compile_lock():
+    """Hold the cache folder's compile lock (re-entrant within a process; module
+    docstring).  numba's compiler lock is taken first."""
+    global _depth, _lock_fh
+    with global_compiler_lock, _held:
+        if _depth == 0:
+            _lock_fh = _open_locked()
+        _depth += 1
+        try:
+            yield
+        finally:
+            _depth -= 1
+            if _depth == 0 and _lock_fh is not None:
+                _lock_fh.close()   # closing the file releases its lock
+                _lock_fh = None
+
+
+def _locked(compile_method):
+    @functools.wraps(compile_method)
+    def compile(sig):
+        with compile_lock():
+            return compile_method(sig)
+    return compile
+
+
 def _compile(func, opts):
     # Compile without numba's own cache (whose locator would create folders beside the
-    # sources or under NUMBA_CACHE_DIR), then attach the hash-keyed one.
+    # sources or under NUMBA_CACHE_DIR), then attach the hash-keyed one; every compilation
+    # (and cache load) holds the folder's compile lock.
     dispatcher = numba.njit(**dict(opts, cache=False))(func)
     if opts.get("cache") and hasattr(dispatcher, "_cache"):
         dispatcher._cache = _PackageCache(dispatcher.py_func)
+        dispatcher.compile = _locked(dispatcher.compile)
     return dispatcher
 
 
