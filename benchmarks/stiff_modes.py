@@ -18,6 +18,13 @@ parameters, no noise, lengths frozen) it reports, from power iterations on the c
   cell already taken out: then the rest is coupling between that cell and its partners.
 
 The ratio of the square roots is the factor in stages an implicit part could buy at best.
+
+With ``--exclude K`` it reports instead how the spectral radius falls when whole cells are
+left out of the system: rho of the principal block of dF/dy over the cells not yet taken
+out (the other cells held at their state), taking out greedily, up to K cells, the cell
+that carries the largest share of the current top mode.  This is the stage count a common
+step could use if those cells were integrated separately (``--exclude`` reports it after
+1, 2, 4, ... cells, with the share of the colony they and their listed partners are).
 """
 
 from __future__ import annotations
@@ -139,16 +146,67 @@ def analyse(state: FrozenState, max_blocks: int) -> dict:
     return out
 
 
+def excluded(state: FrozenState, most: int) -> list[tuple[int, float, int]]:
+    """``(k, rho, partners)``: the spectral radius of the principal block over the cells
+    not in the first k taken out (greedy by top-mode share), and how many cells those k
+    and their listed partners are, for k = 0, 1, 2, 4, ... <= most."""
+    y0 = state.y0
+    keep = np.ones(state.n, dtype=bool)
+    f0 = state.F(y0)
+    d = 1e-7 * np.linalg.norm(y0)
+    v = np.random.default_rng(0).normal(size=y0.shape)
+    pairs = state.pairs[:state.npairs]
+    out = []
+    k = 0
+    report = 0
+    while True:
+        lam = 0.0
+        for _ in range(400):
+            v[~keep] = 0.0
+            v /= np.linalg.norm(v)
+            w = (state.F(y0 + d * v) - f0) / d
+            w[~keep] = 0.0
+            new = float(np.linalg.norm(w))
+            v = w
+            if abs(new - lam) < 1e-3 * new:
+                break
+            lam = new
+        if k == report:
+            gone = ~keep
+            touched = gone.copy()
+            touched[pairs[:, 0][gone[pairs[:, 1]]]] = True
+            touched[pairs[:, 1][gone[pairs[:, 0]]]] = True
+            out.append((k, new, int(touched.sum())))
+            report = 1 if report == 0 else 2 * report
+        if k >= most:
+            return out
+        share = np.sum(v ** 2, axis=1)
+        share[~keep] = -1.0
+        keep[int(np.argmax(share))] = False
+        k += 1
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("path", help="a full-3D trajectory file")
     ap.add_argument("--frames", type=int, nargs="+", default=[-1])
     ap.add_argument("--blocks", type=int, default=10, help="most diagonal blocks taken out")
+    ap.add_argument("--exclude", type=int, default=0, metavar="K",
+                    help="report rho with up to K whole cells left out instead")
     args = ap.parse_args(argv)
     traj = vz.open(args.path)
     params = traj.params.replace(noise=0.0)
     if params.quasi_3d:
         ap.error(f"{args.path} is a quasi-3D run: this benchmark is for full 3D")
+    if args.exclude > 0:
+        print("| frame | t [min] | cells | cells left out | rho [1/s] | they and their partners |")
+        print("| --- | --- | --- | --- | --- | --- |")
+        for f in args.frames:
+            state = FrozenState(traj[f], params)
+            for k, rho, touched in excluded(state, args.exclude):
+                print(f"| {f} | {traj.time(f) / 60:.0f} | {state.n} | {k} | {rho:.1f} | "
+                      f"{touched} |", flush=True)
+        return 0
     print("| frame | t [min] | cells | rho(F) [1/s] | without surface part | top cell share | its rotation "
           "share | its length [µm] | its abs(n_z) | after taking out k diagonal blocks |")
     print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")

@@ -133,9 +133,10 @@ def step(st, h):
 
 @kernel
 def ends_at_end(prm):
-    """Whether the selected stepper's last evaluation of an accepted step is at the new
-    state, into ``cell_buf`` and ``work[9]`` (RKC's error estimate: yes; RKF45: no), so that
-    the next step's k1 can reuse its pair sums (slot ``reuse_end``)."""
+    """Whether the selected stepper leaves the pair sums and diagnostics of an accepted
+    step's new state in ``cell_buf`` and ``work[9]`` (RKC's error estimate: yes; rkc-mr
+    after a refined step: :func:`.multirate.end_sums`; RKF45: no), so that the next step's
+    k1 can reuse its pair sums (slot ``reuse_end``)."""
     return int(prm[P_INTEGRATOR]) >= 1 and prm[P_REUSE] > 0.5
 
 
@@ -207,7 +208,7 @@ def advance(t_end, st, max_steps):
         clipped = to_end or to_div
         status, err, h_next = step(st, h)
         rst[R_ERR] = err
-        reuse = status == ACCEPT and ends_at_end(prm)
+        reuse = (status == ACCEPT or status == ACCEPT_REFINED) and ends_at_end(prm)
         if status == ACCEPT_REFINED:
             ist[S_REFINED] += 1
         if status == ACCEPT or status == ACCEPT_REFINED:

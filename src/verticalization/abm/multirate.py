@@ -56,7 +56,7 @@ from .layout import (C_ALPHA, P_ATOL, P_DTMIN, P_R, P_RTOL, P_SKIN, S_N, S_NPAIR
                      S_SUB_CELLS, S_SUB_EVALS)
 from .neighbours import _end_displacement2
 
-__all__ = ["refine", "fast_set", "hermite", "MR_SHARE", "MR_GROWTH", "MR_SUBSTEPS",
+__all__ = ["refine", "end_sums", "fast_set", "hermite", "MR_SHARE", "MR_GROWTH", "MR_SUBSTEPS",
            "MR_QUANTILE", "REFINED", "REFUSED", "NOT_COVERED"]
 
 MR_SHARE = 0.25      # refine only if the fast set is at most this share of the cells
@@ -334,3 +334,34 @@ def refine(st, h, y0, ys, f0, fs, cell_err, rho):
         i = fast[k]
         st.stage_len[i] = (st.length[i] + third) * np.exp(st.cf[i, C_ALPHA] * h) - third
     return REFINED, min(_quantile_error(cell_err, n), 1.0)
+
+
+@kernel
+def end_sums(st, cell_err, v):
+    """After an accepted refined step (the state already advanced): the pair sums and
+    diagnostics of the end state into ``st.cell_buf``/``st.work[9]``, as the end-point
+    evaluation of a plain RKC step leaves them, so that the next k1 needs only the per-cell
+    pass (:func:`.forces.refinish`, slot ``reuse_end``).  The common step's end
+    evaluation already holds them for every cell that neither is a fast cell nor has one
+    as a listed partner (its own state and all its partners' are the common step's end
+    states); the rows of the fast cells and of the halo (marks 1-3 of :func:`fast_set`,
+    from the same ``cell_err``) are assembled again at the end state
+    (:func:`.forces.assemble_subset`: the bits of a full evaluation; counted as a subset
+    evaluation).  ``v``: scratch velocities (C, 6)."""
+    n = st.ist[S_N]
+    mark, _ = fast_set(cell_err, n, st.pairs, st.pair_start, st.pair_entry)
+    m = 0
+    for i in range(n):
+        if mark[i] != 0:
+            m += 1
+    idx = np.empty(m, dtype=np.int64)
+    m = 0
+    for i in range(n):
+        if mark[i] != 0:
+            idx[m] = i
+            m += 1
+    plist = subset_pairs(idx, m, st.ist[S_NPAIRS], st.pair_start, st.pair_entry)
+    assemble_subset(st.pos, st.dirn, st.length, idx, m, plist, st.pairs, st.pair_start,
+                    st.pair_entry, st.pair_out, st.prm, st.noise, v, st.work[9], st.cell_buf)
+    st.ist[S_SUB_EVALS] += 1
+    st.ist[S_SUB_CELLS] += m
