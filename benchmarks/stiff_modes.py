@@ -21,10 +21,13 @@ The ratio of the square roots is the factor in stages an implicit part could buy
 
 With ``--exclude K`` it reports instead how the spectral radius falls when whole cells are
 left out of the system: rho of the principal block of dF/dy over the cells not yet taken
-out (the other cells held at their state), taking out greedily, up to K cells, the cell
-that carries the largest share of the current top mode.  This is the stage count a common
-step could use if those cells were integrated separately (``--exclude`` reports it after
-1, 2, 4, ... cells, with the share of the colony they and their listed partners are).
+out (the other cells held at their state), taking out up to K cells: greedily the cell
+that carries the largest share of the current top mode (``--rank mode``), or in the order
+of each cell's own stiffness, the spectral radius of its 6x6 diagonal block (``--rank
+block``, which a stepper could compute as it goes: one evaluation per colour of the pair
+graph and component).  This is the stage count a common step could use if those cells
+were integrated separately; it reports after 1, 2, 4, ... cells, with how many cells they
+and their listed partners are.
 """
 
 from __future__ import annotations
@@ -146,32 +149,66 @@ def analyse(state: FrozenState, max_blocks: int) -> dict:
     return out
 
 
-def excluded(state: FrozenState, most: int) -> list[tuple[int, float, int]]:
+def block_radii(state: FrozenState) -> np.ndarray:
+    """Each cell's own stiffness: the spectral radius of its 6x6 diagonal block of dF/dy
+    (forward differences; the cells of one colour of a greedy colouring of the pair list
+    share no pair, so one evaluation per colour and component gives every block)."""
+    n, y0 = state.n, state.y0
+    pairs = state.pairs[:state.npairs]
+    nbr = [[] for _ in range(n)]
+    for a, b in pairs:
+        nbr[a].append(b)
+        nbr[b].append(a)
+    colour = np.full(n, -1)
+    for i in range(n):
+        used = {colour[j] for j in nbr[i]}
+        c = 0
+        while c in used:
+            c += 1
+        colour[i] = c
+    f0 = state.F(y0)
+    J = np.zeros((n, 6, 6))
+    for c in range(colour.max() + 1):
+        sel = colour == c
+        for k in range(6):
+            y = y0.copy()
+            d = 1.5e-8 * np.maximum(1.0, np.abs(y0[sel, k]))
+            y[sel, k] += d
+            J[sel, :, k] = (state.F(y) - f0)[sel] / d[:, None]
+    return np.abs(np.linalg.eigvals(J)).max(axis=1)
+
+
+def excluded(state: FrozenState, most: int, rank: str = "mode") -> list[tuple[int, float, int]]:
     """``(k, rho, partners)``: the spectral radius of the principal block over the cells
-    not in the first k taken out (greedy by top-mode share), and how many cells those k
-    and their listed partners are, for k = 0, 1, 2, 4, ... <= most."""
+    not in the first k taken out, and how many cells those k and their listed partners
+    are, for k = 0, 1, 2, 4, ... <= most.  ``rank`` "mode": take out, one at a time, the
+    cell with the largest share of the current top mode (greedy); "block": take out the
+    cells in the order of their own stiffness (:func:`block_radii`), which a stepper could
+    compute as it goes."""
     y0 = state.y0
     keep = np.ones(state.n, dtype=bool)
     f0 = state.F(y0)
     d = 1e-7 * np.linalg.norm(y0)
     v = np.random.default_rng(0).normal(size=y0.shape)
     pairs = state.pairs[:state.npairs]
+    order = np.argsort(-block_radii(state)) if rank == "block" else None
     out = []
     k = 0
     report = 0
     while True:
-        lam = 0.0
-        for _ in range(400):
-            v[~keep] = 0.0
-            v /= np.linalg.norm(v)
-            w = (state.F(y0 + d * v) - f0) / d
-            w[~keep] = 0.0
-            new = float(np.linalg.norm(w))
-            v = w
-            if abs(new - lam) < 1e-3 * new:
-                break
-            lam = new
         if k == report:
+            lam, settled = 0.0, 0
+            for _ in range(2000):
+                v[~keep] = 0.0
+                v /= np.linalg.norm(v)
+                w = (state.F(y0 + d * v) - f0) / d
+                w[~keep] = 0.0
+                new = float(np.linalg.norm(w))
+                v = w
+                settled = settled + 1 if abs(new - lam) < 1e-4 * new else 0
+                if settled >= 5:
+                    break
+                lam = new
             gone = ~keep
             touched = gone.copy()
             touched[pairs[:, 0][gone[pairs[:, 1]]]] = True
@@ -180,9 +217,19 @@ def excluded(state: FrozenState, most: int) -> list[tuple[int, float, int]]:
             report = 1 if report == 0 else 2 * report
         if k >= most:
             return out
-        share = np.sum(v ** 2, axis=1)
-        share[~keep] = -1.0
-        keep[int(np.argmax(share))] = False
+        if order is not None:
+            keep[order[k]] = False
+        else:
+            if k + 1 != report:  # the top mode of the current block, for the greedy choice
+                for _ in range(300):
+                    v[~keep] = 0.0
+                    v /= np.linalg.norm(v)
+                    w = (state.F(y0 + d * v) - f0) / d
+                    w[~keep] = 0.0
+                    v = w
+            share = np.sum(v ** 2, axis=1)
+            share[~keep] = -1.0
+            keep[int(np.argmax(share))] = False
         k += 1
 
 
@@ -193,17 +240,21 @@ def main(argv=None) -> int:
     ap.add_argument("--blocks", type=int, default=10, help="most diagonal blocks taken out")
     ap.add_argument("--exclude", type=int, default=0, metavar="K",
                     help="report rho with up to K whole cells left out instead")
+    ap.add_argument("--rank", choices=["mode", "block"], default="mode",
+                    help="with --exclude: which cells go first (top-mode share, greedy; or "
+                    "their own block's spectral radius)")
     args = ap.parse_args(argv)
     traj = vz.open(args.path)
     params = traj.params.replace(noise=0.0)
     if params.quasi_3d:
         ap.error(f"{args.path} is a quasi-3D run: this benchmark is for full 3D")
     if args.exclude > 0:
+        print(f"cells taken out by {args.rank} rank\n")
         print("| frame | t [min] | cells | cells left out | rho [1/s] | they and their partners |")
         print("| --- | --- | --- | --- | --- | --- |")
         for f in args.frames:
             state = FrozenState(traj[f], params)
-            for k, rho, touched in excluded(state, args.exclude):
+            for k, rho, touched in excluded(state, args.exclude, args.rank):
                 print(f"| {f} | {traj.time(f) / 60:.0f} | {state.n} | {k} | {rho:.1f} | "
                       f"{touched} |", flush=True)
         return 0

@@ -20,7 +20,9 @@ ODEs (Savcenco, Hundsdorfer and Verwer, BIT 2007)::
        itself third-order accurate; the end state carries the common step's own error,
        within the tolerance); only the cells of F and their pair rows are evaluated
        (:func:`.forces.assemble_subset`);
-    4. the step is accepted with both.  The next common step is proposed, with RKC's
+    4. the step is accepted with both (the pair sums of the end state then assembled again
+       for the fast cells and the halo, :func:`end_sums`, so that the next k1 reuses the
+       end evaluation as after a plain step).  The next common step is proposed, with RKC's
        controller, from the error ratio that a share ``MR_QUANTILE`` of the cells
        exceeds (at most 1; growth at most ``MR_GROWTH``): it aims at refining about that
        share of the colony (with partners, several times more) in every step.
@@ -55,6 +57,7 @@ from .forces import assemble_subset, subset_pairs
 from .layout import (C_ALPHA, P_ATOL, P_DTMIN, P_R, P_RTOL, P_SKIN, S_N, S_NPAIRS,
                      S_SUB_CELLS, S_SUB_EVALS)
 from .neighbours import _end_displacement2
+from .topology import grown_length
 
 __all__ = ["refine", "end_sums", "fast_set", "hermite", "MR_SHARE", "MR_GROWTH", "MR_SUBSTEPS",
            "MR_QUANTILE", "REFINED", "REFUSED", "NOT_COVERED"]
@@ -146,7 +149,7 @@ def _set_stage(st, fast, halo, nh, z, y0, f0, ys, fs, h, off):
         nn = 1.0 / np.sqrt(nn)
         for c in range(3):
             st.stage_dir[i, c] = z[k, 3 + c] * nn
-        st.stage_len[i] = (st.length[i] + third) * np.exp(st.cf[i, C_ALPHA] * off) - third
+        st.stage_len[i] = grown_length(st.length[i], st.cf[i, C_ALPHA], off, third)
     theta = off / h
     for k in range(nh):
         i = halo[k]
@@ -159,7 +162,7 @@ def _set_stage(st, fast, halo, nh, z, y0, f0, ys, fs, h, off):
         nn = 1.0 / np.sqrt(nn)
         for c in range(3):
             st.stage_dir[i, c] *= nn
-        st.stage_len[i] = (st.length[i] + third) * np.exp(st.cf[i, C_ALPHA] * off) - third
+        st.stage_len[i] = grown_length(st.length[i], st.cf[i, C_ALPHA], off, third)
 
 
 @kernel
@@ -194,8 +197,8 @@ def _subset_velocities(st, fast, plist, g, others):
 @kernel
 def _quantile_error(cell_err, n):
     """The error ratio exceeded by a share ``MR_QUANTILE`` of the cells."""
-    srt = np.sort(cell_err[:n])
-    return srt[min(n - 1, max(0, int((1.0 - MR_QUANTILE) * n)))]
+    k = min(n - 1, max(0, int((1.0 - MR_QUANTILE) * n)))
+    return np.partition(cell_err[:n], k)[k]
 
 
 @kernel
@@ -332,7 +335,7 @@ def refine(st, h, y0, ys, f0, fs, cell_err, rho):
         return status, emax
     for k in range(m):
         i = fast[k]
-        st.stage_len[i] = (st.length[i] + third) * np.exp(st.cf[i, C_ALPHA] * h) - third
+        st.stage_len[i] = grown_length(st.length[i], st.cf[i, C_ALPHA], h, third)
     return REFINED, min(_quantile_error(cell_err, n), 1.0)
 
 

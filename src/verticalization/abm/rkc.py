@@ -82,6 +82,7 @@ from .evaluation import evaluate
 from .layout import (C_ALPHA, P_ATOL, P_INTEGRATOR, P_PARMIN, P_R, P_REUSE, P_RTOL, R_EACC,
                      R_HACC, R_RHO, S_ERR_CELL, S_ERR_WHAT, S_N, S_RHO_AGE)
 from .multirate import MR_GROWTH, NOT_COVERED, REFINED, end_sums, refine
+from .topology import grown_length
 from .rkf45 import (ACCEPT, ACCEPT_REFINED, REJECT, STALE, WHAT_DIRECTOR, WHAT_POSITION,
                     step_error)
 
@@ -104,7 +105,7 @@ def _eval_cell(i, y, length, cf, c, h, third, pos_s, dir_s, len_s):
     nn = 1.0 / np.sqrt(nn)
     for k in range(3):
         dir_s[i, k] = y[i, 3 + k] * nn
-    len_s[i] = (length[i] + third) * np.exp(cf[i, C_ALPHA] * c * h) - third
+    len_s[i] = grown_length(length[i], cf[i, C_ALPHA] * c, h, third)
 
 
 @kernel(parallel=True)
@@ -336,7 +337,7 @@ def rkc_step(st, h):
             for k in range(3):
                 st.pos[i, k] = pos_s[i, k]
                 st.dirn[i, k] = dir_s[i, k]
-            st.length[i] = (st.length[i] + third) * np.exp(st.cf[i, C_ALPHA] * h) - third
+            st.length[i] = grown_length(st.length[i], st.cf[i, C_ALPHA], h, third)
         ist[S_RHO_AGE] -= 1
         fac = 10.0 if err == 0.0 else 0.8 * err ** (-1.0 / 3.0)
         h_old = rst[R_HACC]

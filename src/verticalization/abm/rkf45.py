@@ -36,6 +36,7 @@ from numba import prange
 from .._jit import kernel
 from .evaluation import evaluate
 from .layout import C_ALPHA, P_ATOL, P_PARMIN, P_R, P_RTOL, S_ERR_CELL, S_ERR_WHAT, S_N
+from .topology import grown_length
 
 __all__ = ["rkf45_step", "step_error", "ACCEPT", "REJECT", "STALE"]
 
@@ -72,7 +73,7 @@ def _stage_cell(i, pos, dirn, length, cf, h, c, third, k1, k2, k3, k4, k5,
     nn = 1.0 / np.sqrt(nn)
     for k in range(3):
         dir_s[i, k] *= nn
-    len_s[i] = (length[i] + third) * np.exp(cf[i, C_ALPHA] * c * h) - third
+    len_s[i] = grown_length(length[i], cf[i, C_ALPHA] * c, h, third)
 
 
 @kernel(parallel=True)
@@ -173,7 +174,7 @@ def _accept_cell(i, pos, dirn, length, cf, h, third, y_new):
     nn = 1.0 / np.sqrt(nn)
     for k in range(3):
         dirn[i, k] = y_new[i, 3 + k] * nn
-    length[i] = (length[i] + third) * np.exp(cf[i, C_ALPHA] * h) - third
+    length[i] = grown_length(length[i], cf[i, C_ALPHA], h, third)
 
 
 @kernel(parallel=True)

@@ -26,7 +26,7 @@ from .layout import (BORN_TILTED, C_ALPHA, C_BIRTH, C_TDIV, EVD_A, EVD_B, EVD_DI
                      S_REBUILD)
 from .rng import normal
 
-__all__ = ["division_delay", "draw_growth_rate", "init_cell", "topology", "DONE",
+__all__ = ["division_delay", "draw_growth_rate", "grown_length", "init_cell", "topology", "DONE",
            "NEED_CAPACITY", "FLUSH_EVENTS"]
 
 # Status codes (shared with the integrator).
@@ -34,6 +34,14 @@ DONE, NEED_CAPACITY, FLUSH_EVENTS = 0, 1, 3
 #: |n_z| above which a cell counts as tilted for the reorientation events.
 TILT = 0.25
 
+
+
+@kernel(inline="always")
+def grown_length(l, rate, t, third):
+    """The cylinder length a time t after it was ``l``: ``(l + third) e^(rate t) - third``,
+    ``third`` = 4R/3 (exact growth; the steppers evaluate their stages' lengths with it, so
+    that lengths carry no integration error).  ``rate t`` is multiplied in this order."""
+    return (l + third) * np.exp(rate * t) - third
 
 @kernel
 def division_delay(length, alpha, R, l_div):
