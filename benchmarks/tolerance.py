@@ -310,7 +310,8 @@ def plot_z(zs, labels, keys, ref, path) -> None:
     import matplotlib.pyplot as plt
 
     rows = labels[keys[0]]
-    fig, ax = plt.subplots(figsize=(6.4, 0.28 * len(rows) + 1.4))
+    fig, ax = plt.subplots(figsize=(6.4, 0.28 * len(rows) + 1.4 + 0.2 * len(keys)),
+                           layout="constrained")
     ax.axvspan(-2, 2, color="0.92", zorder=0)
     ax.axvline(0, color="0.6", lw=0.8)
     y = np.arange(len(rows))
@@ -323,9 +324,8 @@ def plot_z(zs, labels, keys, ref, path) -> None:
     ax.invert_yaxis()
     ax.set_xlabel(f"difference from {ref} [combined SEM]")
     ax.set_xlim(-edge, edge)
-    ax.legend(fontsize=7, loc="lower right", framealpha=0.9)
+    fig.legend(fontsize=7, loc="outside lower center", frameon=False)  # below: no point hidden
     ax.set_title("grey: |z| < 2", fontsize=8)
-    fig.tight_layout()
     fig.savefig(path, dpi=150)
     plt.close(fig)
 

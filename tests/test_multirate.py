@@ -14,6 +14,7 @@ from verticalization import preset
 from verticalization.abm import layout as lay
 from verticalization.abm.forces import (PAIR_ROW, assemble, assemble_subset, pair_index,
                                         subset_pairs)
+from verticalization.abm.chebyshev import mismatch_ratio
 from verticalization.abm.multirate import fast_set, hermite
 from verticalization.abm.simulation import Simulation, set_threads
 
@@ -159,14 +160,16 @@ def test_rkc_mr_resume_is_bit_identical():
     a.advance_to(3.5 * 3600)
     arrays, _ = a.checkpoint()
     b = Simulation.from_checkpoint(p, 7, arrays)
-    refined = a.stats["refined_steps"]
+    refined, widened = a.stats["refined_steps"], a.stats["widened"]
     a.advance_to(3.9 * 3600)
     b.advance_to(3.9 * 3600)
     assert a.stats["refined_steps"] > refined + 20 and a.n_cells > 20
+    assert a.stats["widened"] > widened, a.stats   # the halo check widened fast sets
     ca, cb = a.cells(), b.cells()
     for key in ca:
         assert np.array_equal(ca[key], cb[key]), key
-    for key in ("steps", "rejected", "refined_steps", "subset_evaluations", "subset_cells"):
+    for key in ("steps", "rejected", "refined_steps", "subset_evaluations", "subset_cells",
+                "widened"):
         assert a.stats[key] == b.stats[key], key
 
 
@@ -197,9 +200,9 @@ def test_rkc_mr_does_not_depend_on_the_thread_count():
 
 def test_refined_steps_hand_their_end_pair_sums_to_the_next_step():
     """After a refined step the pair sums of the refined cells and of their partners are
-    assembled again at the end state (multirate.end_sums), so that the next k1 reuses the
-    end evaluation as after a plain RKC step: the trajectory is bit for bit the one of full
-    k1 evaluations, with fewer full evaluations."""
+    assembled again at the end state (the halo check of multirate.refine), so that the next
+    k1 reuses the end evaluation as after a plain RKC step: the trajectory is bit for bit
+    the one of full k1 evaluations, with fewer full evaluations."""
     _, pos, dirs, lengths = _colony(60, seed=8, on_top=4)
     p = preset("paper-3d", integrator="rkc-mr")   # with the paper's noise
     runs = {}
@@ -213,8 +216,22 @@ def test_refined_steps_hand_their_end_pair_sums_to_the_next_step():
     ca, cb = a.cells(), b.cells()
     for key in ca:
         assert np.array_equal(ca[key], cb[key]), key
-    for key in ("steps", "rejected", "refined_steps"):
+    for key in ("steps", "rejected", "refined_steps", "widened"):
         assert a.stats[key] == b.stats[key], key
     saved = b.stats["force_evaluations"] - a.stats["force_evaluations"]
     # one per accepted step (refined or not), less those after a list rebuild
     assert a.stats["refined_steps"] < saved <= a.stats["steps"], (saved, a.stats)
+
+
+def test_mismatch_ratio_is_half_the_step_times_the_velocity_change_in_the_error_norm():
+    rng = np.random.default_rng(12)
+    h, half, atol, rtol = 0.3, 1.1, 1e-5, 1e-3
+    for _ in range(20):
+        v0, dv, y0, dy = (rng.normal(size=6) for _ in range(4))
+        dv *= 10.0 ** rng.uniform(-6, -2)
+        est = 0.5 * h * dv
+        disp = np.sqrt(np.sum(dy[:3] ** 2) + np.sum((dy[3:] * half) ** 2))
+        expect = (max(np.linalg.norm(est[:3]), np.linalg.norm(est[3:]) * half)
+                  / (atol + rtol * disp))
+        got = mismatch_ratio(v0 + dv, v0, y0 + dy, y0, h, half, atol, rtol)
+        assert got == pytest.approx(expect, rel=1e-9)

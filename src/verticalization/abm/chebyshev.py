@@ -10,7 +10,7 @@ import numpy as np
 
 from .._jit import kernel
 
-__all__ = ["EPS_DAMP", "stage_count", "rkc_coefficients", "error_ratio"]
+__all__ = ["EPS_DAMP", "stage_count", "rkc_coefficients", "error_ratio", "mismatch_ratio"]
 
 EPS_DAMP = 2.0 / 13.0   # damping: stability interval [-0.653 s², 0] with a margin
 
@@ -87,3 +87,23 @@ def error_ratio(y1, y0, f0, f1, h, half, atol, rtol):
         if bad < 0 and not np.isfinite(y1[k]):
             bad = k
     return max(np.sqrt(er), np.sqrt(en) * half) / (atol + rtol * np.sqrt(dr)), bad
+
+
+@kernel(inline="always")
+def mismatch_ratio(v1, v0, y1, y0, h, half, atol, rtol):
+    """One cell's ratio of ``est = h (v1 - v0) / 2`` (rows of 6, velocities) in the norm of
+    :func:`error_ratio`, the displacement ``y1 - y0``: the end-state error that a change
+    of the cell's velocity from v0 to v1, growing linearly over a step h, would give."""
+    er = 0.0
+    en = 0.0
+    dr = 0.0
+    for k in range(6):
+        d = y1[k] - y0[k]
+        e = 0.5 * h * (v1[k] - v0[k])
+        if k < 3:
+            er += e * e
+            dr += d * d
+        else:
+            en += e * e
+            dr += (d * half) ** 2
+    return max(np.sqrt(er), np.sqrt(en) * half) / (atol + rtol * np.sqrt(dr))

@@ -20,9 +20,18 @@ ODEs (Savcenco, Hundsdorfer and Verwer, BIT 2007)::
        itself third-order accurate; the end state carries the common step's own error,
        within the tolerance); only the cells of F and their pair rows are evaluated
        (:func:`.forces.assemble_subset`);
-    4. the step is accepted with both (the pair sums of the end state then assembled again
-       for the fast cells and the halo, :func:`end_sums`, so that the next k1 reuses the
-       end evaluation as after a plain step).  The next common step is proposed, with RKC's
+    4. the halo check (:func:`_halo_consistent`): the cells of the halo (the partners of
+       F outside F) kept the end states the common step gave them, computed while their
+       partners in F moved along the common step's inaccurate paths.  The fast cells and
+       the halo are assembled at the end state; where a halo cell's end velocity differs
+       from the common step's by dv with ``h |dv| / 2`` above the tolerance (the error a
+       velocity change growing linearly over the step would leave, in the same norm), that
+       ratio becomes the cell's error ratio and steps 2-4 are repeated with the wider fast
+       set (at most ``MR_WIDEN`` times; then the step is refused).  Without the check, the
+       end states of such cells carried errors above the tolerance unseen;
+    5. the step is accepted with both (the check's assembly holds the end state's pair
+       sums for every cell, so that the next k1 reuses the end evaluation as after a plain
+       step).  The next common step is proposed, with RKC's
        controller, from the error ratio that a share ``MR_QUANTILE`` of the cells
        exceeds (at most 1; growth at most ``MR_GROWTH``): it aims at refining about that
        share of the colony (with partners, several times more) in every step.
@@ -52,20 +61,21 @@ from __future__ import annotations
 import numpy as np
 
 from .._jit import kernel
-from .chebyshev import error_ratio, rkc_coefficients, stage_count
+from .chebyshev import error_ratio, mismatch_ratio, rkc_coefficients, stage_count
 from .forces import assemble_subset, subset_pairs
-from .layout import (C_ALPHA, P_ATOL, P_DTMIN, P_R, P_RTOL, P_SKIN, S_N, S_NPAIRS,
+from .layout import (C_ALPHA, P_ATOL, P_DTMIN, P_R, P_RTOL, P_SKIN, S_N, S_NPAIRS, S_WIDENED,
                      S_SUB_CELLS, S_SUB_EVALS)
 from .neighbours import _end_displacement2
 from .topology import grown_length
 
-__all__ = ["refine", "end_sums", "fast_set", "hermite", "MR_SHARE", "MR_GROWTH", "MR_SUBSTEPS",
+__all__ = ["refine", "fast_set", "hermite", "MR_SHARE", "MR_WIDEN", "MR_GROWTH", "MR_SUBSTEPS",
            "MR_QUANTILE", "REFINED", "REFUSED", "NOT_COVERED"]
 
 MR_SHARE = 0.25      # refine only if the fast set is at most this share of the cells
 MR_GROWTH = 2.0      # largest growth of the common step after a refined step
 MR_SUBSTEPS = 5000   # most substeps (accepted and rejected) of one refinement
 MR_QUANTILE = 0.03   # the next common step aims at the error of this share's rank
+MR_WIDEN = 3         # most widenings of the fast set by halo cells that fail the end check
 
 REFINED, REFUSED, NOT_COVERED = 0, 1, 2
 
@@ -202,21 +212,14 @@ def _quantile_error(cell_err, n):
 
 
 @kernel
-def refine(st, h, y0, ys, f0, fs, cell_err, rho):
-    """Integrate the fast cells of a failed common step again (module docstring).
-
-    ``y0``, ``ys``: (C, >= 6) start and end states of the step (raw directors), ``f0``,
-    ``fs`` their velocities; ``cell_err`` the per-cell ratios; ``rho`` the spectral-radius
-    estimate.  On REFINED the fast cells' end
-    states are in ``st.stage_pos``/``stage_dir`` (every other cell's row holds its end
-    state as the common step left it); the second value is the error ratio the next
-    common step is proposed from (:func:`_quantile_error`, at most 1 after a refined
-    step)."""
-    n = st.ist[S_N]
+def _refine_once(st, h, y0, ys, f0, fs, cell_err, rho, n):
+    """The substeps of :func:`refine` for the fast set of ``cell_err``: ``(status, the
+    largest error ratio of the fast cells (the quantile error if refused for size), the
+    marks of fast_set)``."""
     mark, fast = fast_set(cell_err, n, st.pairs, st.pair_start, st.pair_entry)
     m = fast.size
     if m == 0 or m > MR_SHARE * n:
-        return REFUSED, _quantile_error(cell_err, n)
+        return REFUSED, _quantile_error(cell_err, n), mark
     nh = 0
     for i in range(n):
         if mark[i] == 3:
@@ -332,27 +335,16 @@ def refine(st, h, y0, ys, f0, fs, cell_err, rho):
             st.stage_dir[i, c] = keep[k, 3 + c]
         st.stage_len[i] = keep[k, 6]
     if status != REFINED:
-        return status, emax
+        return status, emax, mark
     for k in range(m):
         i = fast[k]
         st.stage_len[i] = grown_length(st.length[i], st.cf[i, C_ALPHA], h, third)
-    return REFINED, min(_quantile_error(cell_err, n), 1.0)
+    return REFINED, emax, mark
 
 
 @kernel
-def end_sums(st, cell_err, v):
-    """After an accepted refined step (the state already advanced): the pair sums and
-    diagnostics of the end state into ``st.cell_buf``/``st.work[9]``, as the end-point
-    evaluation of a plain RKC step leaves them, so that the next k1 needs only the per-cell
-    pass (:func:`.forces.refinish`, slot ``reuse_end``).  The common step's end
-    evaluation already holds them for every cell that neither is a fast cell nor has one
-    as a listed partner (its own state and all its partners' are the common step's end
-    states); the rows of the fast cells and of the halo (marks 1-3 of :func:`fast_set`,
-    from the same ``cell_err``) are assembled again at the end state
-    (:func:`.forces.assemble_subset`: the bits of a full evaluation; counted as a subset
-    evaluation).  ``v``: scratch velocities (C, 6)."""
-    n = st.ist[S_N]
-    mark, _ = fast_set(cell_err, n, st.pairs, st.pair_start, st.pair_entry)
+def _marked(mark, n):
+    """The cells with a nonzero mark (fast cells and halo), ascending."""
     m = 0
     for i in range(n):
         if mark[i] != 0:
@@ -363,8 +355,59 @@ def end_sums(st, cell_err, v):
         if mark[i] != 0:
             idx[m] = i
             m += 1
+    return idx
+
+
+@kernel
+def _halo_consistent(st, h, y0, ys, fs, cell_err, mark, n):
+    """Assemble the fast cells and the halo at the end state of a refinement (the stage
+    arrays) into ``st.work[7]``, ``st.work[9]``, ``st.cell_buf`` (with the common step's
+    end evaluation: the pair sums of the end state, for every cell) and check the halo.  A
+    halo cell kept the end state the common step gave it while its fast partners moved
+    along other paths, so its end velocity changed from ``fs`` by dv; where ``h |dv| / 2``
+    exceeds the tolerance (:func:`.chebyshev.mismatch_ratio`), that ratio becomes the
+    cell's error ratio (a fast cell at the next attempt) and the result is False."""
+    idx = _marked(mark, n)
+    m = idx.size
     plist = subset_pairs(idx, m, st.ist[S_NPAIRS], st.pair_start, st.pair_entry)
-    assemble_subset(st.pos, st.dirn, st.length, idx, m, plist, st.pairs, st.pair_start,
-                    st.pair_entry, st.pair_out, st.prm, st.noise, v, st.work[9], st.cell_buf)
+    v = st.work[7]
+    assemble_subset(st.stage_pos, st.stage_dir, st.stage_len, idx, m, plist, st.pairs,
+                    st.pair_start, st.pair_entry, st.pair_out, st.prm, st.noise, v,
+                    st.work[9], st.cell_buf)
     st.ist[S_SUB_EVALS] += 1
     st.ist[S_SUB_CELLS] += m
+    atol = st.prm[P_ATOL]
+    rtol = st.prm[P_RTOL]
+    ok = True
+    for k in range(m):
+        i = idx[k]
+        if mark[i] == 3:
+            e = mismatch_ratio(v[i], fs[i], ys[i], y0[i], h, 0.5 * st.stage_len[i], atol,
+                               rtol)
+            if not e <= 1.0:
+                cell_err[i] = max(cell_err[i], e) if np.isfinite(e) else 1e10
+                ok = False
+    return ok
+
+
+@kernel
+def refine(st, h, y0, ys, f0, fs, cell_err, rho):
+    """Integrate the fast cells of a failed common step again (module docstring).
+
+    ``y0``, ``ys``: (C, >= 6) start and end states of the step (raw directors), ``f0``,
+    ``fs`` their velocities; ``cell_err`` the per-cell ratios (a halo cell that fails the
+    end check gets its ratio raised); ``rho`` the spectral-radius estimate.  On REFINED
+    the fast cells' end states are in ``st.stage_pos``/``stage_dir`` (every other cell's
+    row holds its end state as the common step left it), and ``st.cell_buf``/``work[9]``
+    the end state's pair sums and diagnostics for every cell (the next k1 reuses them);
+    the second value is the error ratio the next common step is proposed from
+    (:func:`_quantile_error`, at most 1 after a refined step)."""
+    n = st.ist[S_N]
+    for attempt in range(MR_WIDEN + 1):
+        status, value, mark = _refine_once(st, h, y0, ys, f0, fs, cell_err, rho, n)
+        if status != REFINED:
+            return status, value
+        if _halo_consistent(st, h, y0, ys, fs, cell_err, mark, n):
+            return REFINED, min(_quantile_error(cell_err, n), 1.0)
+        st.ist[S_WIDENED] += 1
+    return REFUSED, _quantile_error(cell_err, n)

@@ -64,8 +64,8 @@ norms are taken serially over per-cell arrays.
 exceeds 1 is handed to :func:`.multirate.refine`, which integrates the failing cells and their
 partners again with substeps and accepts the step if it can (status ``ACCEPT_REFINED``:
 the end evaluation is then not at the end state of the refined cells and of their
-partners, whose pair sums :func:`.multirate.end_sums` assembles again, so that the next k1
-reuses them as after a plain step; the error it returns, and keeps as ``accepted_error``, is the quantile error the next
+partners, whose pair sums the halo check of :func:`.multirate.refine` assembles again, so
+that the next k1 reuses them as after a plain step; the error it returns, and keeps as ``accepted_error``, is the quantile error the next
 step aims at, not the step's largest).
 """
 
@@ -79,9 +79,9 @@ from numba import prange
 from .._jit import kernel
 from .chebyshev import EPS_DAMP, error_ratio, rkc_coefficients, stage_count
 from .evaluation import evaluate
-from .layout import (C_ALPHA, P_ATOL, P_INTEGRATOR, P_PARMIN, P_R, P_REUSE, P_RTOL, R_EACC,
+from .layout import (C_ALPHA, P_ATOL, P_INTEGRATOR, P_PARMIN, P_R, P_RTOL, R_EACC,
                      R_HACC, R_RHO, S_ERR_CELL, S_ERR_WHAT, S_N, S_RHO_AGE)
-from .multirate import MR_GROWTH, NOT_COVERED, REFINED, end_sums, refine
+from .multirate import MR_GROWTH, NOT_COVERED, REFINED, refine
 from .topology import grown_length
 from .rkf45 import (ACCEPT, ACCEPT_REFINED, REJECT, STALE, WHAT_DIRECTOR, WHAT_POSITION,
                     step_error)
@@ -348,8 +348,6 @@ def rkc_step(st, h):
         rst[R_HACC] = h
         rst[R_EACC] = max(err, 1e-10)
         if refined:
-            if st.prm[P_REUSE] > 0.5:
-                end_sums(st, cell_err, work[7])
             return ACCEPT_REFINED, err, h * min(MR_GROWTH, max(0.1, fac))
         return ACCEPT, err, h * min(10.0, max(0.1, fac))
     if ist[S_RHO_AGE] < RHO_EVERY:

@@ -268,6 +268,7 @@ class Simulation:
             "refined_steps": int(self.ist[lay.S_REFINED]),
             "subset_evaluations": int(self.ist[lay.S_SUB_EVALS]),
             "subset_cells": int(self.ist[lay.S_SUB_CELLS]),
+            "widened": int(self.ist[lay.S_WIDENED]),
             "wall_time": self.wall_time,
         }
 
