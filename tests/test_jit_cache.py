@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import os
+import select
 import shutil
 import subprocess
 import sys
@@ -166,9 +167,10 @@ def test_a_second_process_waits_for_the_compile_lock(package_copy, tmp_path):
         p = subprocess.Popen([sys.executable, "-c", probe], env=env, stdout=subprocess.PIPE,
                              text=True)
         try:
-            assert p.stdout.readline().strip() == "imported"
+            ready, _, _ = select.select([p.stdout], [], [], 120)
+            assert ready and p.stdout.readline().strip() == "imported"
             with pytest.raises(subprocess.TimeoutExpired):
-                p.wait(timeout=6)           # a small kernel compiles in well under that
+                p.wait(timeout=15)          # a small kernel compiles in 1-2 s
         finally:
             fcntl.flock(fh, fcntl.LOCK_UN)
     out, _ = p.communicate(timeout=300)

@@ -198,7 +198,8 @@ def test_rkc_mr_does_not_depend_on_the_thread_count():
 
 
 
-def test_refined_steps_hand_their_end_pair_sums_to_the_next_step():
+@pytest.mark.parametrize("parallel_min", [0, 10**9], ids=["prange", "serial"])
+def test_refined_steps_hand_their_end_pair_sums_to_the_next_step(parallel_min):
     """After a refined step the pair sums of the refined cells and of their partners are
     assembled again at the end state (the halo check of multirate.refine), so that the next
     k1 reuses the end evaluation as after a plain RKC step: the trajectory is bit for bit
@@ -209,6 +210,7 @@ def test_refined_steps_hand_their_end_pair_sums_to_the_next_step():
     for reuse in (1.0, 0.0):
         sim = Simulation.from_cells(p, pos, dirs, lengths, seed=3)
         sim.prm[lay.P_REUSE] = reuse
+        sim.prm[lay.P_PARMIN] = parallel_min
         sim.advance_to(60.0)
         runs[reuse] = sim
     a, b = runs[1.0], runs[0.0]
@@ -219,8 +221,10 @@ def test_refined_steps_hand_their_end_pair_sums_to_the_next_step():
     for key in ("steps", "rejected", "refined_steps", "widened"):
         assert a.stats[key] == b.stats[key], key
     saved = b.stats["force_evaluations"] - a.stats["force_evaluations"]
-    # one per accepted step (refined or not), less those after a list rebuild
-    assert a.stats["refined_steps"] < saved <= a.stats["steps"], (saved, a.stats)
+    # one per accepted step (refined or not), less those after a list rebuild or a
+    # division: more than the plain steps alone could save
+    plain = a.stats["steps"] - a.stats["refined_steps"]
+    assert plain < saved <= a.stats["steps"], (saved, a.stats)
 
 
 def test_mismatch_ratio_is_half_the_step_times_the_velocity_change_in_the_error_norm():

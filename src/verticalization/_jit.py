@@ -196,7 +196,11 @@ def compile_lock():
         finally:
             _depth -= 1
             if _depth == 0 and _lock_fh is not None:
-                _lock_fh.close()   # closing the file releases its lock
+                import fcntl
+
+                # unlock before closing: a child forked meanwhile shares the open file
+                fcntl.flock(_lock_fh, fcntl.LOCK_UN)
+                _lock_fh.close()
                 _lock_fh = None
 
 
