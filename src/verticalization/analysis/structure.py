@@ -490,8 +490,7 @@ class OrientationProfile(Analysis):
         dens[self._n < min_count] = np.nan
         import matplotlib as mpl
 
-        cmap = mpl.colormaps["viridis"].copy()
-        cmap.set_bad("0.85")
+        cmap = mpl.colormaps["viridis"].with_extremes(bad="0.85")
         mesh = ax.pcolormesh(self._nz_edges, self._edges, np.ma.masked_invalid(dens),
                              cmap=cmap, shading="flat")
         ax.figure.colorbar(mesh, ax=ax, label="P(|n_z|)", pad=0.12)
