@@ -22,3 +22,30 @@ def pytest_collection_modifyitems(config, items):
     for item in items:
         if "slow" in item.keywords:
             item.add_marker(skip)
+
+
+@pytest.fixture
+def reuse_pair():
+    """``run(params, pos, dirs, lengths, seed, parallel_min, t_end) -> (a, b)``: the same
+    cells grown to ``t_end`` with the end-point pair sums reused (slot ``reuse_end`` 1, a)
+    and without (0, b); checks that every per-cell field is bit for bit the same."""
+    import numpy as np
+
+    from verticalization.abm import layout as lay
+    from verticalization.abm.simulation import Simulation
+
+    def run(params, pos, dirs, lengths, seed, parallel_min, t_end):
+        runs = []
+        for reuse in (1.0, 0.0):
+            sim = Simulation.from_cells(params, pos, dirs, lengths, seed=seed)
+            sim.prm[lay.P_REUSE] = reuse
+            sim.prm[lay.P_PARMIN] = parallel_min
+            sim.advance_to(t_end)
+            runs.append(sim)
+        a, b = runs
+        ca, cb = a.cells(), b.cells()
+        for key in ca:
+            assert np.array_equal(ca[key], cb[key]), key
+        return a, b
+
+    return run

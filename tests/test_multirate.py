@@ -199,25 +199,15 @@ def test_rkc_mr_does_not_depend_on_the_thread_count():
 
 
 @pytest.mark.parametrize("parallel_min", [0, 10**9], ids=["prange", "serial"])
-def test_refined_steps_hand_their_end_pair_sums_to_the_next_step(parallel_min):
+def test_refined_steps_hand_their_end_pair_sums_to_the_next_step(parallel_min, reuse_pair):
     """After a refined step the pair sums of the refined cells and of their partners are
     assembled again at the end state (the halo check of multirate.refine), so that the next
     k1 reuses the end evaluation as after a plain RKC step: the trajectory is bit for bit
     the one of full k1 evaluations, with fewer full evaluations."""
     _, pos, dirs, lengths = _colony(60, seed=8, on_top=4)
     p = preset("paper-3d", integrator="rkc-mr")   # with the paper's noise
-    runs = {}
-    for reuse in (1.0, 0.0):
-        sim = Simulation.from_cells(p, pos, dirs, lengths, seed=3)
-        sim.prm[lay.P_REUSE] = reuse
-        sim.prm[lay.P_PARMIN] = parallel_min
-        sim.advance_to(60.0)
-        runs[reuse] = sim
-    a, b = runs[1.0], runs[0.0]
+    a, b = reuse_pair(p, pos, dirs, lengths, 3, parallel_min, 60.0)
     assert a.stats["refined_steps"] > 10, a.stats
-    ca, cb = a.cells(), b.cells()
-    for key in ca:
-        assert np.array_equal(ca[key], cb[key]), key
     for key in ("steps", "rejected", "refined_steps", "widened"):
         assert a.stats[key] == b.stats[key], key
     saved = b.stats["force_evaluations"] - a.stats["force_evaluations"]

@@ -184,24 +184,14 @@ def test_rkc_resume_is_bit_identical(tmp_path):
 
 
 @pytest.mark.parametrize("parallel_min", [0, 10**9], ids=["prange", "serial"])
-def test_reusing_the_end_point_pair_sums_changes_no_bit(parallel_min):
+def test_reusing_the_end_point_pair_sums_changes_no_bit(parallel_min, reuse_pair):
     """k1 of the step after an accepted RKC step comes from the pair sums of that step's
     end-point evaluation (slot reuse_end): with noise, growth and divisions, the trajectory
     is bit for bit the one of full evaluations, with about one evaluation fewer per step."""
     _, pos, dirs, lengths = _colony(True, n=12, seed=5)
     p = preset("paper-3d", integrator="rkc")   # with the paper's noise
-    runs = {}
-    for reuse in (1.0, 0.0):
-        sim = Simulation.from_cells(p, pos, dirs, lengths, seed=9)
-        sim.prm[lay.P_REUSE] = reuse
-        sim.prm[lay.P_PARMIN] = parallel_min
-        sim.advance_to(900.0)
-        runs[reuse] = sim
-    a, b = runs[1.0], runs[0.0]
+    a, b = reuse_pair(p, pos, dirs, lengths, 9, parallel_min, 900.0)
     assert a.event_table("divisions")["time"].size >= 3
-    ca, cb = a.cells(), b.cells()
-    for key in ca:
-        assert np.array_equal(ca[key], cb[key]), key
     assert a.stats["steps"] == b.stats["steps"] and a.stats["rejected"] == b.stats["rejected"]
     saved = b.stats["force_evaluations"] - a.stats["force_evaluations"]
     # one per accepted step, less those after a division or a list rebuild

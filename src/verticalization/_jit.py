@@ -44,7 +44,9 @@ folder (:func:`compile_lock`; ``fcntl.flock``, POSIX only; no lock where the fol
 be created).  A second process waits while the first compiles a kernel, then loads it
 from the cache; the lock is taken once per kernel and signature in a process, nested
 compilations (a kernel typing its callees) reuse it, and numba's own compiler lock is
-always taken first, so threads cannot deadlock on the two.
+always taken first, so threads cannot deadlock on the two.  The lock has not removed the
+crash: once since, two test workers compiling into a cold folder left it broken (cause not
+found; deleting the folder mends it, docs/engine.md).
 """
 
 from __future__ import annotations
@@ -62,6 +64,11 @@ from numba.core import config
 from numba.core.compiler_lock import global_compiler_lock
 from numba.core.caching import (CompileResultCacheImpl, FunctionCache, IndexDataCacheFile,
                                 _CacheLocator, _SourceFileBackedLocatorMixin)
+
+try:
+    import fcntl
+except ImportError:  # pragma: no cover - not POSIX: no compile lock
+    fcntl = None
 
 __all__ = ["kernel", "SOURCE_HASH", "cache_root", "package_hash", "compile_lock"]
 
@@ -164,9 +171,7 @@ _lock_fh = None
 
 def _open_locked():
     """The lock file of :func:`cache_folder`, held exclusively; None where there is none."""
-    try:
-        import fcntl
-    except ImportError:  # pragma: no cover - not POSIX
+    if fcntl is None:  # pragma: no cover - not POSIX
         return None
     try:
         folder = cache_folder()
@@ -196,8 +201,6 @@ def compile_lock():
         finally:
             _depth -= 1
             if _depth == 0 and _lock_fh is not None:
-                import fcntl
-
                 # unlock before closing: a child forked meanwhile shares the open file
                 fcntl.flock(_lock_fh, fcntl.LOCK_UN)
                 _lock_fh.close()

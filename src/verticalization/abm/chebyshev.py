@@ -65,6 +65,21 @@ def rkc_coefficients(s, out):
 
 
 @kernel(inline="always")
+def _accumulate(k, e, d, half, er, en, dr):
+    """Add component k of an estimate e and of the displacement d to the sums of squares of
+    the centre part (er), the director part (en) and the end displacement (dr)."""
+    if k < 3:
+        return er + e * e, en, dr + d * d
+    return er, en + e * e, dr + (d * half) ** 2
+
+
+@kernel(inline="always")
+def _ratio(er, en, dr, half, atol, rtol):
+    """The per-cell norm: ``max(|est_r|, |est_n| half) / (atol + rtol |displacement|)``."""
+    return max(np.sqrt(er), np.sqrt(en) * half) / (atol + rtol * np.sqrt(dr))
+
+
+@kernel(inline="always")
 def error_ratio(y1, y0, f0, f1, h, half, atol, rtol):
     """One cell's error ratio of the embedded estimate
     ``est = [12 (y_0 - y_1) + 6 h (F(y_0) + F(y_1))] / 15`` (rows of 6: centre, raw
@@ -77,16 +92,11 @@ def error_ratio(y1, y0, f0, f1, h, half, atol, rtol):
     bad = -1
     for k in range(6):
         d = y1[k] - y0[k]
-        e = (-12.0 * d + 6.0 * h * (f0[k] + f1[k])) / 15.0
-        if k < 3:
-            er += e * e
-            dr += d * d
-        else:
-            en += e * e
-            dr += (d * half) ** 2
+        er, en, dr = _accumulate(k, (-12.0 * d + 6.0 * h * (f0[k] + f1[k])) / 15.0, d, half,
+                                 er, en, dr)
         if bad < 0 and not np.isfinite(y1[k]):
             bad = k
-    return max(np.sqrt(er), np.sqrt(en) * half) / (atol + rtol * np.sqrt(dr)), bad
+    return _ratio(er, en, dr, half, atol, rtol), bad
 
 
 @kernel(inline="always")
@@ -98,12 +108,6 @@ def mismatch_ratio(v1, v0, y1, y0, h, half, atol, rtol):
     en = 0.0
     dr = 0.0
     for k in range(6):
-        d = y1[k] - y0[k]
-        e = 0.5 * h * (v1[k] - v0[k])
-        if k < 3:
-            er += e * e
-            dr += d * d
-        else:
-            en += e * e
-            dr += (d * half) ** 2
-    return max(np.sqrt(er), np.sqrt(en) * half) / (atol + rtol * np.sqrt(dr))
+        er, en, dr = _accumulate(k, 0.5 * h * (v1[k] - v0[k]), y1[k] - y0[k], half, er, en,
+                                 dr)
+    return _ratio(er, en, dr, half, atol, rtol)

@@ -135,8 +135,8 @@ def step(st, h):
 def ends_at_end(prm):
     """Whether the selected stepper leaves the pair sums and diagnostics of an accepted
     step's new state in ``cell_buf`` and ``work[9]`` (RKC's error estimate: yes; rkc-mr
-    after a refined step: the halo check of :func:`.multirate.refine`; RKF45: no), so that the next step's
-    k1 can reuse its pair sums (slot ``reuse_end``)."""
+    after a refined step: the halo check of :func:`.multirate.refine`; RKF45: no), so that
+    the next step's k1 can reuse its pair sums (slot ``reuse_end``)."""
     return int(prm[P_INTEGRATOR]) >= 1 and prm[P_REUSE] > 0.5
 
 

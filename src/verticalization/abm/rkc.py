@@ -61,12 +61,12 @@ Every per-cell loop runs serially or in parallel (``parallel_min``) with the sam
 norms are taken serially over per-cell arrays.
 
 ``integrator = "rkc-mr"`` runs the same common step; a finite trial whose error ratio
-exceeds 1 is handed to :func:`.multirate.refine`, which integrates the failing cells and their
-partners again with substeps and accepts the step if it can (status ``ACCEPT_REFINED``:
+exceeds 1 is handed to :func:`.multirate.refine`, which integrates the failing cells and
+their partners again with substeps and accepts the step if it can (status ``ACCEPT_REFINED``:
 the end evaluation is then not at the end state of the refined cells and of their
 partners, whose pair sums the halo check of :func:`.multirate.refine` assembles again, so
-that the next k1 reuses them as after a plain step; the error it returns, and keeps as ``accepted_error``, is the quantile error the next
-step aims at, not the step's largest).
+that the next k1 reuses them as after a plain step; the error it returns, and keeps as
+``accepted_error``, is the quantile error the next step aims at, not the step's largest).
 """
 
 from __future__ import annotations
