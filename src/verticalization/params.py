@@ -70,7 +70,7 @@ __all__ = [
 
 CONTACT_LAWS = ("smooth", "exact")
 SURFACE_LAWS = ("paper",)
-INTEGRATORS = ("rkf45", "rkc", "rkc-mr")
+INTEGRATORS = ("rkf45", "rkc", "rkc-mr", "rkc-ms")
 SUBSTRATES = ("plane", "sphere", "cylinder")
 SUBSTRATE_SIDES = ("outside", "inside")
 
@@ -190,7 +190,9 @@ class ModelParams:
                            "(second-order Runge-Kutta-Chebyshev, stable for stiff "
                            "overdamped modes; the presets paper and paper-3d use it) or "
                            "'rkc-mr' (RKC whose failing cells and their partners are "
-                           "integrated again with substeps: multirate, for large colonies)",
+                           "integrated again with substeps: multirate, for large colonies) or "
+                           "'rkc-ms' (rkc-mr whose stiffest cells are always refined, so that "
+                           "the common step's stages follow the other cells' stiffness)",
                            "rkf45")
     atol: float = _doc("absolute error tolerance per step [µm]", 1.0e-6)
     rtol: float = _doc("relative error tolerance per step [-]", 0.0)

@@ -10,9 +10,15 @@ import numpy as np
 
 from .._jit import kernel
 
-__all__ = ["EPS_DAMP", "stage_count", "rkc_coefficients", "error_ratio", "mismatch_ratio"]
+__all__ = ["EPS_DAMP", "RHO_SAFETY", "RHO_ITER", "RHO_TOL", "stage_count", "rkc_coefficients",
+           "error_ratio", "mismatch_ratio"]
 
 EPS_DAMP = 2.0 / 13.0   # damping: stability interval [-0.653 s², 0] with a margin
+# The power iterations for the spectral radius (.rkc for the colony, .multirate for a fast
+# set): safety factor on the estimate, most iterations, relative change that stops them.
+RHO_SAFETY = 1.2
+RHO_ITER = 20
+RHO_TOL = 0.01
 
 
 @kernel

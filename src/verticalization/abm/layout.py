@@ -85,6 +85,8 @@ CELL_INT = (
     Column("trace_head", 1, "-", "ring-buffer slot of the next trace sample"),
     Column("trace_count", 1, "-", "trace samples held in the ring buffer"),
     Column("contact_count", 1, "-", "contact records held (at the force peak)"),
+    Column("stiff", 1, "-", "rkc-ms: 1 while the cell is in the stiff set (held on its "
+           "Euler path in the common step and always integrated again with substeps)"),
 )
 
 # --- integrator state: integers ``ist`` and reals ``rst`` --------------------------------
@@ -123,6 +125,7 @@ INT_STATE = (
            "colony size: the equivalent force evaluations)"),
     Column("widened", 1, "-", "rkc-mr: refinements repeated with a wider fast set after "
            "the halo check"),
+    Column("stiff_estimates", 1, "-", "rkc-ms: estimates of the stiff set so far"),
 )
 REAL_STATE = (
     Column("time", 1, "s", "simulated time"),
@@ -131,6 +134,8 @@ REAL_STATE = (
     Column("spectral_radius", 1, "1/s", "RKC: estimate of the Jacobian's spectral radius"),
     Column("accepted_dt", 1, "s", "RKC: size of the last accepted step (0: none yet)"),
     Column("accepted_error", 1, "-", "RKC: error ratio of the last accepted step"),
+    Column("spectral_radius_slow", 1, "1/s", "rkc-ms: estimate over the cells outside the "
+           "stiff set (it sets the common step's stages)"),
 )
 
 # --- contact diagnostics of an evaluation (``diag``) -----------------------------------------
@@ -193,7 +198,7 @@ EVENT_KINDS = tuple(EVENTS)
 #: :mod:`.forces` (not selectable from ModelParams).
 LAW_CODES = {"exact": 0, "smooth": 1, "test_well": 2}
 SURFACE_LAW_CODES = {"paper": 0}
-INTEGRATOR_CODES = {"rkf45": 0, "rkc": 1, "rkc-mr": 2}
+INTEGRATOR_CODES = {"rkf45": 0, "rkc": 1, "rkc-mr": 2, "rkc-ms": 3}
 SUBSTRATE_CODES = {"plane": 0, "sphere": 1, "cylinder": 2}
 
 
@@ -358,14 +363,16 @@ N_CF = ENGINE.width("cell_float")
 I_ID, I_PARENT, I_REORIENTED = (_o("cell_int", k) for k in ("id", "parent", "reoriented"))
 I_TR_HEAD, I_TR_COUNT, I_CREC = (_o("cell_int", k) for k in ("trace_head", "trace_count",
                                                             "contact_count"))
+I_STIFF = _o("cell_int", "stiff")
 N_CI = ENGINE.width("cell_int")
 (S_N, S_NEXT_ID, S_REBUILD, S_K1, S_NPAIRS, S_STEPS, S_REJECTED, S_EVALS, S_REBUILDS,
  S_NDIV, S_NREM, S_NREO, S_ERR_CELL, S_ERR_WHAT, S_STALE, S_CHECKS, S_MISSED,
  S_FRESH, S_RHO_AGE, S_NTRACE, S_NCONTACT, S_TRACK, S_CDROP, S_REFINED, S_SUB_EVALS,
- S_SUB_CELLS, S_WIDENED) = (
+ S_SUB_CELLS, S_WIDENED, S_STIFF_EST) = (
     _o("int_state", c.name) for c in INT_STATE)
 N_ISTATE = ENGINE.width("int_state")
-R_T, R_DT, R_ERR, R_RHO, R_HACC, R_EACC = (_o("real_state", c.name) for c in REAL_STATE)
+R_T, R_DT, R_ERR, R_RHO, R_HACC, R_EACC, R_RHO_SLOW = (_o("real_state", c.name)
+                                                       for c in REAL_STATE)
 N_RSTATE = ENGINE.width("real_state")
 (P_R, P_E0, P_ECYL, P_ESPH, P_SCYL, P_SSPH, P_EPS, P_ETA0, P_ETA1R, P_LAW, P_PHIC, P_SKIN,
  P_ATOL, P_RTOL, P_DTMIN, P_DTMAX, P_QUASI3D, P_L0, P_LDIV, P_ALPHA, P_ALPHA_SD, P_NOISE_F,

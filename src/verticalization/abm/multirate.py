@@ -61,7 +61,8 @@ from __future__ import annotations
 import numpy as np
 
 from .._jit import kernel
-from .chebyshev import error_ratio, mismatch_ratio, rkc_coefficients, stage_count
+from .chebyshev import (RHO_ITER, RHO_SAFETY, RHO_TOL, error_ratio, mismatch_ratio,
+                        rkc_coefficients, stage_count)
 from .forces import assemble_subset, subset_pairs
 from .layout import (C_ALPHA, P_ATOL, P_DTMIN, P_R, P_RTOL, P_SKIN, S_N, S_NPAIRS, S_WIDENED,
                      S_SUB_CELLS, S_SUB_EVALS)
@@ -76,6 +77,7 @@ MR_GROWTH = 2.0      # largest growth of the common step after a refined step
 MR_SUBSTEPS = 5000   # most substeps (accepted and rejected) of one refinement
 MR_QUANTILE = 0.03   # the next common step aims at the error of this share's rank
 MR_WIDEN = 3         # most widenings of the fast set by halo cells that fail the end check
+MR_OWN_RADIUS = True  # the substeps' stages from the fast set's own spectral radius
 
 REFINED, REFUSED, NOT_COVERED = 0, 1, 2
 
@@ -176,9 +178,10 @@ def _set_stage(st, fast, halo, nh, z, y0, f0, ys, fs, h, off):
 
 
 @kernel
-def _subset_velocities(st, fast, plist, g, others):
+def _subset_velocities(st, fast, plist, g, others, cap):
     """Velocities of the fast cells at the stage state into compact ``g``; False if the
-    pair list might miss a pair of theirs (``others``: the bound for every other cell)."""
+    pair list might miss a pair of theirs (``others``: the bound for every other cell) or
+    a fast cell moved farther than ``cap`` since the build."""
     d1 = 0.0
     d2 = 0.0
     for k in range(fast.size):
@@ -190,7 +193,7 @@ def _subset_velocities(st, fast, plist, g, others):
             d1 = d
         elif d > d2:
             d2 = d
-    if not d1 + max(d2, others) < st.prm[P_SKIN]:
+    if not (d1 <= cap and d1 + max(d2, others) < st.prm[P_SKIN]):
         return False
     st.ist[S_SUB_EVALS] += 1
     st.ist[S_SUB_CELLS] += fast.size
@@ -205,6 +208,72 @@ def _subset_velocities(st, fast, plist, g, others):
 
 
 @kernel
+def _fast_radius(st, fast, halo, nh, plist, y0, f0, ys, fs, h, others, cap):
+    """Upper estimate of the spectral radius of the fast cells' principal block of the
+    Jacobian at the step's start (the halo at its start state), by the power iteration of
+    :func:`.rkc.spectral_radius` on subset evaluations, started from the fast cells' rows
+    of F(y_n); -1 if a perturbed state might leave the region the list covers."""
+    m = fast.size
+    z = np.empty((m, 6))
+    v = np.empty((m, 6))
+    g = np.empty((m, 6))
+    base = np.empty((m, 6))
+    ynorm = 0.0
+    for k in range(m):
+        i = fast[k]
+        for c in range(6):
+            z[k, c] = y0[i, c]
+            v[k, c] = f0[i, c]
+            ynorm += y0[i, c] * y0[i, c]
+    delta = np.sqrt(2.2e-16) * max(1.0, np.sqrt(ynorm))
+    _set_stage(st, fast, halo, nh, z, y0, f0, ys, fs, h, 0.0)
+    if not _subset_velocities(st, fast, plist, base, others, cap):
+        return -1.0
+    vn = _project_norm(v, y0, fast)
+    if not vn > 0.0 or not np.isfinite(vn):
+        for k in range(m):
+            for c in range(6):
+                v[k, c] = 1.0 if (k + c) % 2 == 0 else -1.0
+        vn = _project_norm(v, y0, fast)
+    rho = 0.0
+    for it in range(RHO_ITER):
+        scale = delta / vn
+        for k in range(m):
+            i = fast[k]
+            for c in range(6):
+                z[k, c] = y0[i, c] + scale * v[k, c]
+        _set_stage(st, fast, halo, nh, z, y0, f0, ys, fs, h, 0.0)
+        if not _subset_velocities(st, fast, plist, g, others, cap):
+            return -1.0
+        for k in range(m):
+            for c in range(6):
+                v[k, c] = g[k, c] - base[k, c]
+        vn = _project_norm(v, y0, fast)
+        old = rho
+        rho = vn / delta
+        if not vn > 0.0 or not np.isfinite(vn):
+            return 0.0 if vn == 0.0 else -1.0
+        if it > 0 and abs(rho - old) <= RHO_TOL * rho:
+            break
+    return RHO_SAFETY * rho
+
+
+@kernel
+def _project_norm(v, y0, fast):
+    """Remove from each compact row of ``v`` its director part along the cell's director
+    (``y0``'s, unit at the step's start); the norm of the result."""
+    s = 0.0
+    for k in range(fast.size):
+        i = fast[k]
+        d = v[k, 3] * y0[i, 3] + v[k, 4] * y0[i, 4] + v[k, 5] * y0[i, 5]
+        for c in range(3):
+            v[k, 3 + c] -= d * y0[i, 3 + c]
+        for c in range(6):
+            s += v[k, c] * v[k, c]
+    return np.sqrt(s)
+
+
+@kernel
 def _quantile_error(cell_err, n):
     """The error ratio exceeded by a share ``MR_QUANTILE`` of the cells."""
     k = min(n - 1, max(0, int((1.0 - MR_QUANTILE) * n)))
@@ -212,40 +281,120 @@ def _quantile_error(cell_err, n):
 
 
 @kernel
-def _refine_once(st, h, y0, ys, f0, fs, cell_err, rho, n):
-    """The substeps of :func:`refine` for the fast set of ``cell_err``: ``(status, the
-    largest error ratio of the fast cells (the quantile error if refused for size), the
-    marks of fast_set)``."""
-    mark, fast = fast_set(cell_err, n, st.pairs, st.pair_start, st.pair_entry)
+def _components(fast, mark, n, pairs, start, entry):
+    """The connected components of the fast set under the listed pairs: ``(order,
+    bounds)``, component c the cells ``order[bounds[c]:bounds[c + 1]]``, ascending (the
+    components in the order of their smallest cell)."""
     m = fast.size
-    if m == 0 or m > MR_SHARE * n:
-        return REFUSED, _quantile_error(cell_err, n), mark
-    nh = 0
-    for i in range(n):
-        if mark[i] == 3:
-            nh += 1
-    halo = np.empty(nh, dtype=np.int64)
-    nh = 0
-    others = 0.0
-    for i in range(n):
-        if mark[i] == 3:
-            halo[nh] = i
-            nh += 1
-        if mark[i] == 0 or mark[i] == 3:
-            others = max(others, _halo_displacement(i, y0, f0, ys, fs, h, st))
-    plist = subset_pairs(fast, m, st.ist[S_NPAIRS], st.pair_start, st.pair_entry)
-    # the end states of the halo cells, to restore after the substeps
-    keep = np.empty((nh, 7))
-    for k in range(nh):
-        i = halo[k]
-        for c in range(3):
-            keep[k, c] = st.stage_pos[i, c]
-            keep[k, 3 + c] = st.stage_dir[i, c]
-        keep[k, 6] = st.stage_len[i]
+    slot = np.full(n, -1, dtype=np.int64)
+    for k in range(m):
+        slot[fast[k]] = k
+    label = np.full(m, -1, dtype=np.int64)
+    stack = np.empty(m, dtype=np.int64)
+    nc = 0
+    for k0 in range(m):
+        if label[k0] >= 0:
+            continue
+        label[k0] = nc
+        top = 0
+        stack[0] = k0
+        while top >= 0:
+            i = fast[stack[top]]
+            top -= 1
+            for q in range(start[i], start[i + 1]):
+                e = entry[q]
+                j = pairs[e >> 1, 1] if e & 1 == 0 else pairs[e >> 1, 0]
+                kj = slot[j]
+                if kj >= 0 and label[kj] < 0:
+                    label[kj] = nc
+                    top += 1
+                    stack[top] = kj
+        nc += 1
+    bounds = np.zeros(nc + 1, dtype=np.int64)
+    for k in range(m):
+        bounds[label[k] + 1] += 1
+    for c in range(nc):
+        bounds[c + 1] += bounds[c]
+    fill = bounds[:nc].copy()
+    order = np.empty(m, dtype=np.int64)
+    for k in range(m):
+        order[fill[label[k]]] = fast[k]
+        fill[label[k]] += 1
+    return order, bounds
+
+
+@kernel
+def _component_halo(fast, mark, stamp, tag, pairs, start, entry):
+    """The halo cells (mark 3) that are listed partners of ``fast``, ascending; ``stamp``
+    (one entry per cell) is marked with ``tag``."""
+    count = 0
+    for k in range(fast.size):
+        i = fast[k]
+        for q in range(start[i], start[i + 1]):
+            e = entry[q]
+            j = pairs[e >> 1, 1] if e & 1 == 0 else pairs[e >> 1, 0]
+            if mark[j] == 3 and stamp[j] != tag:
+                stamp[j] = tag
+                count += 1
+    halo = np.empty(count, dtype=np.int64)
+    count = 0
+    for k in range(fast.size):
+        i = fast[k]
+        for q in range(start[i], start[i + 1]):
+            e = entry[q]
+            j = pairs[e >> 1, 1] if e & 1 == 0 else pairs[e >> 1, 0]
+            if mark[j] == 3 and stamp[j] == tag:
+                stamp[j] = tag + 1   # taken
+                halo[count] = j
+                count += 1
+    return np.sort(halo)
+
+
+@kernel
+def _component_pairs(fast, seen, tag, start, entry):
+    """The listed pairs with a cell in ``fast``, each once, ascending (``seen``: one entry
+    per pair, marked with ``tag``)."""
+    count = 0
+    for k in range(fast.size):
+        i = fast[k]
+        for q in range(start[i], start[i + 1]):
+            p = entry[q] >> 1
+            if seen[p] != tag:
+                seen[p] = tag
+                count += 1
+    out = np.empty(count, dtype=np.int64)
+    count = 0
+    for k in range(fast.size):
+        i = fast[k]
+        for q in range(start[i], start[i + 1]):
+            p = entry[q] >> 1
+            if seen[p] == tag:
+                seen[p] = tag + 1
+                out[count] = p
+                count += 1
+    return np.sort(out)
+
+
+@kernel
+def _substeps(st, h, y0, ys, f0, fs, cell_err, rho, fast, halo, plist, others, cap):
+    """Integrate the cells of one component of the fast set over the step with RKC
+    substeps of their own, its halo on the Hermite interpolants: ``(status, the largest
+    error ratio of its cells in the common step)``.  On REFINED their end states are in
+    ``st.stage_pos``/``stage_dir`` (the halo rows are overwritten: the caller restores
+    them)."""
+    m = fast.size
+    nh = halo.size
     R = st.prm[P_R]
     third = 4.0 * R / 3.0
     atol = st.prm[P_ATOL]
     rtol = st.prm[P_RTOL]
+    status = REFINED
+    if MR_OWN_RADIUS:
+        rho_f = _fast_radius(st, fast, halo, nh, plist, y0, f0, ys, fs, h, others, cap)
+        if rho_f < 0.0:
+            status = NOT_COVERED
+        else:
+            rho = rho_f
     # z[0]: the substep's start Y_0; z[1..3] rotate as Y_{j-2}, Y_{j-1}, Y_j (as in .rkc)
     z = np.empty((4, m, 6))
     g0 = np.empty((m, 6))
@@ -261,9 +410,8 @@ def _refine_once(st, h, y0, ys, f0, fs, cell_err, rho, n):
     dt = h * min(0.5, 0.8 * emax ** (-1.0 / 3.0))
     coef = np.empty((3, 5))
     s_coef = 0
-    status = REFINED
     tries = 0
-    while tau < h:
+    while tau < h and status == REFINED:
         tries += 1
         if tries > MR_SUBSTEPS or dt < st.prm[P_DTMIN]:
             status = REFUSED
@@ -283,7 +431,7 @@ def _refine_once(st, h, y0, ys, f0, fs, cell_err, rho, n):
         for j in range(2, s + 1):
             _set_stage(st, fast, halo, nh, z[i_m1], y0, f0, ys, fs, h,
                        tau + coef[j - 1, 4] * d)
-            if not _subset_velocities(st, fast, plist, gj, others):
+            if not _subset_velocities(st, fast, plist, gj, others, cap):
                 ok = False
                 break
             mu, nu, mut, gam = coef[j, 0], coef[j, 1], coef[j, 2], coef[j, 3]
@@ -300,7 +448,7 @@ def _refine_once(st, h, y0, ys, f0, fs, cell_err, rho, n):
             break
         ye = z[i_m1]
         _set_stage(st, fast, halo, nh, ye, y0, f0, ys, fs, h, tau + d)
-        if not _subset_velocities(st, fast, plist, gj, others):
+        if not _subset_velocities(st, fast, plist, gj, others, cap):
             status = NOT_COVERED
             break
         # the substep's error, per fast cell, with the norm of .rkc
@@ -327,6 +475,62 @@ def _refine_once(st, h, y0, ys, f0, fs, cell_err, rho, n):
             dt = d * min(10.0, max(0.1, fac))
         else:
             dt = d * max(0.1, 0.8 * err ** (-1.0 / 3.0))
+    return status, emax
+
+
+@kernel
+def _refine_once(st, h, y0, ys, f0, fs, cell_err, rho, n):
+    """The substeps of :func:`refine` for the fast set of ``cell_err``, one connected
+    component after the other (each with its own spectral radius and substeps):
+    ``(status, the largest error ratio of the fast cells (the quantile error if refused
+    for size), the marks of fast_set)``.
+
+    The list guard of the subset evaluations: every cell not in the fast set stays within
+    ``others`` (its Hermite bound, :func:`_halo_displacement`) and every fast cell, at
+    every stage, within ``budget = min(skin / 2, skin - others)`` (checked), so that no
+    two cells' displacements since the build add up to the skin while the components are
+    integrated one at a time."""
+    mark, fast = fast_set(cell_err, n, st.pairs, st.pair_start, st.pair_entry)
+    m = fast.size
+    if m == 0 or m > MR_SHARE * n:
+        return REFUSED, _quantile_error(cell_err, n), mark
+    nh = 0
+    for i in range(n):
+        if mark[i] == 3:
+            nh += 1
+    halo = np.empty(nh, dtype=np.int64)
+    nh = 0
+    others = 0.0
+    for i in range(n):
+        if mark[i] == 3:
+            halo[nh] = i
+            nh += 1
+        if mark[i] == 0 or mark[i] == 3:
+            others = max(others, _halo_displacement(i, y0, f0, ys, fs, h, st))
+    skin = st.prm[P_SKIN]
+    budget = min(0.5 * skin, skin - others) * (1.0 - 1e-12)
+    # the end states of the halo cells, to restore after the substeps
+    keep = np.empty((nh, 7))
+    for k in range(nh):
+        i = halo[k]
+        for c in range(3):
+            keep[k, c] = st.stage_pos[i, c]
+            keep[k, 3 + c] = st.stage_dir[i, c]
+        keep[k, 6] = st.stage_len[i]
+    order, bounds = _components(fast, mark, n, st.pairs, st.pair_start, st.pair_entry)
+    stamp = np.full(n, -1, dtype=np.int64)
+    seen = np.full(st.ist[S_NPAIRS], -1, dtype=np.int64)
+    status = REFINED
+    emax = 0.0
+    for c in range(bounds.size - 1):
+        fc = order[bounds[c]:bounds[c + 1]]
+        hc = _component_halo(fc, mark, stamp, 2 * c, st.pairs, st.pair_start, st.pair_entry)
+        pc = _component_pairs(fc, seen, 2 * c, st.pair_start, st.pair_entry)
+        status, e = _substeps(st, h, y0, ys, f0, fs, cell_err, rho, fc, hc, pc,
+                              max(others, budget), budget)
+        emax = max(emax, e)
+        if status != REFINED:
+            break
     # restore the halo's end states (the fast cells' rows hold theirs on success)
     for k in range(nh):
         i = halo[k]
@@ -336,6 +540,7 @@ def _refine_once(st, h, y0, ys, f0, fs, cell_err, rho, n):
         st.stage_len[i] = keep[k, 6]
     if status != REFINED:
         return status, emax, mark
+    third = 4.0 * st.prm[P_R] / 3.0
     for k in range(m):
         i = fast[k]
         st.stage_len[i] = grown_length(st.length[i], st.cf[i, C_ALPHA], h, third)

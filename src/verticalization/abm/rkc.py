@@ -77,10 +77,12 @@ import numpy as np
 from numba import prange
 
 from .._jit import kernel
-from .chebyshev import EPS_DAMP, error_ratio, rkc_coefficients, stage_count
+from .chebyshev import (EPS_DAMP, RHO_ITER, RHO_SAFETY, RHO_TOL, error_ratio,
+                        rkc_coefficients, stage_count)
 from .evaluation import evaluate
-from .layout import (C_ALPHA, P_ATOL, P_INTEGRATOR, P_PARMIN, P_R, P_RTOL, R_EACC,
-                     R_HACC, R_RHO, S_ERR_CELL, S_ERR_WHAT, S_N, S_RHO_AGE)
+from .layout import (C_ALPHA, I_STIFF, P_ATOL, P_INTEGRATOR, P_PARMIN, P_R, P_RTOL,
+                     R_EACC, R_HACC, R_RHO, R_RHO_SLOW, S_ERR_CELL, S_ERR_WHAT, S_N,
+                     S_RHO_AGE, S_STIFF_EST)
 from .multirate import MR_GROWTH, NOT_COVERED, REFINED, refine
 from .topology import grown_length
 from .rkf45 import (ACCEPT, ACCEPT_REFINED, REJECT, STALE, WHAT_DIRECTOR, WHAT_POSITION,
@@ -91,9 +93,13 @@ __all__ = ["rkc_step", "rkc_coefficients", "stage_count", "spectral_radius", "EP
 
 S_MAX = 250             # most stages of one step
 RHO_EVERY = 25          # accepted steps between spectral-radius estimates
-RHO_SAFETY = 1.2
-RHO_ITER = 20
-RHO_TOL = 0.01
+STIFF_SHARE = 0.01      # rkc-ms: largest share of the colony in the stiff set
+STIFF_PICK = 8          # rkc-ms: most cells taken from one mode estimate
+STIFF_MIN_SHARE = 0.01  # rkc-ms: least share of the mode's norm² a cell taken carries
+STIFF_ROUNDS = 6        # rkc-ms: most masked power iterations per estimate
+STIFF_RESET = 8         # rkc-ms: the set is emptied every this many estimates
+STIFF_GAIN = 1.5        # rkc-ms: split only when the others' radius is this much lower
+STIFF_MARK = 1.0 + 1e-9  # rkc-ms: the error ratio a stiff cell gets in the common step
 
 
 @kernel
@@ -208,51 +214,77 @@ def _norm(v, n):
 
 
 @kernel
-def spectral_radius(st):
-    """Upper estimate of the spectral radius of dF/dy at the current state (1/s), from a
-    nonlinear power iteration on k1 = F(y_n); -1 if a perturbed state left the region the
-    pair list covers."""
+def _zero_stiff(v, ci, n):
+    """Zero the rows of the cells of the stiff set (rkc-ms)."""
+    for i in range(n):
+        if ci[i, I_STIFF] != 0:
+            for k in range(6):
+                v[i, k] = 0.0
+
+
+@kernel
+def _perturbed(st, v, scale, n, par):
+    """Evaluate F at ``y_n + scale v`` into ``work[5]``; False if the list does not cover it."""
+    yp = st.work[3]
+    for i in range(n):
+        for k in range(3):
+            yp[i, k] = st.pos[i, k] + scale * v[i, k]
+            yp[i, 3 + k] = st.dirn[i, k] + scale * v[i, 3 + k]
+    _eval_state(yp, st.length, st.cf, n, 0.0, 0.0, st.prm[P_R], st.stage_pos, st.stage_dir,
+                st.stage_len, par)
+    return evaluate(st, st.stage_pos, st.stage_dir, st.stage_len, st.work[5], st.work[9])
+
+
+@kernel
+def _difference_scale(st, n):
+    """The perturbation size of the difference quotients: sqrt(eps) max(1, |y_n|)."""
+    ynorm = 0.0
+    for i in range(n):
+        for k in range(3):
+            ynorm += st.pos[i, k] ** 2 + st.dirn[i, k] ** 2
+    return math.sqrt(2.2e-16) * max(1.0, math.sqrt(ynorm))
+
+
+@kernel
+def _power_iteration(st, masked, warm):
+    """Upper estimate of the spectral radius of dF/dy at the current state (1/s); with
+    ``masked``, of the principal block of the cells outside the stiff set (those held at
+    y_n).  The iteration starts from k1 = F(y_n), or with ``warm`` from the mode estimate
+    that ``work[4]`` holds, and leaves its mode estimate there.  -1 if a perturbed state
+    left the region the pair list covers."""
     n = st.ist[S_N]
-    R = st.prm[P_R]
     par = n >= st.prm[P_PARMIN]
     work = st.work
     f0 = work[0]
     v = work[4]
     fv = work[5]
-    yp = work[3]
-    pos_s = st.stage_pos
-    dir_s = st.stage_dir
-    len_s = st.stage_len
-    ynorm = 0.0
-    for i in range(n):
-        for k in range(3):
-            ynorm += st.pos[i, k] ** 2 + st.dirn[i, k] ** 2
-    delta = math.sqrt(2.2e-16) * max(1.0, math.sqrt(ynorm))
-    for i in range(n):
-        for k in range(6):
-            v[i, k] = f0[i, k]
+    delta = _difference_scale(st, n)
+    if not warm:
+        for i in range(n):
+            for k in range(6):
+                v[i, k] = f0[i, k]
     _project(v, st.dirn, n)
+    if masked:
+        _zero_stiff(v, st.ci, n)
     vn = _norm(v, n)
     if not vn > 0.0 or not np.isfinite(vn):
         for i in range(n):
             for k in range(6):
                 v[i, k] = 1.0 if (i + k) % 2 == 0 else -1.0
         _project(v, st.dirn, n)
+        if masked:
+            _zero_stiff(v, st.ci, n)
         vn = _norm(v, n)
     rho = 0.0
     for it in range(RHO_ITER):
-        scale = delta / vn
-        for i in range(n):
-            for k in range(3):
-                yp[i, k] = st.pos[i, k] + scale * v[i, k]
-                yp[i, 3 + k] = st.dirn[i, k] + scale * v[i, 3 + k]
-        _eval_state(yp, st.length, st.cf, n, 0.0, 0.0, R, pos_s, dir_s, len_s, par)
-        if not evaluate(st, pos_s, dir_s, len_s, fv, work[9]):
+        if not _perturbed(st, v, delta / vn, n, par):
             return -1.0
         for i in range(n):
             for k in range(6):
                 v[i, k] = fv[i, k] - f0[i, k]
         _project(v, st.dirn, n)
+        if masked:
+            _zero_stiff(v, st.ci, n)
         vn = _norm(v, n)
         old = rho
         rho = vn / delta
@@ -264,24 +296,128 @@ def spectral_radius(st):
 
 
 @kernel
+def spectral_radius(st):
+    """Upper estimate of the spectral radius of the Jacobian dF/dy at the current state
+    (1/s), from a nonlinear power iteration on k1 = F(y_n); -1 if a perturbed state left
+    the region the pair list covers."""
+    return _power_iteration(st, False, False)
+
+
+@kernel
+def _take_carriers(st, v, n, room):
+    """Add to the stiff set the cells that carry the largest shares of the mode estimate
+    ``v`` (share |v_i|² / |v|² at least ``STIFF_MIN_SHARE``, at most ``STIFF_PICK`` and
+    ``room`` cells, not yet in the set); the number added."""
+    share = np.zeros(n)
+    total = 0.0
+    for i in range(n):
+        if st.ci[i, I_STIFF] == 0:
+            for k in range(6):
+                share[i] += v[i, k] * v[i, k]
+            total += share[i]
+    if not total > 0.0:
+        return 0
+    order = np.argsort(-share)
+    added = 0
+    for r in range(min(STIFF_PICK, room, n)):
+        i = order[r]
+        if not share[i] >= STIFF_MIN_SHARE * total:
+            break
+        st.ci[i, I_STIFF] = 1
+        added += 1
+    return added
+
+
+@kernel
+def choose_stiff(st, rho):
+    """rkc-ms: update the stiff set and return the spectral radius of the other cells'
+    principal block (1/s; -1 if a perturbed state left the list's region).
+
+    Greedy on the dominant mode: after the full power iteration (``rho``, its mode in
+    ``work[4]``), or the masked one of the set kept from the last estimate, the cells that
+    carry the mode (:func:`_take_carriers`) join the set and the masked iteration runs
+    again, at most ``STIFF_ROUNDS`` times per estimate and while the radius falls; the set
+    holds at most ``STIFF_SHARE`` of the colony and is emptied every ``STIFF_RESET``-th
+    estimate (cells that have stopped being stiff leave it).  When the other cells'
+    radius is not at least ``STIFF_GAIN`` times below ``rho``, the set is emptied and
+    ``rho`` returned: plain rkc-mr."""
+    n = st.ist[S_N]
+    st.ist[S_STIFF_EST] += 1
+    count = 0
+    for i in range(n):
+        if st.ist[S_STIFF_EST] % STIFF_RESET == 0:
+            st.ci[i, I_STIFF] = 0
+        count += st.ci[i, I_STIFF]
+    kmax = int(STIFF_SHARE * n)
+    slow = rho
+    if count > 0:
+        slow = _power_iteration(st, True, False)
+        if slow < 0.0:
+            return -1.0
+    for r in range(STIFF_ROUNDS):
+        added = _take_carriers(st, st.work[4], n, kmax - count)
+        if added == 0:
+            break
+        new = _power_iteration(st, True, True)
+        if new < 0.0:
+            return -1.0
+        count += added
+        improved = new < slow
+        slow = new
+        if not improved:
+            break
+    if not slow * STIFF_GAIN < rho:
+        for i in range(n):
+            st.ci[i, I_STIFF] = 0
+        return rho
+    return slow
+
+
+@kernel
+def _hold_stiff(st, fj, f0, n):
+    """rkc-ms: the stiff cells' stage derivatives are F(y_n): their stages lie on the Euler
+    path y_n + c_j h F(y_n) (the recurrence is exact for a constant F)."""
+    for i in range(n):
+        if st.ci[i, I_STIFF] != 0:
+            for k in range(6):
+                fj[i, k] = f0[i, k]
+
+
+@kernel
+def _mark_stiff(st, cell_err, n):
+    """rkc-ms: every stiff cell fails the common step, so that it is refined."""
+    for i in range(n):
+        if st.ci[i, I_STIFF] != 0 and not cell_err[i] > STIFF_MARK:
+            cell_err[i] = STIFF_MARK
+
+
+@kernel
 def rkc_step(st, h):
     """One RKC trial step of size ``h`` (the stepper interface of :mod:`.rkf45`)."""
     n = st.ist[S_N]
     R = st.prm[P_R]
     par = n >= st.prm[P_PARMIN]
     rst, ist = st.rst, st.ist
-    if ist[S_RHO_AGE] <= 0 or not rst[R_RHO] >= 0.0:
+    code = int(st.prm[P_INTEGRATOR])
+    split = code == 3
+    if ist[S_RHO_AGE] <= 0 or not rst[R_RHO] >= 0.0 or (split and not rst[R_RHO_SLOW] > 0.0):
         rho = spectral_radius(st)
         if rho < 0.0:
             return STALE, np.inf, h
         rst[R_RHO] = rho
+        if split:
+            slow = choose_stiff(st, rho)
+            if slow < 0.0:
+                return STALE, np.inf, h
+            rst[R_RHO_SLOW] = max(slow, 1e-300)
         ist[S_RHO_AGE] = RHO_EVERY
     rho = rst[R_RHO]
-    s = stage_count(h, rho)
+    rho_c = rst[R_RHO_SLOW] if split else rho   # the common step's stages
+    s = stage_count(h, rho_c)
     if s > S_MAX:
         # the step would need more stages than allowed: propose the longest that does not
         ist[S_ERR_CELL] = -1
-        return REJECT, np.inf, 0.95 * 0.65 * (S_MAX - 1) ** 2 / rho
+        return REJECT, np.inf, 0.95 * 0.65 * (S_MAX - 1) ** 2 / rho_c
     work = st.work
     f0 = work[0]
     fj = work[4]
@@ -304,6 +440,8 @@ def rkc_step(st, h):
                     len_s, par)
         if not evaluate(st, pos_s, dir_s, len_s, fj, work[9]):
             return STALE, np.inf, h
+        if split:
+            _hold_stiff(st, fj, f0, n)
         mu, nu, mut, gam = coef[j, 0], coef[j, 1], coef[j, 2], coef[j, 3]
         _stage(y0, work[i_m1], work[i_m2], fj, f0, n, 1.0 - mu - nu, mu, nu, mut, gam, h,
                work[i_new], par)
@@ -317,10 +455,12 @@ def rkc_step(st, h):
     what = st.cell_buf[:, 6]
     _error(y0, ys, f0, fs, st.length, st.cf, n, h, R, st.prm[P_ATOL], st.prm[P_RTOL],
            cell_err, what, par)
+    if split:
+        _mark_stiff(st, cell_err, n)
     err, bad, bad_what = step_error(cell_err, what, n)
     refined = False
     aim = err
-    if err > 1.0 and bad < 0 and int(st.prm[P_INTEGRATOR]) == 2:
+    if err > 1.0 and bad < 0 and code >= 2:
         # rkc-mr: integrate the failing cells and their partners again (.multirate; it
         # leaves the stage buffers y0, ys, f0, fs as they are)
         code, value = refine(st, h, y0, ys, f0, fs, cell_err, rho)
