@@ -54,3 +54,25 @@ def test_thread_count_is_validated():
         set_threads(0)
     with pytest.raises(ConfigError, match="threads"):
         set_threads(numba.config.NUMBA_NUM_THREADS + 1)
+
+
+def test_the_run_worker_thread_uses_the_callers_thread_count():
+    """numba's thread count is thread-local: the worker thread that runs the compiled loop
+    for run_frames (and so for ``verticalization run --threads N``) takes the caller's."""
+    from verticalization.runs import _in_worker
+
+    class Quiet:
+        poll = 0.01
+
+        def update(self, frame=False):
+            pass
+
+    previous = numba.get_num_threads()
+    seen = []
+    try:
+        for n in sorted({1, numba.config.NUMBA_NUM_THREADS}):
+            set_threads(n)
+            _in_worker(lambda: seen.append(numba.get_num_threads()), Quiet())
+            assert seen[-1] == n, seen
+    finally:
+        numba.set_num_threads(previous)

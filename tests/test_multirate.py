@@ -15,7 +15,7 @@ from verticalization.abm import layout as lay
 from verticalization.abm.forces import (PAIR_ROW, assemble, assemble_subset, pair_index,
                                         subset_pairs)
 from verticalization.abm.chebyshev import mismatch_ratio
-from verticalization.abm.multirate import fast_set, hermite
+from verticalization.abm.multirate import _components, fast_set, hermite
 from verticalization.abm.simulation import Simulation, set_threads
 
 
@@ -102,6 +102,20 @@ def test_fast_set_is_the_failing_cells_and_their_partners():
     assert list(mark) == [3, 1, 2, 1, 3, 0]   # 0 and 4: the halo, interpolated
 
 
+def test_components_of_the_fast_set_follow_the_listed_pairs():
+    # chains 0-1-2 and 4-5, cell 7 alone (a listed pair 3-4 to a halo cell)
+    pairs = np.array([[0, 1], [1, 2], [3, 4], [4, 5], [2, 6]], np.int32)
+    n = 8
+    start = np.empty(n + 1, np.int64)
+    entry = np.empty(2 * len(pairs), np.int64)
+    pair_index(pairs, len(pairs), n, start, entry)
+    fast = np.array([0, 1, 2, 4, 5, 7], np.int64)
+    mark = np.array([2, 1, 1, 3, 2, 1, 3, 2], np.int64)
+    order, bounds = _components(fast, mark, n, pairs, start, entry)
+    groups = [list(order[bounds[c]:bounds[c + 1]]) for c in range(bounds.size - 1)]
+    assert groups == [[0, 1, 2], [4, 5], [7]]
+
+
 def _deviation_from_radau(p, pos, dirs, lengths, rate, t_end, configs):
     """{(stepper, atol): (end-point deviation from a Radau solution [µm], stats)}."""
     from scipy.integrate import solve_ivp
@@ -139,23 +153,30 @@ def _deviation_from_radau(p, pos, dirs, lengths, rate, t_end, configs):
     return out
 
 
-def test_rkc_mr_converges_to_scipy_radau_with_refined_steps():
-    """20 s of a compressed 16-cell layer with two cells lying on it (full 3D, no noise,
+@pytest.mark.parametrize("integrator", ["rkc-mr", "rkc-ms"])
+def test_multirate_converges_to_scipy_radau_with_refined_steps(integrator):
+    """20 s of a compressed 16-cell (rkc-ms: 80) layer with two cells lying on it (full 3D, no noise,
     growing): the refined steps' end points approach a Radau solution (rtol 1e-10) as the
-    tolerance is tightened and lie as close to it as plain RKC's."""
-    p, pos, dirs, lengths = _colony(16, seed=3)
-    rate = np.full(16, 2e-4)
+    tolerance is tightened and lie as close to it as plain RKC's (rkc-ms: with a stiff
+    cell held on its Euler path in most common steps)."""
+    n = 16 if integrator == "rkc-mr" else 80   # rkc-ms: a stiff cell with its partners
+    p, pos, dirs, lengths = _colony(n, seed=3)   # within an eighth of the colony
+    rate = np.full(n, 2e-4)
     res = _deviation_from_radau(p, pos, dirs, lengths, rate, 20.0,
-                                [("rkc-mr", 1e-5), ("rkc-mr", 1e-7), ("rkc", 1e-5)])
-    (coarse, st), (fine, st_fine), (plain, _) = (res["rkc-mr", 1e-5], res["rkc-mr", 1e-7],
+                                [(integrator, 1e-5), (integrator, 1e-7), ("rkc", 1e-5)])
+    (coarse, st), (fine, st_fine), (plain, _) = (res[integrator, 1e-5], res[integrator, 1e-7],
                                                    res["rkc", 1e-5])
     assert st["refined_steps"] > 10 and st_fine["refined_steps"] > 10, (st, st_fine)
+    if integrator == "rkc-ms":
+        assert st["split_steps"] > st["steps"] / 2, st
+        assert st_fine["split_steps"] > st_fine["steps"] / 2, st_fine
     assert fine < coarse / 10, (coarse, fine)
     assert coarse < 10 * max(plain, 1e-5), (coarse, plain)
 
 
-def test_rkc_mr_resume_is_bit_identical():
-    p = preset("paper-3d", integrator="rkc-mr")
+@pytest.mark.parametrize("integrator", ["rkc-mr", "rkc-ms"])
+def test_multirate_resume_is_bit_identical(integrator):
+    p = preset("paper-3d", integrator=integrator)
     a = Simulation(p, seed=7)
     a.advance_to(3.5 * 3600)
     arrays, _ = a.checkpoint()
@@ -165,18 +186,21 @@ def test_rkc_mr_resume_is_bit_identical():
     b.advance_to(3.9 * 3600)
     assert a.stats["refined_steps"] > refined + 20 and a.n_cells > 20
     assert a.stats["widened"] > widened, a.stats   # the halo check widened fast sets
+    if integrator == "rkc-ms":
+        assert a.stats["split_steps"] > 20, a.stats
     ca, cb = a.cells(), b.cells()
     for key in ca:
         assert np.array_equal(ca[key], cb[key]), key
     for key in ("steps", "rejected", "refined_steps", "subset_evaluations", "subset_cells",
-                "widened"):
+                "widened", "stiff_estimates", "split_steps", "stiff_cells"):
         assert a.stats[key] == b.stats[key], key
 
 
 @pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2, reason="needs NUMBA_NUM_THREADS >= 2")
-def test_rkc_mr_does_not_depend_on_the_thread_count():
+@pytest.mark.parametrize("integrator", ["rkc-mr", "rkc-ms"])
+def test_multirate_does_not_depend_on_the_thread_count(integrator):
     _, pos, dirs, lengths = _colony(150, seed=6, on_top=6)
-    p = preset("paper-3d", integrator="rkc-mr")   # with the paper's noise
+    p = preset("paper-3d", integrator=integrator)   # with the paper's noise
     runs = []
     previous = numba.get_num_threads()
     try:

@@ -6,6 +6,8 @@ bit-identical resume."""
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -234,6 +236,60 @@ def test_spectral_radius_estimate_matches_the_jacobian(three_d):
     # (5.5 h, 374 cells).  The held value (x RHO_SAFETY) covers the spectrum, with little
     # to spare: stable, and no stages wasted.
     assert exact <= RHO_SAFETY * rho <= 1.3 * exact, (rho, exact)
+
+
+def test_masked_spectral_radius_is_that_of_the_principal_block():
+    """rkc-ms: the masked power iteration estimates the spectral radius of the Jacobian's
+    principal block over the cells outside the stiff set (forward differences, the stiff
+    cells held at their state), and choose_stiff picks a set that lowers it at least
+    1.5-fold and returns that block's radius (a 64-cell layer, two cells pressed 0.1 µm
+    deeper into the surface, 0.05 s after the start)."""
+    from verticalization.abm.evaluation import evaluate
+    from verticalization.abm.integrator import rebuild
+    from verticalization.abm.rkc import STIFF_GAIN, _power_iteration, choose_stiff
+
+    p, pos, dirs, lengths = _colony(True, n=64, seed=4)
+    pos[[10, 30], 2] -= 0.1
+    sim = Simulation.from_cells(dataclasses.replace(p, integrator="rkc-ms"), pos, dirs,
+                                lengths, seed=2)
+    sim.advance_to(0.05)
+    st = sim.state()
+    rebuild(st)
+    n = sim.n_cells
+    assert evaluate(st, st.pos, st.dirn, st.length, st.work[0], st.diag)
+    vel = _velocities_of(sim.prm, sim.pairs, int(sim.ist[lay.S_NPAIRS]), n)
+
+    def f(y):
+        y = y.reshape(n, 6)
+        return vel(y[:, :3], y[:, 3:], sim.length[:n]).ravel()
+
+    y0 = np.hstack([sim.pos[:n], sim.dirn[:n]]).ravel()
+    f0 = f(y0)
+    jac = np.empty((6 * n, 6 * n))
+    for j in range(6 * n):
+        y = y0.copy()
+        y[j] += 1e-7
+        jac[:, j] = (f(y) - f0) / 1e-7
+
+    def block_radius(held):
+        keep = np.setdiff1d(np.arange(n), held)
+        rows = (6 * keep[:, None] + np.arange(6)).ravel()
+        return np.abs(np.linalg.eigvals(jac[np.ix_(rows, rows)])).max()
+
+    for held in ([0, 1, 2, 3, 4, 5], [13, 40]):     # any set held fixed
+        sim.ci[:n, lay.I_STIFF] = 0
+        sim.ci[held, lay.I_STIFF] = 1
+        exact = block_radius(held)
+        masked = _power_iteration(st, True, False)
+        assert exact <= masked <= 1.3 * exact, (held, masked, exact)
+    sim.ci[:n, lay.I_STIFF] = 0
+    rho = _power_iteration(st, False, False)
+    slow = choose_stiff(st, rho)
+    chosen = np.flatnonzero(sim.ci[:n, lay.I_STIFF])
+    assert 1 <= chosen.size <= max(1, n // 100), chosen
+    exact = block_radius(chosen)
+    assert exact <= slow <= 1.3 * exact and slow * STIFF_GAIN < rho, (slow, exact, rho)
+    assert block_radius(chosen) * 1.2 < np.abs(np.linalg.eigvals(jac)).max()
 
 
 def test_the_controller_remembers_the_last_accepted_step():

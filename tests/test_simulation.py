@@ -111,7 +111,7 @@ def test_checkpoint_resume_is_bit_identical():
     assert ref.stats["steps"] == resumed.stats["steps"]
 
 
-@pytest.mark.parametrize("integrator", ["rkf45", "rkc", "rkc-mr"])
+@pytest.mark.parametrize("integrator", ["rkf45", "rkc", "rkc-mr", "rkc-ms"])
 def test_single_steps_change_no_bit(integrator):
     """advance_steps(k) stops after k accepted steps of the sizes the stepper chooses:
     taking them one call at a time, through divisions, gives the same trajectory as one

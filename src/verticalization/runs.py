@@ -224,7 +224,11 @@ class _Gate:
 
 def _in_worker(work: Callable[[], None], report: Progress) -> None:
     """Run ``work`` in a worker thread (the compiled loop releases the GIL) while this
-    thread reports progress and stays responsive to signals."""
+    thread reports progress and stays responsive to signals.  numba's thread count is
+    thread-local: the worker takes this thread's (``set_threads``, ``--threads``)."""
+    import numba
+
+    threads = numba.get_num_threads()
     failure: list[BaseException] = []
     # Completion is signalled by an Event, not Thread.join: in CPython < 3.13 a join
     # interrupted by a signal handler may return early afterwards.
@@ -232,6 +236,7 @@ def _in_worker(work: Callable[[], None], report: Progress) -> None:
 
     def target() -> None:
         try:
+            numba.set_num_threads(threads)
             work()
         except BaseException as exc:  # re-raised in this thread
             failure.append(exc)

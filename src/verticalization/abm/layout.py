@@ -126,6 +126,8 @@ INT_STATE = (
     Column("widened", 1, "-", "rkc-mr: refinements repeated with a wider fast set after "
            "the halo check"),
     Column("stiff_estimates", 1, "-", "rkc-ms: estimates of the stiff set so far"),
+    Column("split_steps", 1, "-", "rkc-ms: accepted steps whose common step held a stiff set "
+           "on its Euler path"),
 )
 REAL_STATE = (
     Column("time", 1, "s", "simulated time"),
@@ -368,7 +370,7 @@ N_CI = ENGINE.width("cell_int")
 (S_N, S_NEXT_ID, S_REBUILD, S_K1, S_NPAIRS, S_STEPS, S_REJECTED, S_EVALS, S_REBUILDS,
  S_NDIV, S_NREM, S_NREO, S_ERR_CELL, S_ERR_WHAT, S_STALE, S_CHECKS, S_MISSED,
  S_FRESH, S_RHO_AGE, S_NTRACE, S_NCONTACT, S_TRACK, S_CDROP, S_REFINED, S_SUB_EVALS,
- S_SUB_CELLS, S_WIDENED, S_STIFF_EST) = (
+ S_SUB_CELLS, S_WIDENED, S_STIFF_EST, S_SPLIT) = (
     _o("int_state", c.name) for c in INT_STATE)
 N_ISTATE = ENGINE.width("int_state")
 R_T, R_DT, R_ERR, R_RHO, R_HACC, R_EACC, R_RHO_SLOW = (_o("real_state", c.name)

@@ -64,8 +64,8 @@ from .._jit import kernel
 from .chebyshev import (RHO_ITER, RHO_SAFETY, RHO_TOL, error_ratio, mismatch_ratio,
                         rkc_coefficients, stage_count)
 from .forces import assemble_subset, subset_pairs
-from .layout import (C_ALPHA, P_ATOL, P_DTMIN, P_R, P_RTOL, P_SKIN, S_N, S_NPAIRS, S_WIDENED,
-                     S_SUB_CELLS, S_SUB_EVALS)
+from .layout import (C_ALPHA, I_STIFF, P_ATOL, P_DTMIN, P_R, P_RTOL, P_SKIN, S_N, S_NPAIRS,
+                     S_SUB_CELLS, S_SUB_EVALS, S_WIDENED)
 from .neighbours import _end_displacement2
 from .topology import grown_length
 
@@ -274,10 +274,23 @@ def _project_norm(v, y0, fast):
 
 
 @kernel
-def _quantile_error(cell_err, n):
-    """The error ratio exceeded by a share ``MR_QUANTILE`` of the cells."""
-    k = min(n - 1, max(0, int((1.0 - MR_QUANTILE) * n)))
-    return np.partition(cell_err[:n], k)[k]
+def _quantile_error(st, cell_err, n):
+    """The error ratio exceeded by a share ``MR_QUANTILE`` of the cells outside the stiff
+    set (rkc-ms: a stiff cell's ratio only marks it for refinement; rkc-mr: all cells)."""
+    m = 0
+    for i in range(n):
+        if st.ci[i, I_STIFF] == 0:
+            m += 1
+    if m == 0:
+        return 1.0
+    e = np.empty(m)
+    m = 0
+    for i in range(n):
+        if st.ci[i, I_STIFF] == 0:
+            e[m] = cell_err[i]
+            m += 1
+    k = min(m - 1, max(0, int((1.0 - MR_QUANTILE) * m)))
+    return np.partition(e, k)[k]
 
 
 @kernel
@@ -493,7 +506,7 @@ def _refine_once(st, h, y0, ys, f0, fs, cell_err, rho, n):
     mark, fast = fast_set(cell_err, n, st.pairs, st.pair_start, st.pair_entry)
     m = fast.size
     if m == 0 or m > MR_SHARE * n:
-        return REFUSED, _quantile_error(cell_err, n), mark
+        return REFUSED, _quantile_error(st, cell_err, n), mark
     nh = 0
     for i in range(n):
         if mark[i] == 3:
@@ -613,6 +626,6 @@ def refine(st, h, y0, ys, f0, fs, cell_err, rho):
         if status != REFINED:
             return status, value
         if _halo_consistent(st, h, y0, ys, fs, cell_err, mark, n):
-            return REFINED, min(_quantile_error(cell_err, n), 1.0)
+            return REFINED, min(_quantile_error(st, cell_err, n), 1.0)
         st.ist[S_WIDENED] += 1
-    return REFUSED, _quantile_error(cell_err, n)
+    return REFUSED, _quantile_error(st, cell_err, n)

@@ -82,8 +82,8 @@ from .chebyshev import (EPS_DAMP, RHO_ITER, RHO_SAFETY, RHO_TOL, error_ratio,
 from .evaluation import evaluate
 from .layout import (C_ALPHA, I_STIFF, P_ATOL, P_INTEGRATOR, P_PARMIN, P_R, P_RTOL,
                      R_EACC, R_HACC, R_RHO, R_RHO_SLOW, S_ERR_CELL, S_ERR_WHAT, S_N,
-                     S_RHO_AGE, S_STIFF_EST)
-from .multirate import MR_GROWTH, NOT_COVERED, REFINED, refine
+                     S_RHO_AGE, S_SPLIT, S_STIFF_EST)
+from .multirate import MR_GROWTH, MR_SHARE, NOT_COVERED, REFINED, refine
 from .topology import grown_length
 from .rkf45 import (ACCEPT, ACCEPT_REFINED, REJECT, STALE, WHAT_DIRECTOR, WHAT_POSITION,
                     step_error)
@@ -348,7 +348,7 @@ def choose_stiff(st, rho):
         if st.ist[S_STIFF_EST] % STIFF_RESET == 0:
             st.ci[i, I_STIFF] = 0
         count += st.ci[i, I_STIFF]
-    kmax = int(STIFF_SHARE * n)
+    kmax = max(1, int(STIFF_SHARE * n))
     slow = rho
     if count > 0:
         slow = _power_iteration(st, True, False)
@@ -366,11 +366,31 @@ def choose_stiff(st, rho):
         slow = new
         if not improved:
             break
-    if not slow * STIFF_GAIN < rho:
+    if not slow * STIFF_GAIN < rho or _with_partners(st, n) > 0.5 * MR_SHARE * n:
         for i in range(n):
             st.ci[i, I_STIFF] = 0
         return rho
     return slow
+
+
+@kernel
+def _with_partners(st, n):
+    """The number of cells in the stiff set or listed partners of one (the fast set the
+    stiff set alone makes; a small colony cannot hold one within MR_SHARE)."""
+    seen = np.zeros(n, dtype=np.bool_)
+    count = 0
+    for i in range(n):
+        if st.ci[i, I_STIFF] != 0:
+            if not seen[i]:
+                seen[i] = True
+                count += 1
+            for q in range(st.pair_start[i], st.pair_start[i + 1]):
+                e = st.pair_entry[q]
+                j = st.pairs[e >> 1, 1] if e & 1 == 0 else st.pairs[e >> 1, 0]
+                if not seen[j]:
+                    seen[j] = True
+                    count += 1
+    return count
 
 
 @kernel
@@ -487,6 +507,8 @@ def rkc_step(st, h):
             fac = min(fac, pred)
         rst[R_HACC] = h
         rst[R_EACC] = max(err, 1e-10)
+        if split and rho_c < rho:
+            ist[S_SPLIT] += 1
         if refined:
             return ACCEPT_REFINED, err, h * min(MR_GROWTH, max(0.1, fac))
         return ACCEPT, err, h * min(10.0, max(0.1, fac))

@@ -269,6 +269,9 @@ class Simulation:
             "subset_evaluations": int(self.ist[lay.S_SUB_EVALS]),
             "subset_cells": int(self.ist[lay.S_SUB_CELLS]),
             "widened": int(self.ist[lay.S_WIDENED]),
+            "stiff_estimates": int(self.ist[lay.S_STIFF_EST]),
+            "split_steps": int(self.ist[lay.S_SPLIT]),
+            "stiff_cells": int(self.ci[:self.n_cells, lay.I_STIFF].sum()),
             "wall_time": self.wall_time,
         }
 
