@@ -200,6 +200,26 @@ def test_reusing_the_end_point_pair_sums_changes_no_bit(parallel_min, reuse_pair
     assert 0.5 * a.stats["steps"] < saved <= a.stats["steps"], (saved, a.stats)
 
 
+def _dense_jacobian(sim, eps=1e-7):
+    """The forward-difference Jacobian (6n x 6n) of the compiled velocities at the state of
+    ``sim`` with its current pair list and lengths (no noise)."""
+    n = sim.n_cells
+    vel = _velocities_of(sim.prm, sim.pairs, int(sim.ist[lay.S_NPAIRS]), n)
+
+    def f(y):
+        y = y.reshape(n, 6)
+        return vel(y[:, :3], y[:, 3:], sim.length[:n]).ravel()
+
+    y0 = np.hstack([sim.pos[:n], sim.dirn[:n]]).ravel()
+    f0 = f(y0)
+    jac = np.empty((6 * n, 6 * n))
+    for j in range(6 * n):
+        y = y0.copy()
+        y[j] += eps
+        jac[:, j] = (f(y) - f0) / eps
+    return jac
+
+
 @pytest.mark.parametrize("three_d", [False, True], ids=["quasi3d", "3d"])
 def test_spectral_radius_estimate_matches_the_jacobian(three_d):
     """The power-iteration rho that sets RKC's stage count is the spectral radius of the
@@ -216,20 +236,7 @@ def test_spectral_radius_estimate_matches_the_jacobian(three_d):
     n = sim.n_cells
     assert evaluate(st, st.pos, st.dirn, st.length, st.work[0], st.diag)
     rho = spectral_radius(st) / RHO_SAFETY
-    vel = _velocities_of(sim.prm, sim.pairs, int(sim.ist[lay.S_NPAIRS]), n)
-
-    def f(y):
-        y = y.reshape(n, 6)
-        return vel(y[:, :3], y[:, 3:], sim.length[:n]).ravel()
-
-    y0 = np.hstack([sim.pos[:n], sim.dirn[:n]]).ravel()
-    f0 = f(y0)
-    eps = 1e-7
-    jac = np.empty((6 * n, 6 * n))
-    for j in range(6 * n):
-        y = y0.copy()
-        y[j] += eps
-        jac[:, j] = (f(y) - f0) / eps
+    jac = _dense_jacobian(sim)
     exact = np.abs(np.linalg.eigvals(jac)).max()
     # here 0.659 against 0.689 /s (quasi-3D) and 190.8 against 190.9 /s (3D); on grown
     # paper-3d colonies 387.5 against 397.6 /s (5 h, 203 cells), 1153.1 against 1153.7 /s
@@ -257,19 +264,7 @@ def test_masked_spectral_radius_is_that_of_the_principal_block():
     rebuild(st)
     n = sim.n_cells
     assert evaluate(st, st.pos, st.dirn, st.length, st.work[0], st.diag)
-    vel = _velocities_of(sim.prm, sim.pairs, int(sim.ist[lay.S_NPAIRS]), n)
-
-    def f(y):
-        y = y.reshape(n, 6)
-        return vel(y[:, :3], y[:, 3:], sim.length[:n]).ravel()
-
-    y0 = np.hstack([sim.pos[:n], sim.dirn[:n]]).ravel()
-    f0 = f(y0)
-    jac = np.empty((6 * n, 6 * n))
-    for j in range(6 * n):
-        y = y0.copy()
-        y[j] += 1e-7
-        jac[:, j] = (f(y) - f0) / 1e-7
+    jac = _dense_jacobian(sim)
 
     def block_radius(held):
         keep = np.setdiff1d(np.arange(n), held)

@@ -11,7 +11,7 @@ import numpy as np
 from .._jit import kernel
 
 __all__ = ["EPS_DAMP", "RHO_SAFETY", "RHO_ITER", "RHO_TOL", "stage_count", "rkc_coefficients",
-           "error_ratio", "mismatch_ratio"]
+           "error_ratio", "mismatch_ratio", "power_update", "rho_estimate"]
 
 EPS_DAMP = 2.0 / 13.0   # damping: stability interval [-0.653 s², 0] with a margin
 # The power iterations for the spectral radius (.rkc for the colony, .multirate for a fast
@@ -26,6 +26,33 @@ def stage_count(h, rho):
     """Stages for a step h with spectral radius rho: 1 + floor(sqrt(1 + 1.54 h rho)), >= 2."""
     s = 1 + int(math.floor(math.sqrt(1.0 + 1.54 * h * rho)))
     return max(s, 2)
+
+
+@kernel
+def power_update(vn, delta, old, it):
+    """One step of a nonlinear power iteration ``v <- F(y + delta v/|v|) - F(y)``: the new
+    estimate ``|v| / delta`` and a state: 0 go on, 1 converged (relative change at most
+    ``RHO_TOL``), 2 the difference vanished, 3 it is not finite."""
+    rho = vn / delta
+    if not np.isfinite(vn):
+        return rho, 3
+    if not vn > 0.0:
+        return rho, 2
+    if it > 0 and abs(rho - old) <= RHO_TOL * rho:
+        return rho, 1
+    return rho, 0
+
+
+@kernel
+def rho_estimate(rho, state):
+    """The held spectral-radius estimate after the iteration ended in ``state`` (of
+    :func:`power_update`): ``RHO_SAFETY`` times the last value, 0 if the difference
+    vanished, -1 if it was not finite."""
+    if state == 3:
+        return -1.0
+    if state == 2:
+        return 0.0
+    return RHO_SAFETY * rho
 
 
 @kernel

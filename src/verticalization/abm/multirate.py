@@ -61,8 +61,8 @@ from __future__ import annotations
 import numpy as np
 
 from .._jit import kernel
-from .chebyshev import (RHO_ITER, RHO_SAFETY, RHO_TOL, error_ratio, mismatch_ratio,
-                        rkc_coefficients, stage_count)
+from .chebyshev import (RHO_ITER, error_ratio, mismatch_ratio, power_update,
+                        rho_estimate, rkc_coefficients, stage_count)
 from .forces import assemble_subset, subset_pairs
 from .layout import (C_ALPHA, I_STIFF, P_ATOL, P_DTMIN, P_R, P_RTOL, P_SKIN, S_N, S_NPAIRS,
                      S_SUB_CELLS, S_SUB_EVALS, S_WIDENED)
@@ -236,6 +236,7 @@ def _fast_radius(st, fast, halo, nh, plist, y0, f0, ys, fs, h, others, cap):
                 v[k, c] = 1.0 if (k + c) % 2 == 0 else -1.0
         vn = _project_norm(v, y0, fast)
     rho = 0.0
+    state = 0
     for it in range(RHO_ITER):
         scale = delta / vn
         for k in range(m):
@@ -249,13 +250,10 @@ def _fast_radius(st, fast, halo, nh, plist, y0, f0, ys, fs, h, others, cap):
             for c in range(6):
                 v[k, c] = g[k, c] - base[k, c]
         vn = _project_norm(v, y0, fast)
-        old = rho
-        rho = vn / delta
-        if not vn > 0.0 or not np.isfinite(vn):
-            return 0.0 if vn == 0.0 else -1.0
-        if it > 0 and abs(rho - old) <= RHO_TOL * rho:
+        rho, state = power_update(vn, delta, rho, it)
+        if state != 0:
             break
-    return RHO_SAFETY * rho
+    return rho_estimate(rho, state)
 
 
 @kernel
@@ -337,9 +335,19 @@ def _components(fast, mark, n, pairs, start, entry):
 
 
 @kernel
+def _listed_rows(fast, start):
+    """The number of list entries of the cells of ``fast`` (a bound for what they touch)."""
+    count = 0
+    for k in range(fast.size):
+        count += start[fast[k] + 1] - start[fast[k]]
+    return count
+
+
+@kernel
 def _component_halo(fast, mark, stamp, tag, pairs, start, entry):
     """The halo cells (mark 3) that are listed partners of ``fast``, ascending; ``stamp``
     (one entry per cell) is marked with ``tag``."""
+    out = np.empty(_listed_rows(fast, start), dtype=np.int64)
     count = 0
     for k in range(fast.size):
         i = fast[k]
@@ -348,25 +356,16 @@ def _component_halo(fast, mark, stamp, tag, pairs, start, entry):
             j = pairs[e >> 1, 1] if e & 1 == 0 else pairs[e >> 1, 0]
             if mark[j] == 3 and stamp[j] != tag:
                 stamp[j] = tag
+                out[count] = j
                 count += 1
-    halo = np.empty(count, dtype=np.int64)
-    count = 0
-    for k in range(fast.size):
-        i = fast[k]
-        for q in range(start[i], start[i + 1]):
-            e = entry[q]
-            j = pairs[e >> 1, 1] if e & 1 == 0 else pairs[e >> 1, 0]
-            if mark[j] == 3 and stamp[j] == tag:
-                stamp[j] = tag + 1   # taken
-                halo[count] = j
-                count += 1
-    return np.sort(halo)
+    return np.sort(out[:count])
 
 
 @kernel
 def _component_pairs(fast, seen, tag, start, entry):
     """The listed pairs with a cell in ``fast``, each once, ascending (``seen``: one entry
     per pair, marked with ``tag``)."""
+    out = np.empty(_listed_rows(fast, start), dtype=np.int64)
     count = 0
     for k in range(fast.size):
         i = fast[k]
@@ -374,18 +373,9 @@ def _component_pairs(fast, seen, tag, start, entry):
             p = entry[q] >> 1
             if seen[p] != tag:
                 seen[p] = tag
-                count += 1
-    out = np.empty(count, dtype=np.int64)
-    count = 0
-    for k in range(fast.size):
-        i = fast[k]
-        for q in range(start[i], start[i + 1]):
-            p = entry[q] >> 1
-            if seen[p] == tag:
-                seen[p] = tag + 1
                 out[count] = p
                 count += 1
-    return np.sort(out)
+    return np.sort(out[:count])
 
 
 @kernel
@@ -537,8 +527,8 @@ def _refine_once(st, h, y0, ys, f0, fs, cell_err, rho, n):
     emax = 0.0
     for c in range(bounds.size - 1):
         fc = order[bounds[c]:bounds[c + 1]]
-        hc = _component_halo(fc, mark, stamp, 2 * c, st.pairs, st.pair_start, st.pair_entry)
-        pc = _component_pairs(fc, seen, 2 * c, st.pair_start, st.pair_entry)
+        hc = _component_halo(fc, mark, stamp, c, st.pairs, st.pair_start, st.pair_entry)
+        pc = _component_pairs(fc, seen, c, st.pair_start, st.pair_entry)
         status, e = _substeps(st, h, y0, ys, f0, fs, cell_err, rho, fc, hc, pc,
                               max(others, budget), budget)
         emax = max(emax, e)

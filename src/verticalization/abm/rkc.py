@@ -77,8 +77,8 @@ import numpy as np
 from numba import prange
 
 from .._jit import kernel
-from .chebyshev import (EPS_DAMP, RHO_ITER, RHO_SAFETY, RHO_TOL, error_ratio,
-                        rkc_coefficients, stage_count)
+from .chebyshev import (EPS_DAMP, RHO_ITER, RHO_SAFETY, error_ratio, power_update,
+                        rho_estimate, rkc_coefficients, stage_count)
 from .evaluation import evaluate
 from .layout import (C_ALPHA, I_STIFF, P_ATOL, P_INTEGRATOR, P_PARMIN, P_R, P_RTOL,
                      R_EACC, R_HACC, R_RHO, R_RHO_SLOW, S_ERR_CELL, S_ERR_WHAT, S_N,
@@ -88,7 +88,8 @@ from .topology import grown_length
 from .rkf45 import (ACCEPT, ACCEPT_REFINED, REJECT, STALE, WHAT_DIRECTOR, WHAT_POSITION,
                     step_error)
 
-__all__ = ["rkc_step", "rkc_coefficients", "stage_count", "spectral_radius", "EPS_DAMP",
+__all__ = ["rkc_step", "rkc_coefficients", "stage_count", "spectral_radius", "choose_stiff",
+           "RHO_SAFETY", "EPS_DAMP",
            "S_MAX", "RHO_EVERY"]
 
 S_MAX = 250             # most stages of one step
@@ -276,6 +277,7 @@ def _power_iteration(st, masked, warm):
             _zero_stiff(v, st.ci, n)
         vn = _norm(v, n)
     rho = 0.0
+    state = 0
     for it in range(RHO_ITER):
         if not _perturbed(st, v, delta / vn, n, par):
             return -1.0
@@ -286,13 +288,10 @@ def _power_iteration(st, masked, warm):
         if masked:
             _zero_stiff(v, st.ci, n)
         vn = _norm(v, n)
-        old = rho
-        rho = vn / delta
-        if not vn > 0.0 or not np.isfinite(vn):
-            return 0.0 if vn == 0.0 else -1.0
-        if it > 0 and abs(rho - old) <= RHO_TOL * rho:
+        rho, state = power_update(vn, delta, rho, it)
+        if state != 0:
             break
-    return RHO_SAFETY * rho
+    return rho_estimate(rho, state)
 
 
 @kernel
@@ -336,7 +335,8 @@ def choose_stiff(st, rho):
     Greedy on the dominant mode: after the full power iteration (``rho``, its mode in
     ``work[4]``), or the masked one of the set kept from the last estimate, the cells that
     carry the mode (:func:`_take_carriers`) join the set and the masked iteration runs
-    again, at most ``STIFF_ROUNDS`` times per estimate and while the radius falls; the set
+    again, at most ``STIFF_ROUNDS`` times per estimate, until a round does not lower the
+    radius (its cells stay in the set) or the set is full; the set
     holds at most ``STIFF_SHARE`` of the colony and is emptied every ``STIFF_RESET``-th
     estimate (cells that have stopped being stiff leave it).  When the other cells'
     radius is not at least ``STIFF_GAIN`` times below ``rho``, the set is emptied and
@@ -418,8 +418,8 @@ def rkc_step(st, h):
     R = st.prm[P_R]
     par = n >= st.prm[P_PARMIN]
     rst, ist = st.rst, st.ist
-    code = int(st.prm[P_INTEGRATOR])
-    split = code == 3
+    which = int(st.prm[P_INTEGRATOR])
+    split = which == 3
     if ist[S_RHO_AGE] <= 0 or not rst[R_RHO] >= 0.0 or (split and not rst[R_RHO_SLOW] > 0.0):
         rho = spectral_radius(st)
         if rho < 0.0:
@@ -480,7 +480,7 @@ def rkc_step(st, h):
     err, bad, bad_what = step_error(cell_err, what, n)
     refined = False
     aim = err
-    if err > 1.0 and bad < 0 and code >= 2:
+    if err > 1.0 and bad < 0 and which >= 2:
         # rkc-mr: integrate the failing cells and their partners again (.multirate; it
         # leaves the stage buffers y0, ys, f0, fs as they are)
         code, value = refine(st, h, y0, ys, f0, fs, cell_err, rho)
