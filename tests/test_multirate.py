@@ -63,7 +63,7 @@ def test_subset_assembly_equals_the_full_assembly_bit_for_bit(parallel_min):
     vs = np.full((n, 6), np.nan)
     ds = np.full((n, lay.N_DIAG), np.nan)
     bs = np.full((n, 8), np.nan)
-    plist = subset_pairs(idx, idx.size, npairs, start, entry)
+    plist = subset_pairs(idx, idx.size, start, entry)
     touching = np.isin(pairs[:, 0], idx) | np.isin(pairs[:, 1], idx)
     assert np.array_equal(plist, np.flatnonzero(touching))
     assemble_subset(x, d, ell, idx, idx.size, plist, pairs, start, entry,

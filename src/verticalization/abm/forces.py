@@ -369,24 +369,20 @@ def assemble(pos, dirn, length, n, pairs, npairs, start, entry, pout, prm, noise
 
 
 @kernel
-def subset_pairs(idx, m, npairs, start, entry):
-    """The listed pairs with at least one cell in ``idx[:m]``, each once, ascending."""
-    seen = np.zeros(npairs, dtype=np.bool_)
+def subset_pairs(idx, m, start, entry):
+    """The listed pairs with at least one cell in ``idx[:m]``, each once, ascending (from
+    the cells' list entries: the cost is theirs, not the whole list's)."""
+    count = 0
+    for k in range(m):
+        count += start[idx[k] + 1] - start[idx[k]]
+    out = np.empty(count, dtype=np.int64)
     count = 0
     for k in range(m):
         i = idx[k]
         for q in range(start[i], start[i + 1]):
-            p = entry[q] >> 1
-            if not seen[p]:
-                seen[p] = True
-                count += 1
-    out = np.empty(count, dtype=np.int64)
-    count = 0
-    for p in range(npairs):
-        if seen[p]:
-            out[count] = p
+            out[count] = entry[q] >> 1
             count += 1
-    return out
+    return np.unique(out)
 
 
 @kernel

@@ -48,9 +48,10 @@ stage, and a bound for every other cell along its interpolant, :func:`_halo_disp
 the check is always made, whatever the ``list_guard`` slot, and the debug slot
 ``check_pairs`` is not applied to these evaluations).
 
-The substeps' stages come from the common step's spectral-radius estimate: the fast
-cells' Jacobian is a principal block of the colony's (a symmetric form under the mobility,
-so its eigenvalues lie within the colony's range).
+The fast set is refined one connected component (under the listed pairs) at a time, each
+with substeps of its own, whose stages come from that component's own spectral radius (a
+power iteration on subset evaluations at the step's start, :func:`_fast_radius`), not from
+the colony's estimate, which the stiffest cell anywhere sets.
 
 Every loop of a refinement is serial and fixed in order, so the result does not depend on
 the thread count, and a resume repeats it bit for bit (it keeps no state between steps).
@@ -64,7 +65,7 @@ from .._jit import kernel
 from .chebyshev import (RHO_ITER, error_ratio, mismatch_ratio, power_update,
                         rho_estimate, rkc_coefficients, stage_count)
 from .forces import assemble_subset, subset_pairs
-from .layout import (C_ALPHA, I_STIFF, P_ATOL, P_DTMIN, P_R, P_RTOL, P_SKIN, S_N, S_NPAIRS,
+from .layout import (C_ALPHA, I_STIFF, P_ATOL, P_DTMIN, P_R, P_RTOL, P_SKIN, S_N,
                      S_SUB_CELLS, S_SUB_EVALS, S_WIDENED)
 from .neighbours import _end_displacement2
 from .topology import grown_length
@@ -77,7 +78,6 @@ MR_GROWTH = 2.0      # largest growth of the common step after a refined step
 MR_SUBSTEPS = 5000   # most substeps (accepted and rejected) of one refinement
 MR_QUANTILE = 0.03   # the next common step aims at the error of this share's rank
 MR_WIDEN = 3         # most widenings of the fast set by halo cells that fail the end check
-MR_OWN_RADIUS = True  # the substeps' stages from the fast set's own spectral radius
 
 REFINED, REFUSED, NOT_COVERED = 0, 1, 2
 
@@ -362,24 +362,7 @@ def _component_halo(fast, mark, stamp, tag, pairs, start, entry):
 
 
 @kernel
-def _component_pairs(fast, seen, tag, start, entry):
-    """The listed pairs with a cell in ``fast``, each once, ascending (``seen``: one entry
-    per pair, marked with ``tag``)."""
-    out = np.empty(_listed_rows(fast, start), dtype=np.int64)
-    count = 0
-    for k in range(fast.size):
-        i = fast[k]
-        for q in range(start[i], start[i + 1]):
-            p = entry[q] >> 1
-            if seen[p] != tag:
-                seen[p] = tag
-                out[count] = p
-                count += 1
-    return np.sort(out[:count])
-
-
-@kernel
-def _substeps(st, h, y0, ys, f0, fs, cell_err, rho, fast, halo, plist, others, cap):
+def _substeps(st, h, y0, ys, f0, fs, cell_err, fast, halo, plist, others, cap):
     """Integrate the cells of one component of the fast set over the step with RKC
     substeps of their own, its halo on the Hermite interpolants: ``(status, the largest
     error ratio of its cells in the common step)``.  On REFINED their end states are in
@@ -391,13 +374,11 @@ def _substeps(st, h, y0, ys, f0, fs, cell_err, rho, fast, halo, plist, others, c
     third = 4.0 * R / 3.0
     atol = st.prm[P_ATOL]
     rtol = st.prm[P_RTOL]
+    # the substeps' stages: the component's own spectral radius, not the colony's
     status = REFINED
-    if MR_OWN_RADIUS:
-        rho_f = _fast_radius(st, fast, halo, nh, plist, y0, f0, ys, fs, h, others, cap)
-        if rho_f < 0.0:
-            status = NOT_COVERED
-        else:
-            rho = rho_f
+    rho = _fast_radius(st, fast, halo, nh, plist, y0, f0, ys, fs, h, others, cap)
+    if rho < 0.0:
+        status = NOT_COVERED
     # z[0]: the substep's start Y_0; z[1..3] rotate as Y_{j-2}, Y_{j-1}, Y_j (as in .rkc)
     z = np.empty((4, m, 6))
     g0 = np.empty((m, 6))
@@ -482,7 +463,7 @@ def _substeps(st, h, y0, ys, f0, fs, cell_err, rho, fast, halo, plist, others, c
 
 
 @kernel
-def _refine_once(st, h, y0, ys, f0, fs, cell_err, rho, n):
+def _refine_once(st, h, y0, ys, f0, fs, cell_err, n):
     """The substeps of :func:`refine` for the fast set of ``cell_err``, one connected
     component after the other (each with its own spectral radius and substeps):
     ``(status, the largest error ratio of the fast cells (the quantile error if refused
@@ -522,14 +503,13 @@ def _refine_once(st, h, y0, ys, f0, fs, cell_err, rho, n):
         keep[k, 6] = st.stage_len[i]
     order, bounds = _components(fast, mark, n, st.pairs, st.pair_start, st.pair_entry)
     stamp = np.full(n, -1, dtype=np.int64)
-    seen = np.full(st.ist[S_NPAIRS], -1, dtype=np.int64)
     status = REFINED
     emax = 0.0
     for c in range(bounds.size - 1):
         fc = order[bounds[c]:bounds[c + 1]]
         hc = _component_halo(fc, mark, stamp, c, st.pairs, st.pair_start, st.pair_entry)
-        pc = _component_pairs(fc, seen, c, st.pair_start, st.pair_entry)
-        status, e = _substeps(st, h, y0, ys, f0, fs, cell_err, rho, fc, hc, pc,
+        pc = subset_pairs(fc, fc.size, st.pair_start, st.pair_entry)
+        status, e = _substeps(st, h, y0, ys, f0, fs, cell_err, fc, hc, pc,
                               max(others, budget), budget)
         emax = max(emax, e)
         if status != REFINED:
@@ -577,7 +557,7 @@ def _halo_consistent(st, h, y0, ys, fs, cell_err, mark, n):
     cell's error ratio (a fast cell at the next attempt) and the result is False."""
     idx = _marked(mark, n)
     m = idx.size
-    plist = subset_pairs(idx, m, st.ist[S_NPAIRS], st.pair_start, st.pair_entry)
+    plist = subset_pairs(idx, m, st.pair_start, st.pair_entry)
     v = st.work[7]
     assemble_subset(st.stage_pos, st.stage_dir, st.stage_len, idx, m, plist, st.pairs,
                     st.pair_start, st.pair_entry, st.pair_out, st.prm, st.noise, v,
@@ -599,12 +579,12 @@ def _halo_consistent(st, h, y0, ys, fs, cell_err, mark, n):
 
 
 @kernel
-def refine(st, h, y0, ys, f0, fs, cell_err, rho):
+def refine(st, h, y0, ys, f0, fs, cell_err):
     """Integrate the fast cells of a failed common step again (module docstring).
 
     ``y0``, ``ys``: (C, >= 6) start and end states of the step (raw directors), ``f0``,
     ``fs`` their velocities; ``cell_err`` the per-cell ratios (a halo cell that fails the
-    end check gets its ratio raised); ``rho`` the spectral-radius estimate.  On REFINED
+    end check gets its ratio raised).  On REFINED
     the fast cells' end states are in ``st.stage_pos``/``stage_dir`` (every other cell's
     row holds its end state as the common step left it), and ``st.cell_buf``/``work[9]``
     the end state's pair sums and diagnostics for every cell (the next k1 reuses them);
@@ -612,7 +592,7 @@ def refine(st, h, y0, ys, f0, fs, cell_err, rho):
     (:func:`_quantile_error`, at most 1 after a refined step)."""
     n = st.ist[S_N]
     for attempt in range(MR_WIDEN + 1):
-        status, value, mark = _refine_once(st, h, y0, ys, f0, fs, cell_err, rho, n)
+        status, value, mark = _refine_once(st, h, y0, ys, f0, fs, cell_err, n)
         if status != REFINED:
             return status, value
         if _halo_consistent(st, h, y0, ys, fs, cell_err, mark, n):

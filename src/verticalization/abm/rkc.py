@@ -483,7 +483,7 @@ def rkc_step(st, h):
     if err > 1.0 and bad < 0 and which >= 2:
         # rkc-mr: integrate the failing cells and their partners again (.multirate; it
         # leaves the stage buffers y0, ys, f0, fs as they are)
-        code, value = refine(st, h, y0, ys, f0, fs, cell_err, rho)
+        code, value = refine(st, h, y0, ys, f0, fs, cell_err)
         if code == NOT_COVERED:
             return STALE, np.inf, h
         if code == REFINED:
