@@ -5,6 +5,13 @@ Every numba kernel in the package is decorated with :func:`kernel`, a
 be reproducible bit for bit across runs on one machine); ``kernel(parallel=True)``
 compiles a kernel with ``prange`` loops for numba's thread pool (thread count from
 ``NUMBA_NUM_THREADS``, or :func:`verticalization.abm.simulation.set_threads`).
+``kernel(lean=True)`` compiles a serial kernel through the same parallel pipeline with
+every conversion to parallel loops switched off (it runs serially, array expressions and
+reductions included, with the serial bits): that pipeline's copy propagation removes the array
+aliases that each ``inline="always"`` helper's arguments become, and with them the
+atomic reference-count increments and decrements that numba otherwise executes for every
+alias in every iteration of a loop that calls such a helper (measured: 58 % of the serial
+subset assembly's time went to them; ``lean`` halves its time, with the same bits).
 Set the environment variable ``NUMBA_DISABLE_JIT=1`` to run the same code as plain
 Python.
 
@@ -57,11 +64,13 @@ import hashlib
 import os
 import sys
 import threading
+import warnings
 from pathlib import Path
 
 import numba
 from numba.core import config
 from numba.core.compiler_lock import global_compiler_lock
+from numba.core.errors import NumbaPerformanceWarning
 from numba.core.caching import (CompileResultCacheImpl, FunctionCache, IndexDataCacheFile,
                                 _CacheLocator, _SourceFileBackedLocatorMixin)
 
@@ -70,7 +79,8 @@ try:
 except ImportError:  # pragma: no cover - not POSIX: no compile lock
     fcntl = None
 
-__all__ = ["kernel", "SOURCE_HASH", "cache_root", "package_hash", "compile_lock"]
+__all__ = ["kernel", "SOURCE_HASH", "cache_root", "package_hash", "compile_lock",
+           "filter_lean_warning"]
 
 PACKAGE_ROOT = Path(__file__).resolve().parent
 
@@ -210,9 +220,33 @@ def compile_lock():
 def _locked(compile_method):
     @functools.wraps(compile_method)
     def compile(sig):
+        filter_lean_warning()
         with compile_lock():
             return compile_method(sig)
     return compile
+
+
+# A lean kernel has no prange by design: numba's warning that nothing could be parallelised
+# is expected for the package's kernels (the message names the kernel's source file; every
+# other parallel kernel of the package has its prange).  numba re-emits the warnings of
+# nested compilations at the end of the outermost one, and a context such as pytest's may
+# drop filters set at import, so every compilation puts the filter first again (the
+# warnings module moves an identical filter instead of adding a second).
+_LEAN_WARNING = (r"(?s)\s*The keyword argument 'parallel=True' was specified but no "
+                 r"transformation.*verticalization[/\\]")
+
+
+def filter_lean_warning():
+    """Ignore numba's 'no transformation for parallel execution' warning for the
+    package's kernels (only), ahead of every other filter (``-W error`` included: a lean
+    kernel's warning says nothing a user could act on)."""
+    warnings.filterwarnings("ignore", message=_LEAN_WARNING, category=NumbaPerformanceWarning)
+
+
+# Lean: the parallel pipeline with every conversion to parallel loops switched off (array
+# expressions, reductions and prange stay serial, with the serial code's bits).
+_LEAN = ("comprehension", "reduction", "inplace_binop", "setitem", "numpy", "stencil",
+         "fusion", "prange")
 
 
 def _compile(func, opts):
@@ -226,10 +260,13 @@ def _compile(func, opts):
     return dispatcher
 
 
-def kernel(func=None, **options):
+def kernel(func=None, *, lean=False, **options):
     """Decorate ``func`` as a cached, non-fastmath numba kernel (serial unless
-    ``parallel=True``)."""
+    ``parallel=True``; ``lean=True``: serial, through the parallel pipeline, for loops
+    over inlined helpers, module docstring)."""
     opts = {"cache": True, "nogil": True, "fastmath": False, "error_model": "numpy"}
+    if lean:
+        opts["parallel"] = {k: False for k in _LEAN}
     opts.update(options)
     if func is None:
         return lambda f: _compile(f, opts)

@@ -305,7 +305,7 @@ def _cell_pass_par(pos, dirn, length, n, start, entry, rows, prm, noise, v, diag
         _cell(i, pos, dirn, length, start, entry, rows, prm, noise, v, diag, buf)
 
 
-@kernel
+@kernel(lean=True)
 def _assemble_ser(pos, dirn, length, n, pairs, npairs, prm, noise, v, diag, buf):
     """Serial assembly in one pass over the pairs (no pair rows): each pair's forces are
     added to both cells at once.  Every cell receives its pairs' contributions in
@@ -385,7 +385,7 @@ def subset_pairs(idx, m, start, entry):
     return np.unique(out)
 
 
-@kernel
+@kernel(lean=True)
 def assemble_subset(pos, dirn, length, idx, m, plist, pairs, start, entry, pout, prm, noise,
                     v, diag, buf):
     """The velocities and diagnostics of the cells ``idx[:m]`` only (serially): the pair
@@ -408,7 +408,7 @@ def _refinish_par(pos, dirn, length, n, prm, noise, v, buf):
         _finish_cell(i, pos, dirn, length, prm, noise, v, buf)
 
 
-@kernel
+@kernel(lean=True)
 def _refinish_ser(pos, dirn, length, n, prm, noise, v, buf):
     for i in range(n):
         _finish_cell(i, pos, dirn, length, prm, noise, v, buf)

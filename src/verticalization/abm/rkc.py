@@ -122,7 +122,7 @@ def _eval_state_par(y, length, cf, n, c, h, R, pos_s, dir_s, len_s):
         _eval_cell(i, y, length, cf, c, h, third, pos_s, dir_s, len_s)
 
 
-@kernel
+@kernel(lean=True)
 def _eval_state_ser(y, length, cf, n, c, h, R, pos_s, dir_s, len_s):
     third = 4.0 * R / 3.0
     for i in range(n):
@@ -152,7 +152,7 @@ def _stage_par(y0, y1, y2, f1, f0, n, a0, mu, nu, mut, gam, h, out):
         _stage_cell(i, y0, y1, y2, f1, f0, a0, mu, nu, mut, gam, h, out)
 
 
-@kernel
+@kernel(lean=True)
 def _stage_ser(y0, y1, y2, f1, f0, n, a0, mu, nu, mut, gam, h, out):
     for i in range(n):
         _stage_cell(i, y0, y1, y2, f1, f0, a0, mu, nu, mut, gam, h, out)
@@ -180,7 +180,7 @@ def _error_par(y0, ys, f0, fs, length, cf, n, h, R, atol, rtol, err, what):
         _error_cell(i, y0, ys, f0, fs, length, cf, h, R, atol, rtol, err, what)
 
 
-@kernel
+@kernel(lean=True)
 def _error_ser(y0, ys, f0, fs, length, cf, n, h, R, atol, rtol, err, what):
     for i in range(n):
         _error_cell(i, y0, ys, f0, fs, length, cf, h, R, atol, rtol, err, what)

@@ -86,7 +86,7 @@ def _stage_state_par(pos, dirn, length, cf, n, h, c, R, k1, k2, k3, k4, k5,
                     a1, a2, a3, a4, a5, pos_s, dir_s, len_s)
 
 
-@kernel
+@kernel(lean=True)
 def _stage_state_ser(pos, dirn, length, cf, n, h, c, R, k1, k2, k3, k4, k5,
                      a1, a2, a3, a4, a5, pos_s, dir_s, len_s):
     """The stage state y + h Σ a_j k_j (directors normalised, lengths exact at t + c h)."""
@@ -144,7 +144,7 @@ def _solution_par(pos, dirn, length, cf, n, h, R, atol, rtol, k1, k3, k4, k5, k6
                        y_new, err, what)
 
 
-@kernel
+@kernel(lean=True)
 def _solution_ser(pos, dirn, length, cf, n, h, R, atol, rtol, k1, k3, k4, k5, k6, y_new, err,
                   what):
     """5th-order solution into ``y_new`` and each cell's error ratio into ``err``;
@@ -184,7 +184,7 @@ def _accept_par(pos, dirn, length, cf, n, h, R, y_new):
         _accept_cell(i, pos, dirn, length, cf, h, third, y_new)
 
 
-@kernel
+@kernel(lean=True)
 def _accept_ser(pos, dirn, length, cf, n, h, R, y_new):
     third = 4.0 * R / 3.0
     for i in range(n):
