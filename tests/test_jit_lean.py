@@ -54,12 +54,12 @@ def test_lean_subset_assembly_drops_the_aliases_and_keeps_the_bits(colony):
             out.append(np.concatenate([v[idx, :6], diag[idx], buf[idx]], axis=1))
     assert np.array_equal(out[0], out[1])
     assert np.abs(out[0][:, :6]).max() > 0.0
-    arrays = 13
+    arrays = 14   # the array arguments; the kernel adds one alias (the pair rows)
     n_plain = _refcount_calls(plain, "assemble_subset")
     n_lean = _refcount_calls(lean, "assemble_subset")
     # plain: the aliases of _pair_row's and _cell's arrays counted inside the loops too
-    assert n_plain > 2 * arrays + 4
-    assert n_lean <= 2 * arrays + 4 < n_plain
+    assert n_plain > 2 * (arrays + 1)
+    assert n_lean <= 2 * (arrays + 1) < n_plain
 
 
 def test_lean_kernel_stays_serial_with_the_serial_bits():
