@@ -369,13 +369,20 @@ def assemble(pos, dirn, length, n, pairs, npairs, start, entry, pout, prm, noise
 
 
 @kernel
-def subset_pairs(idx, m, start, entry):
-    """The listed pairs with at least one cell in ``idx[:m]``, each once, ascending (from
-    the cells' list entries: the cost is theirs, not the whole list's)."""
+def listed_entries(idx, m, start):
+    """The number of pair-list entries of the cells ``idx[:m]`` (a bound for the pairs and
+    partners they touch)."""
     count = 0
     for k in range(m):
         count += start[idx[k] + 1] - start[idx[k]]
-    out = np.empty(count, dtype=np.int64)
+    return count
+
+
+@kernel
+def subset_pairs(idx, m, start, entry):
+    """The listed pairs with at least one cell in ``idx[:m]``, each once, ascending (from
+    the cells' list entries: the cost is theirs, not the whole list's)."""
+    out = np.empty(listed_entries(idx, m, start), dtype=np.int64)
     count = 0
     for k in range(m):
         i = idx[k]

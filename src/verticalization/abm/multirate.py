@@ -64,7 +64,7 @@ import numpy as np
 from .._jit import kernel
 from .chebyshev import (RHO_ITER, error_ratio, mismatch_ratio, power_update,
                         rho_estimate, rkc_coefficients, stage_count)
-from .forces import assemble_subset, subset_pairs
+from .forces import assemble_subset, listed_entries, subset_pairs
 from .layout import (C_ALPHA, I_STIFF, P_ATOL, P_DTMIN, P_R, P_RTOL, P_SKIN, S_N,
                      S_SUB_CELLS, S_SUB_EVALS, S_WIDENED)
 from .neighbours import _end_displacement2
@@ -335,19 +335,10 @@ def _components(fast, mark, n, pairs, start, entry):
 
 
 @kernel
-def _listed_rows(fast, start):
-    """The number of list entries of the cells of ``fast`` (a bound for what they touch)."""
-    count = 0
-    for k in range(fast.size):
-        count += start[fast[k] + 1] - start[fast[k]]
-    return count
-
-
-@kernel
 def _component_halo(fast, mark, stamp, tag, pairs, start, entry):
     """The halo cells (mark 3) that are listed partners of ``fast``, ascending; ``stamp``
     (one entry per cell) is marked with ``tag``."""
-    out = np.empty(_listed_rows(fast, start), dtype=np.int64)
+    out = np.empty(listed_entries(fast, fast.size, start), dtype=np.int64)
     count = 0
     for k in range(fast.size):
         i = fast[k]
