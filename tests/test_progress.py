@@ -125,3 +125,24 @@ def test_estimator_stops_at_max_cells():
     assert estimate_remaining(samples, 1e6, max_cells=cap) == pytest.approx(want, rel=1e-3)
     assert estimate_remaining(samples, 25000.0, max_cells=cap) < want
     assert estimate_remaining(samples, 1e6, max_cells=10) == 0.0
+
+
+def test_estimator_runs_on_to_the_frame_after_max_cells():
+    """A run stops at the first frame with at least ``max_cells`` cells: the ETA runs to
+    that frame, also once the cap is passed (a 10^4-cell run said 0:00:00 for minutes)."""
+    k, c, p = 2e-3, 0.05, 2.0
+    samples = _synthetic(k, c, p, 3600.0, 20000.0)
+    frames = [700.0 * j for j in range(1, 100)]   # 30000 s (the cap) falls between frames
+    cap = c * 30000.0**2
+
+    def cost(t_stop):
+        return k * c * (t_stop ** 3 - 20000.0 ** 3) / 3
+
+    assert estimate_remaining(samples, 1e6, max_cells=cap, frames=frames) == \
+        pytest.approx(cost(30100.0), rel=1e-3)
+    assert estimate_remaining(samples, 1e6, max_cells=10, frames=frames) == \
+        pytest.approx(cost(20300.0), rel=1e-3)
+    assert estimate_remaining(samples, 1e6, max_cells=10, frames=[20000.0, 20300.0]) == 0.0
+    # t_end before the cap's frame still ends the run.
+    assert estimate_remaining(samples, 25000.0, max_cells=cap, frames=frames) == \
+        pytest.approx(cost(25000.0), rel=1e-3)

@@ -22,6 +22,7 @@ extrapolation of the cost overestimates the time left many times over.
 
 from __future__ import annotations
 
+import bisect
 import math
 import os
 import sys
@@ -80,7 +81,8 @@ def _window_start(samples: Sequence[Sequence[float]], fraction: float, min_wall:
 
 def estimate_remaining(samples: Sequence[Sequence[float]], t_end: float,
                        fraction: float = 0.25, min_wall: float = 2.0,
-                       max_cells: int | None = None) -> float:
+                       max_cells: int | None = None,
+                       frames: Sequence[float] | None = None) -> float:
     """Estimated wall seconds to reach the simulated time ``t_end`` [s].
 
     ``samples``: ``(wall [s], simulated time t [s], cells N)`` in order, the last one
@@ -94,9 +96,13 @@ def estimate_remaining(samples: Sequence[Sequence[float]], t_end: float,
                = k N(t) t ((t_end/t)^(p+1) - 1) / (p + 1)
 
     With ``max_cells`` the run ends where the extrapolated ``N`` reaches it, if that
-    comes before ``t_end``: ``t_end`` is replaced by ``t (max_cells / N)^(1/p)``.
-    NaN while it cannot be told (fewer than two samples with simulated progress, or
-    no wall time spent yet); 0 at or past ``t_end``.
+    comes before ``t_end``: ``t_end`` is replaced by ``t (max_cells / N)^(1/p)``, or,
+    given the run's ascending frame times ``frames`` [s], by the first frame at or
+    after that time (the run stops at a frame; at 10^4 cells a frame interval of
+    10 min can be many wall minutes after the cap is passed).  Without ``frames``,
+    0 once ``N`` has reached ``max_cells``.  NaN while it cannot be told (fewer than
+    two samples with simulated progress, or no wall time spent yet); 0 at or past
+    ``t_end``.
     """
     if not samples:
         return math.nan
@@ -115,10 +121,17 @@ def estimate_remaining(samples: Sequence[Sequence[float]], t_end: float,
     k = (wall - w0) / cell_time
     p = math.log(n / n0) / math.log(t / t0) if t0 > 0 and n0 > 0 and n > 0 else 0.0
     p = min(max(p, 0.0), 50.0)
-    if max_cells is not None and p > 0:
-        if n >= max_cells:
+    if max_cells is not None and (p > 0 or n >= max_cells):
+        t_cap = t if n >= max_cells else t * (max_cells / n) ** (1.0 / p)
+        if frames is not None:
+            k_frame = bisect.bisect_left(frames, t_cap * (1.0 - 1e-12))
+            if k_frame < len(frames):
+                t_cap = float(frames[k_frame])
+        elif n >= max_cells:
             return 0.0
-        t_end = min(t_end, t * (max_cells / n) ** (1.0 / p))
+        if t_cap <= t:
+            return 0.0
+        t_end = min(t_end, t_cap)
     x = math.log(t_end / t) * (p + 1.0)
     return k * n * t * math.expm1(min(x, 700.0)) / (p + 1.0)
 
@@ -150,16 +163,18 @@ class Progress:
 
     ``enabled``: None or True shown, False silent.  ``log_interval`` [s]: wall time
     between status lines off a terminal (0: one per frame).  ``max_cells``: the run
-    stops there (the ETA counts on it).  Call :meth:`update` often
+    stops at the first of the frame times ``frames`` [s] with that many cells (the ETA
+    counts on it).  Call :meth:`update` often
     (``frame=True`` after each frame), :meth:`note` for a message, :meth:`close` at the
     end.  Reads only ``sim.time``, ``sim.n_cells`` and ``sim.stats["steps"]``.
     """
 
     def __init__(self, sim: Any, t_end: float, enabled: bool | None,
                  log_interval: float = 30.0, stream: Any = None,
-                 max_cells: int | None = None) -> None:
+                 max_cells: int | None = None, frames: Sequence[float] | None = None) -> None:
         self.sim = sim
         self.max_cells = max_cells
+        self.frames = None if frames is None else [float(f) for f in frames]
         self.t_end = float(t_end)
         self.t0 = float(sim.time)
         self.stream = sys.stderr if stream is None else stream
@@ -229,7 +244,8 @@ class Progress:
         :func:`estimate_remaining`."""
         now = self._sample() if now is None else now
         samples = self.samples if self.samples[-1] == now else [*self.samples, now]
-        return estimate_remaining(samples, self.t_end, max_cells=self.max_cells)
+        return estimate_remaining(samples, self.t_end, max_cells=self.max_cells,
+                                  frames=self.frames)
 
     @staticmethod
     def compiling() -> bool:

@@ -273,7 +273,7 @@ def run_frames(sim: "Simulation", plan: RunPlan, writer: Any = None,
         raise ConfigError(f"t_end={plan.t_end!r} s must exceed the current time {sim.time:g} s")
     times = plan.frame_times(sim.time)
     report = Progress(sim, plan.t_end, progress, plan.log_interval, stream=stream,
-                      max_cells=plan.max_cells)
+                      max_cells=plan.max_cells, frames=times)
     gate = _Gate(writer) if writer is not None else None
     written = [sim.time]
     signals = _Interrupts(report.note, lambda: written[0])
