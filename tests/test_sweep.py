@@ -4,6 +4,7 @@ killed sweep bit-identically, failures isolated, ``sweep status`` and ``analyze 
 from __future__ import annotations
 
 import json
+import math
 import os
 import signal
 import subprocess
@@ -18,7 +19,7 @@ from verticalization import ConfigError
 from verticalization.cli.main import cli
 from verticalization.io import Trajectory
 from verticalization.sweeps import load_sweep, parse_sweep, sweep_status
-from verticalization.sweeps.layout import read_point
+from verticalization.sweeps.layout import read_point, write_point
 
 from test_resume import assert_same_run  # frames, events and checkpoints, bit for bit
 
@@ -323,3 +324,36 @@ def test_a_finished_point_stays_done_when_the_package_grows_a_parameter(tmp_path
     (d / "point.json").write_text(json.dumps(rec))
     table = verticalization.sweep(spec, tmp_path, progress=False)
     assert list(table["status"]) == ["failed"] and "other parameters" in table["error"][0]
+
+
+def test_the_eta_weighs_each_point_left_by_its_own_configuration(tmp_path):
+    """Planted wall times: the points differing only in the seed cost alike, a stiffer
+    stepper does not.  Three cheap points done (100, 110 s; 105 s from an earlier
+    session) and one expensive (700 s); left 2 cheap and 3 expensive on 2 workers:
+    (2 x 105 + 3 x 700) / 2 s.  A configuration with nothing finished takes the mean of
+    all (the earlier estimator's one mean of everything said (5 x 253.75) / 2 s)."""
+    from verticalization.sweeps.execute import _configuration, _Progress
+
+    assert _configuration("integrator=rkc_seed=12") == "integrator=rkc"
+    assert _configuration("seed=3_x=2") == "_x=2" == _configuration("seed=4_x=2")
+    assert _configuration("l0=2_seed=1_x=1") == _configuration("l0=2_seed=2_x=1") != \
+        _configuration("l0=3_seed=1_x=1")
+    counts = {"done": 4, "running": 2, "pending": 3, "failed": 0}
+    report = _Progress(9, counts, tmp_path / "sweep.log", False, 2)
+    assert math.isnan(report.eta())
+    for name, wall in (("integrator=rkc_seed=1", 100.0), ("integrator=rkc_seed=2", 110.0),
+                       ("integrator=rkf45_seed=1", 700.0)):
+        report.finished(name, wall)
+    for name, status in (("integrator=rkc_seed=3", "done"), ("integrator=rkc_seed=6", "failed"),
+                         ("integrator=rkc_seed=4", "done")):
+        (tmp_path / name).mkdir()
+        write_point(tmp_path / name, status=status, wall_time=105.0 if name.endswith("3")
+                    else 1e4)
+    report.earlier(tmp_path, {"integrator=rkc_seed=4"})  # seed 4: left to run again
+    report.left = [f"integrator=rkc_seed={k}" for k in (4, 5)] + \
+        [f"integrator=rkf45_seed={k}" for k in (2, 3, 4)]
+    assert report.eta() == pytest.approx((2 * 105.0 + 3 * 700.0) / 2)
+    report.left[0] = "integrator=rkc-mr_seed=1"
+    assert report.eta() == pytest.approx((105.0 + 253.75 + 3 * 700.0) / 2)
+    counts.update(running=0, pending=0)
+    assert report.eta() == 0.0

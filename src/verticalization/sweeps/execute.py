@@ -19,6 +19,7 @@ from __future__ import annotations
 import logging
 import math
 import os
+import re
 import sys
 import time
 from pathlib import Path
@@ -158,15 +159,26 @@ def make_client(scheduler: str, workers: int | None, slurm: dict[str, Any], n_ta
     return client, None, n
 
 
+def _configuration(name: str) -> str:
+    """The point's name without its seed: the points that differ only in the seed cost
+    about the same (a stiffer stepper or a larger l0 does not)."""
+    return re.sub(r"(?:^|_)seed=-?\d+(?=_|$)", "", name)
+
+
 class _Progress:
-    """Counts, a tqdm.auto bar (terminal, Jupyter) and status lines (log file, stderr)."""
+    """Counts, a tqdm.auto bar (terminal, Jupyter) and status lines (log file, stderr).
+
+    The ETA sums, over the points left, the mean wall time of the finished points of the
+    same configuration (:func:`_configuration`; of all finished points where none of it
+    has finished), divided by the workers."""
 
     def __init__(self, total: int, counts: dict[str, int], log: Path, show: bool | None,
                  n_workers: int, log_interval: float = 30.0) -> None:
         self.total, self.counts, self.log = total, counts, log
         self.n_workers = max(n_workers, 1)
         self.t0 = time.perf_counter()
-        self.walls: list[float] = []
+        self.walls: dict[str, list[float]] = {}
+        self.left: list[str] = []
         self.interval = log_interval
         self.last = -math.inf
         tty = sys.stderr.isatty() or _in_notebook()
@@ -178,11 +190,28 @@ class _Progress:
             self.bar = tqdm(total=total, unit="run", desc="sweep",
                             initial=counts["done"] + counts["failed"])
 
+    def finished(self, name: str, wall: float) -> None:
+        """Count the wall time [s] of a point that finished."""
+        self.walls.setdefault(_configuration(name), []).append(float(wall))
+
+    def earlier(self, directory: Path, skip: set[str]) -> None:
+        """Count the points of ``directory`` that earlier sessions finished (not ``skip``)."""
+        for folder in sorted(directory.iterdir()):
+            rec = read_point(folder) if folder.is_dir() and folder.name not in skip else None
+            if rec and rec.get("status") == "done" and rec.get("wall_time") is not None:
+                self.finished(folder.name, rec["wall_time"])
+
     def eta(self) -> float:
         left = self.counts["pending"] + self.counts["running"]
-        if not self.walls or left == 0:
-            return math.nan if left else 0.0
-        return sum(self.walls) / len(self.walls) * left / self.n_workers
+        if left == 0:
+            return 0.0
+        every = [w for walls in self.walls.values() for w in walls]
+        if not every:
+            return math.nan
+        names = self.left if len(self.left) == left else [""] * left
+        mean = {key: sum(w) / len(w) for key, w in self.walls.items()}
+        overall = sum(every) / len(every)
+        return sum(mean.get(_configuration(n), overall) for n in names) / self.n_workers
 
     def line(self) -> str:
         eta = self.eta()
@@ -239,6 +268,7 @@ def execute(directory: Path, jobs: list[tuple[str, Any]], counts: dict[str, int]
     log = directory / "sweep.log"
     client, cluster, n_workers = make_client(scheduler, workers, slurm or {}, len(jobs))
     report = _Progress(total, counts, log, progress, n_workers, log_interval)
+    report.earlier(directory, {name for name, _ in jobs})
     results: list[dict[str, Any]] = []
     try:
         report.note(f"sweep: {len(jobs)} point(s) to run on {scheduler} "
@@ -274,13 +304,14 @@ def execute(directory: Path, jobs: list[tuple[str, Any]], counts: dict[str, int]
                 results.append(res)
                 counts[res["status"]] += 1
                 if res["status"] == "done" and res.get("wall_time") is not None:
-                    report.walls.append(res["wall_time"])
+                    report.finished(name, res["wall_time"])
                 if res["status"] == "failed":
                     report.note(f"sweep: {name} failed: {res['error']}")
                 if on_result is not None:
                     on_result(res)
             counts["running"] = running
             counts["pending"] = len(pending) - running
+            report.left = list(pending.values())
             report.update(len(finished))
         report.update(force=True)
     finally:
