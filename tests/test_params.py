@@ -21,7 +21,9 @@ def test_paper_derived_values():
 def test_paper_3d_and_code_compat():
     p = preset("paper-3d")
     assert p.eta0 == 20.0 and not p.quasi_3d and p.integrator == "rkc"
-    assert preset("paper").integrator == "rkc" and preset("code-compat").integrator == "rkf45"
+    assert preset("paper").integrator == "rkc" and preset("code-compat").integrator == "rkc"
+    assert preset("code-compat", integrator="rkf45").integrator == "rkf45"
+    assert preset("code-compat").atol == pytest.approx(1e-6 * 0.8)  # the program's, 1e-6 R
     # code-compat: the published program's ratios in physical units (R = 0.8 µm,
     # 35 min); tests/test_runs.py checks every ratio.
     c = preset("code-compat")

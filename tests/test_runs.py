@@ -168,9 +168,13 @@ def test_code_compat_is_the_programs_ratios_in_physical_units():
 def test_a_30_min_code_compat_run_is_quick_and_info_tells_its_doubling_time(tmp_path):
     """In the program's reduced units (growth rate 1/s) the same command asked for 1,800
     of its time units, about 2,000 doubling times, and effectively hung; now 30 min are
-    30 min: about 2,500 steps (under a second each, limited by the stiff cap modulus
-    100 E0) and a fraction of a second of integration.  The step count is the
-    machine-independent measure; the wall time excludes compilation."""
+    30 min: with RKF45 about 2,500 steps (under a second each, limited by the stiff cap
+    modulus 100 E0), with the preset's RKC fewer, and a fraction of a second of
+    integration.  The step count is the machine-independent measure; the wall time
+    excludes compilation (a short run of the same preset compiles the kernels first)."""
+    from verticalization.abm.simulation import Simulation
+
+    Simulation(preset("code-compat"), seed=1).advance_to(60.0)
     out = tmp_path / "cc.h5"
     result = CliRunner().invoke(cli, ["run", "--preset", "code-compat", "--t-end", "30min",
                                       "--out", str(out), "--log-interval", "1h"])

@@ -17,8 +17,8 @@ Presets (:data:`PRESETS`, :func:`preset`):
   eta0 = 0.001 E0/<alpha>, growth noise 0.2, founder 2R, division at 4.5 R; its
   step controls in its units), expressed in physical units for a cell radius R
   (``radius``, default 0.8 µm), a doubling time (``doubling_time``, default 35 min)
-  and a stiffness E0 (``stiffness``; default the paper's, 296 Pa); see
-  :func:`code_compat`.
+  and a stiffness E0 (``stiffness``; default the paper's, 296 Pa); stepped with RKC
+  (the cap term is stiff) at the program's tolerance, 1e-6 R; see :func:`code_compat`.
 
 The vertical threshold of a cell, ``|n_z| > 0.5`` (main text Fig. 1), is
 :data:`VERTICAL_NZ`, used everywhere a cell is classified.
@@ -425,7 +425,8 @@ def code_compat(radius: float = 0.8, doubling_time: float = 35.0 * 60.0,
     lengths by R (birth length ``l0 = (division_length - 2)/2 R``, founder ``2R``,
     ``atol``), times by ``1/<alpha>`` (``dt_initial``, ``dt_max``), moduli by E0
     (surface moduli E0 and 100 E0), adhesion energies by E0 R (0.1 E0 R) and drag
-    coefficients by E0/<alpha> (eta1 = 0.1, eta0 = 0.001 E0/<alpha>).  The mean growth
+    coefficients by E0/<alpha> (eta1 = 0.1, eta0 = 0.001 E0/<alpha>); the stepper is RKC
+    (``integrator = "rkc"``; ``integrator="rkf45"`` is the earlier default).  The mean growth
     rate <alpha> follows from the doubling time by the paper's formula with this birth
     length.  ``overrides`` (any ModelParams field, in physical units) are applied last.
     """
@@ -444,8 +445,11 @@ def code_compat(radius: float = 0.8, doubling_time: float = 35.0 * 60.0,
     R, E0, alpha = probe.radius, probe.E0, probe.mean_growth_rate
     scale = {"µm": R, "s": 1.0 / alpha, "Pa": E0, "pN/µm": E0 * R, "Pa s": E0 / alpha}
     docs = ModelParams.field_docs()
+    # RKC: the cap term (100 E0) holds RKF45 at steps of a few ms from a few hundred cells
+    # on; ten seeds to 330 min give every observable the same under both, with 6x fewer
+    # evaluations (docs/performance.md, "code-compat over ten seeds")
     values: dict[str, Any] = {"radius": float(radius), "doubling_time": float(doubling_time),
-                              "l0": probe.l0, "stiffness": stiffness}
+                              "l0": probe.l0, "stiffness": stiffness, "integrator": "rkc"}
     for name, value in _PROGRAM.items():
         doc = docs[name]
         unit = doc[doc.rfind("[") + 1: doc.rfind("]")] if "[" in doc else "-"
@@ -473,7 +477,8 @@ def describe_preset(name: str, params: ModelParams | None = None) -> str:
         p = code_compat() if params is None else params
         return (f"code-compat: the published C++ program's parameter ratios (surface moduli E0 "
                 f"and 100 E0, adhesion 0.1 E0 R, drags 0.1 and 0.001 E0/<alpha>, founder 2R, "
-                f"division at {p.division_length / p.radius:g} R) in physical units for R = "
+                f"division at {p.division_length / p.radius:g} R; stepper {p.integrator}) in "
+                f"physical units for R = "
                 f"{p.radius:g} µm, doubling time {doubling_time_of(p) / 60.0:g} min, E0 = "
                 f"{p.E0:.4g} Pa")
     raise ConfigError(f"preset={name!r} is not known{did_you_mean(name, PRESETS)}: allowed "
