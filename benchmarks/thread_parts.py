@@ -1,6 +1,7 @@
 """What two threads buy, piece by piece, on one state.
 
     NUMBA_NUM_THREADS=2 python benchmarks/thread_parts.py RUN.h5 [--threads 1 2] [--length 5s]
+        [--integrator rkc-ms]
 
 From the checkpoint of RUN.h5 (its pair list rebuilt at the checkpoint's state) it times,
 for each thread count, the pieces of the step loop: one force evaluation (the pair pass,
@@ -8,7 +9,8 @@ the per-cell gather, surface term and mobility solve; best of ``--repeat`` round
 one pair-list build (serial: a cell list over the colony), one spectral-radius estimate
 (RKC's power iteration, up to 20 evaluations plus serial norms), and then the step loop
 itself for ``--length`` of simulated time (a copy of the state per thread count, so that
-every count runs the same segment: the results are bit for bit the same).  Wall times are
+every count runs the same segment: the results are bit for bit the same), with the run's
+stepper or ``--integrator``.  Wall times are
 what to compare: on a machine with other work running, a thread of a parallel region that
 is not scheduled holds the others up, so the two-thread times are only meaningful on an
 idle machine (the table prints the load average).
@@ -17,6 +19,7 @@ idle machine (the table prints the load average).
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import os
 import time
 
@@ -25,7 +28,7 @@ import numpy as np
 from verticalization.abm import integrator as ig
 from verticalization.abm.evaluation import evaluate
 from verticalization.abm.rkc import spectral_radius
-from verticalization.abm.simulation import set_threads
+from verticalization.abm.simulation import Simulation, set_threads
 from verticalization.runs import read_checkpoint
 from verticalization.units import parse_duration
 
@@ -47,6 +50,8 @@ def main(argv=None) -> int:
     ap.add_argument("--threads", type=int, nargs="+", default=[1, 2])
     ap.add_argument("--length", default="5s", help="simulated time of the step-loop segment")
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--integrator", default=None,
+                    help="the step loop's stepper (default: the run's)")
     args = ap.parse_args(argv)
     length = parse_duration(args.length, "--length")
     ck = read_checkpoint(args.source)
@@ -61,7 +66,8 @@ def main(argv=None) -> int:
     n = sim.n_cells
     pairs = int(sim.ist[ig.S_NPAIRS])
     print(f"{args.source}: {n} cells, {pairs} listed pairs ({pairs / n:.2f} per cell), "
-          f"{ck.params.integrator}; load average {os.getloadavg()[0]:.2f}\n")
+          f"{args.integrator or ck.params.integrator}; load average "
+          f"{os.getloadavg()[0]:.2f}\n")
     print("| threads | evaluation [ms] | pair-list build [ms] | spectral radius [ms] | "
           f"step loop, {args.length} [s] | steps | evaluations |")
     print("| --- | --- | --- | --- | --- | --- | --- |")
@@ -78,6 +84,10 @@ def main(argv=None) -> int:
         one_evaluation()
         rho = _best(lambda: spectral_radius(st), 1, args.repeat)
         seg = read_checkpoint(args.source).simulation()
+        if args.integrator is not None:
+            arrays, _ = seg.checkpoint()
+            seg = Simulation.from_checkpoint(
+                dataclasses.replace(seg.params, integrator=args.integrator), seg.seed, arrays)
         seg.advance_to(seg.time + 0.2)   # compile, settle the list and the step
         steps, evals = seg.stats["steps"], seg.stats["force_evaluations"]
         t0 = time.perf_counter()
