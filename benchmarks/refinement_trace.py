@@ -3,7 +3,8 @@
     python benchmarks/refinement_trace.py --from run.h5 --start 508min --end 509.6min \
         --chunk 6s [--integrator rkc-ms]
 
-Resumes the run's checkpoint (bit for bit the run's own trajectory), advances to
+Resumes the run's checkpoint (with the run's stepper, bit for bit the run's own
+trajectory; with ``--integrator``, another trajectory from the same state), advances to
 ``--start`` untimed, then to ``--end`` in chunks of ``--chunk`` of simulated time, and
 prints one row per chunk: the cells, the CPU time, accepted and rejected steps, the full
 force evaluations and the cells they cover (evaluations x cells), the subset evaluations
@@ -61,14 +62,15 @@ def main(argv=None) -> int:
         before, c0, n0 = sim.stats, time.process_time(), sim.n_cells
         sim.advance_to(min(sim.time + chunk, t1))
         cpu = time.process_time() - c0
-        d = {k: sim.stats[k] - before[k] for k in before if isinstance(before[k], int)}
+        after = sim.stats
+        d = {k: after[k] - before[k] for k in before if isinstance(before[k], int)}
         cells = 0.5 * (n0 + sim.n_cells)
         sub = d["subset_evaluations"]
         row = (f"{sim.time / 60:.3f}", sim.n_cells, f"{cpu:.1f}", d["steps"], d["rejected"],
                d["force_evaluations"], f"{round(d['force_evaluations'] * cells):,}", sub,
                f"{d['subset_cells']:,}",
                f"{d['subset_cells'] / sub:.0f}" if sub else "-", d["widened"], d["rebuilds"],
-               sim.stats["stiff_cells"], f"{sim.stats['dt']:.3f}")
+               after["stiff_cells"], f"{after['dt']:.3f}")
         print("| " + " | ".join(str(x) for x in row) + " |", flush=True)
     return 0
 

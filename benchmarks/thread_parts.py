@@ -66,7 +66,9 @@ def main(argv=None) -> int:
     n = sim.n_cells
     pairs = int(sim.ist[ig.S_NPAIRS])
     print(f"{args.source}: {n} cells, {pairs} listed pairs ({pairs / n:.2f} per cell), "
-          f"{args.integrator or ck.params.integrator}; load average "
+          f"{ck.params.integrator}"
+          + (f" (the step loop: {args.integrator})" if args.integrator else "")
+          + f"; load average "
           f"{os.getloadavg()[0]:.2f}\n")
     print("| threads | evaluation [ms] | pair-list build [ms] | spectral radius [ms] | "
           f"step loop, {args.length} [s] | steps | evaluations |")

@@ -143,6 +143,10 @@ def test_estimator_runs_on_to_the_frame_after_max_cells():
     assert estimate_remaining(samples, 1e6, max_cells=10, frames=frames) == \
         pytest.approx(cost(20300.0), rel=1e-3)
     assert estimate_remaining(samples, 1e6, max_cells=10, frames=[20000.0, 20300.0]) == 0.0
+    # A colony that has almost stopped growing (p -> 0+) reaches the cap late: no overflow.
+    slow = [(0.0, 1e4, 2000.0), (100.0, 2e4, 2001.0)]
+    assert estimate_remaining(slow, 3e4, max_cells=10000, frames=frames) == \
+        pytest.approx(estimate_remaining(slow, 3e4), rel=1e-12)
     # t_end before the cap's frame still ends the run.
     assert estimate_remaining(samples, 25000.0, max_cells=cap, frames=frames) == \
         pytest.approx(cost(25000.0), rel=1e-3)

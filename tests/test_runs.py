@@ -169,7 +169,7 @@ def test_a_30_min_code_compat_run_is_quick_and_info_tells_its_doubling_time(tmp_
     """In the program's reduced units (growth rate 1/s) the same command asked for 1,800
     of its time units, about 2,000 doubling times, and effectively hung; now 30 min are
     30 min: with RKF45 about 2,500 steps (under a second each, limited by the stiff cap
-    modulus 100 E0), with the preset's RKC fewer, and a fraction of a second of
+    modulus 100 E0), with the preset's RKC 42, and a fraction of a second of
     integration.  The step count is the machine-independent measure; the wall time
     excludes compilation (a short run of the same preset compiles the kernels first)."""
     from verticalization.abm.simulation import Simulation
@@ -180,7 +180,8 @@ def test_a_30_min_code_compat_run_is_quick_and_info_tells_its_doubling_time(tmp_
                                       "--out", str(out), "--log-interval", "1h"])
     assert result.exit_code == 0, result.output
     stats = json.loads(result.stderr.strip().splitlines()[-1])
-    assert stats["steps"] < 10_000 and stats["wall_time"] < 20.0, stats
+    # RKC: 42 steps (RKF45 about 2,500)
+    assert stats["steps"] < 1_000 and stats["wall_time"] < 20.0, stats
     with Trajectory(out) as traj:
         assert traj.times[-1] == 1800.0 and 1 <= traj.n_cells[-1] <= 4
     info = CliRunner().invoke(cli, ["info", str(out)])

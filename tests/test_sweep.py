@@ -343,17 +343,29 @@ def test_the_eta_weighs_each_point_left_by_its_own_configuration(tmp_path):
     assert math.isnan(report.eta())
     for name, wall in (("integrator=rkc_seed=1", 100.0), ("integrator=rkc_seed=2", 110.0),
                        ("integrator=rkf45_seed=1", 700.0)):
-        report.finished(name, wall)
-    for name, status in (("integrator=rkc_seed=3", "done"), ("integrator=rkc_seed=6", "failed"),
-                         ("integrator=rkc_seed=4", "done")):
+        report.finished(name, {"status": "done", "wall_time": wall, "action": "started"})
+    report.finished("integrator=rkc_seed=7", {"status": "done", "wall_time": 3.0,
+                                              "action": "resumed"})  # only a tail
+    for name, status, wall in (("integrator=rkc_seed=3", "done", 105.0),
+                               ("integrator=rkc_seed=6", "failed", 1e4),
+                               ("integrator=rkc_seed=4", "done", 1e4),
+                               ("integrator=rkc_seed=8", "done", None),
+                               ("integrator=rkc_seed=9", "done", "fast")):
         (tmp_path / name).mkdir()
-        write_point(tmp_path / name, status=status, wall_time=105.0 if name.endswith("3")
-                    else 1e4)
+        write_point(tmp_path / name, status=status, wall_time=wall)
+    (tmp_path / "slurm-logs").mkdir()
+    (tmp_path / "integrator=rkc_seed=10").mkdir()
+    (tmp_path / "integrator=rkc_seed=10" / "point.json").write_text("{not json")
+    (tmp_path / "sweep.log").write_text("")
     report.earlier(tmp_path, {"integrator=rkc_seed=4"})  # seed 4: left to run again
     report.left = [f"integrator=rkc_seed={k}" for k in (4, 5)] + \
         [f"integrator=rkf45_seed={k}" for k in (2, 3, 4)]
     assert report.eta() == pytest.approx((2 * 105.0 + 3 * 700.0) / 2)
     report.left[0] = "integrator=rkc-mr_seed=1"
     assert report.eta() == pytest.approx((105.0 + 253.75 + 3 * 700.0) / 2)
+    # The tail: one expensive point left on 2 workers takes its own time, not half of it.
+    counts.update(running=1, pending=0)
+    report.left = ["integrator=rkf45_seed=9"]
+    assert report.eta() == pytest.approx(700.0)
     counts.update(running=0, pending=0)
     assert report.eta() == 0.0

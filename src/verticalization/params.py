@@ -188,7 +188,7 @@ class ModelParams:
     # --- integrator -----------------------------------------------------------------
     integrator: str = _doc("stepper: 'rkf45' (adaptive Runge-Kutta-Fehlberg 4(5)), 'rkc' "
                            "(second-order Runge-Kutta-Chebyshev, stable for stiff "
-                           "overdamped modes; the presets paper and paper-3d use it) or "
+                           "overdamped modes; every preset uses it) or "
                            "'rkc-mr' (RKC whose failing cells and their partners are "
                            "integrated again with substeps: multirate, for large colonies) or "
                            "'rkc-ms' (rkc-mr whose stiffest cells are always refined, so that "

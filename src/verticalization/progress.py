@@ -122,7 +122,9 @@ def estimate_remaining(samples: Sequence[Sequence[float]], t_end: float,
     p = math.log(n / n0) / math.log(t / t0) if t0 > 0 and n0 > 0 and n > 0 else 0.0
     p = min(max(p, 0.0), 50.0)
     if max_cells is not None and (p > 0 or n >= max_cells):
-        t_cap = t if n >= max_cells else t * (max_cells / n) ** (1.0 / p)
+        # in logs: a colony that has almost stopped growing (p -> 0) reaches the cap late
+        t_cap = t if n >= max_cells else \
+            t * math.exp(min(math.log(max_cells / n) / p, math.log(t_end / t) + 1.0))
         if frames is not None:
             k_frame = bisect.bisect_left(frames, t_cap * (1.0 - 1e-12))
             if k_frame < len(frames):

@@ -190,16 +190,21 @@ class _Progress:
             self.bar = tqdm(total=total, unit="run", desc="sweep",
                             initial=counts["done"] + counts["failed"])
 
-    def finished(self, name: str, wall: float) -> None:
-        """Count the wall time [s] of a point that finished."""
-        self.walls.setdefault(_configuration(name), []).append(float(wall))
+    def finished(self, name: str, record: dict[str, Any]) -> None:
+        """Count the wall time of a point that finished (its record or task result):
+        only a whole run's, not that of a session that resumed it."""
+        wall = record.get("wall_time")
+        if (record.get("status") == "done" and record.get("action") != "resumed"
+                and isinstance(wall, (int, float)) and not isinstance(wall, bool)
+                and math.isfinite(wall) and wall >= 0):
+            self.walls.setdefault(_configuration(name), []).append(float(wall))
 
     def earlier(self, directory: Path, skip: set[str]) -> None:
         """Count the points of ``directory`` that earlier sessions finished (not ``skip``)."""
         for folder in sorted(directory.iterdir()):
             rec = read_point(folder) if folder.is_dir() and folder.name not in skip else None
-            if rec and rec.get("status") == "done" and rec.get("wall_time") is not None:
-                self.finished(folder.name, rec["wall_time"])
+            if isinstance(rec, dict):
+                self.finished(folder.name, rec)
 
     def eta(self) -> float:
         left = self.counts["pending"] + self.counts["running"]
@@ -208,10 +213,12 @@ class _Progress:
         every = [w for walls in self.walls.values() for w in walls]
         if not every:
             return math.nan
-        names = self.left if len(self.left) == left else [""] * left
         mean = {key: sum(w) / len(w) for key, w in self.walls.items()}
         overall = sum(every) / len(every)
-        return sum(mean.get(_configuration(n), overall) for n in names) / self.n_workers
+        each = [mean.get(_configuration(n), overall) for n in self.left] \
+            if len(self.left) == left else [overall] * left
+        # the workers share the work, but no point takes less than its own mean
+        return max(sum(each) / self.n_workers, max(each))
 
     def line(self) -> str:
         eta = self.eta()
@@ -268,9 +275,9 @@ def execute(directory: Path, jobs: list[tuple[str, Any]], counts: dict[str, int]
     log = directory / "sweep.log"
     client, cluster, n_workers = make_client(scheduler, workers, slurm or {}, len(jobs))
     report = _Progress(total, counts, log, progress, n_workers, log_interval)
-    report.earlier(directory, {name for name, _ in jobs})
     results: list[dict[str, Any]] = []
     try:
+        report.earlier(directory, {name for name, _ in jobs})
         report.note(f"sweep: {len(jobs)} point(s) to run on {scheduler} "
                     f"({n_workers} worker(s)) in {directory}")
         futures = {client.submit(run_point, str(directory / name), cfg, pure=False,
@@ -303,8 +310,7 @@ def execute(directory: Path, jobs: list[tuple[str, Any]], counts: dict[str, int]
                     locks.pop(name).release()
                 results.append(res)
                 counts[res["status"]] += 1
-                if res["status"] == "done" and res.get("wall_time") is not None:
-                    report.finished(name, res["wall_time"])
+                report.finished(name, res)
                 if res["status"] == "failed":
                     report.note(f"sweep: {name} failed: {res['error']}")
                 if on_result is not None:
