@@ -18,10 +18,9 @@ on a shared machine matters less.
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import time
 
-from verticalization.abm.simulation import Simulation, set_threads
+from verticalization.abm.simulation import set_threads
 from verticalization.runs import read_checkpoint
 from verticalization.units import parse_duration
 
@@ -42,11 +41,8 @@ def main(argv=None) -> int:
     t1 = parse_duration(args.end, "--end")
     chunk = parse_duration(args.chunk, "--chunk")
     set_threads(1)
-    sim = read_checkpoint(args.path).simulation()
-    if args.integrator is not None:
-        arrays, _ = sim.checkpoint()
-        sim = Simulation.from_checkpoint(
-            dataclasses.replace(sim.params, integrator=args.integrator), sim.seed, arrays)
+    sim = read_checkpoint(args.path).simulation(
+        **({"integrator": args.integrator} if args.integrator else {}))
     if not t0 >= sim.time:
         raise SystemExit(f"error: --start {args.start} is before the checkpoint "
                          f"({sim.time / 60:.1f} min)")

@@ -19,7 +19,6 @@ idle machine (the table prints the load average).
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import os
 import time
 
@@ -28,7 +27,7 @@ import numpy as np
 from verticalization.abm import integrator as ig
 from verticalization.abm.evaluation import evaluate
 from verticalization.abm.rkc import spectral_radius
-from verticalization.abm.simulation import Simulation, set_threads
+from verticalization.abm.simulation import set_threads
 from verticalization.runs import read_checkpoint
 from verticalization.units import parse_duration
 
@@ -85,11 +84,8 @@ def main(argv=None) -> int:
         build = _best(lambda: ig.rebuild(st), 2, args.repeat)
         one_evaluation()
         rho = _best(lambda: spectral_radius(st), 1, args.repeat)
-        seg = read_checkpoint(args.source).simulation()
-        if args.integrator is not None:
-            arrays, _ = seg.checkpoint()
-            seg = Simulation.from_checkpoint(
-                dataclasses.replace(seg.params, integrator=args.integrator), seg.seed, arrays)
+        seg = read_checkpoint(args.source).simulation(
+            **({"integrator": args.integrator} if args.integrator else {}))
         seg.advance_to(seg.time + 0.2)   # compile, settle the list and the step
         steps, evals = seg.stats["steps"], seg.stats["force_evaluations"]
         t0 = time.perf_counter()

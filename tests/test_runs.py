@@ -99,6 +99,9 @@ def test_read_checkpoint_knows_the_plan(tmp_path):
         (1800.0, 1800.0, 900.0, 50)
     assert ckpt.params == cfg.params and ckpt.seed == cfg.seed and ckpt.n_frames == 3
     assert ckpt.simulation().time == 1800.0
+    other = ckpt.simulation(integrator="rkc-ms")   # the same state, another stepper
+    assert other.params.integrator == "rkc-ms" and other.time == 1800.0
+    assert np.array_equal(other.pos[:other.n_cells], ckpt.simulation().pos[:other.n_cells])
 
 
 def test_checkpoint_every_is_a_simulated_duration_everywhere(tmp_path):

@@ -47,6 +47,7 @@ import signal
 import sys
 import threading
 import time as _time
+import dataclasses
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Callable
@@ -434,11 +435,14 @@ class Checkpoint:
     max_cells: int | None
     stored_run: dict
 
-    def simulation(self) -> "Simulation":
-        """A :class:`Simulation` at the checkpoint's state."""
+    def simulation(self, **overrides: Any) -> "Simulation":
+        """A :class:`Simulation` at the checkpoint's state; ``overrides`` (model parameter
+        values, e.g. ``integrator="rkc-ms"``) continue the same state under changed
+        parameters, a trajectory of its own."""
         from .abm.simulation import Simulation
 
-        return Simulation.from_checkpoint(self.params, self.seed, self.arrays)
+        params = dataclasses.replace(self.params, **overrides) if overrides else self.params
+        return Simulation.from_checkpoint(params, self.seed, self.arrays)
 
 
 def read_checkpoint(path) -> Checkpoint:
